@@ -1,0 +1,73 @@
+cmake_minimum_required(VERSION 3.25)
+project(vbnoise VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(VBNOISE_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(VBNOISE_BUILD_BENCH "Build the Google Benchmark micro-benchmarks" ON)
+option(VBNOISE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+add_compile_options(-Wall -Wextra)
+if(VBNOISE_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(TBB REQUIRED)
+find_package(fmt REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(PNG REQUIRED)
+find_path(NANOFLANN_INCLUDE_DIR nanoflann.hpp REQUIRED)
+
+include(src/io/io_sources.cmake)
+add_library(vbnoise
+  ${VBNOISE_IO_SOURCES}
+  src/bspline_basis.cpp
+  src/vb_fit.cpp
+  src/model_selection.cpp
+  src/synthetic.cpp
+  src/point_index.cpp
+  src/local_frame.cpp
+  src/fit_input.cpp
+  src/schedule.cpp
+  src/merge.cpp
+  src/estimate.cpp
+)
+target_include_directories(vbnoise PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  ${NANOFLANN_INCLUDE_DIR})
+target_link_libraries(vbnoise PUBLIC Eigen3::Eigen PRIVATE TBB::tbb fmt::fmt)
+target_compile_definitions(vbnoise PUBLIC VBNOISE_VERSION="${PROJECT_VERSION}")
+
+add_executable(vbnoise_cli
+  src/cli/main.cpp
+  src/cli/command_fit.cpp
+  src/cli/command_estimate.cpp
+  src/cli/command_generate.cpp
+  src/cli/output_files.cpp
+  src/cli/progress_bar.cpp
+)
+set_target_properties(vbnoise_cli PROPERTIES OUTPUT_NAME vbnoise)
+target_link_libraries(vbnoise_cli PRIVATE vbnoise CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)
+
+if(VBNOISE_BUILD_TESTS OR VBNOISE_BUILD_BENCH)
+  # The paper's dense VB iteration: a test oracle, never linked into the product.
+  add_library(vbnoise_oracle STATIC tests/oracle/dense_vb_fit.cpp)
+  target_include_directories(vbnoise_oracle PUBLIC tests/oracle)
+  target_link_libraries(vbnoise_oracle PUBLIC vbnoise)
+endif()
+
+if(VBNOISE_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(VBNOISE_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

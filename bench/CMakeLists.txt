@@ -1,0 +1,3 @@
+find_package(benchmark REQUIRED)
+add_executable(bench_vb_fit bench_vb_fit.cpp)
+target_link_libraries(bench_vb_fit PRIVATE vbnoise vbnoise_oracle benchmark::benchmark_main)

@@ -1,0 +1,72 @@
+// The main job: the per-point noise of a whole point set (the paper's Section 5).
+#pragma once
+
+#include <Eigen/Core>
+#include <functional>
+#include <span>
+#include <string_view>
+#include <vector>
+
+#include "vbnoise/merge.hpp"
+#include "vbnoise/model_selection.hpp"
+#include "vbnoise/schedule.hpp"
+
+namespace vbnoise {
+
+/// Where the tangent planes come from.
+enum class NormalSource {
+  automatic,  // the input's normals when it has them, else PCA
+  given,      // the input's normals (an error when it has none)
+  pca,        // PCA of the k nearest neighbours, ignoring any input normals
+};
+bool parse_normal_source(std::string_view text, NormalSource& source);
+
+/// Called from the calling thread with a stage name ("schedule", "fits") and the fraction of
+/// that stage done, in [0, 1]. Return false to cancel: estimate_noise then returns early with
+/// `cancelled` set and no per-point output.
+using ProgressCallback = std::function<bool(std::string_view stage, double fraction)>;
+
+/// Options of estimate_noise. The defaults are the paper's.
+struct EstimateOptions {
+  int k = 100;                                 // neighbours that set each fit's radius r
+  double lmax_step = 0.1;                      // schedule thresholds Lmax = 0.1, 0.2, ..., 1
+  double sheet_gap = 0.15;                     // height gap (units of r) that ends a sheet
+  NormalSource normals = NormalSource::automatic;  // tangent planes: given or PCA
+  FitOptions fit;                              // VB priors and lattice selection per fit
+  int threads = 0;                             // worker threads, 0 = all cores; never changes
+                                               // the result
+  ProgressCallback progress;                   // optional progress and cancel
+};
+
+/// Wall time of each stage, in seconds.
+struct StageTimes {
+  double index = 0.0;     // recentring and k-d tree
+  double spacing = 0.0;   // mean nearest-neighbour distance d
+  double schedule = 0.0;  // choosing centres and their neighbourhoods (sequential)
+  double fits = 0.0;      // the VB fits (parallel)
+  double merge = 0.0;     // Eq. 27-29 in schedule order
+};
+
+/// Everything estimate_noise produces.
+struct NoiseEstimate {
+  std::vector<double> sigma;     // per point, input units; NaN where no fit gave an estimate
+  std::vector<double> lattice;   // per point, bell-weighted mean lattice side m
+  std::vector<double> coverage;  // per point, L of Eq. 28 (>= 1 once every sweep is done)
+  std::vector<FitRecord> fits;   // per fit, in schedule order
+  double mean_spacing = 0.0;     // d: mean nearest-neighbour distance, input units
+  std::size_t without_estimate = 0;  // points with NaN sigma
+  bool normals_given = false;    // the frames used the input's normals
+  bool cancelled = false;        // the progress callback stopped the run
+  StageTimes times;
+};
+
+/// Estimates the noise standard deviation at every point of `positions` (any units).
+/// `normals` is empty or one vector per point. Computation happens on a copy recentred on the
+/// bounding-box centre, so georeferenced coordinates keep their precision.
+/// Throws std::invalid_argument when the set has fewer than k + 1 points, all points
+/// coincide, k < 1, normals are required but absent, or sizes disagree.
+NoiseEstimate estimate_noise(std::span<const Eigen::Vector3d> positions,
+                             std::span<const Eigen::Vector3d> normals,
+                             const EstimateOptions& options = {});
+
+}  // namespace vbnoise

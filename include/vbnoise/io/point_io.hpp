@@ -1,0 +1,52 @@
+// Reading and writing point sets and meshes: PLY, OFF, LAS, XYZ-style text.
+// The PLY and LAS readers are the project's own (no Debian package reads them).
+#pragma once
+
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+
+#include "vbnoise/point_cloud.hpp"
+
+namespace vbnoise::io {
+
+/// Thrown for unreadable, malformed or unsupported input and for failed writes. what() is one
+/// line that names the file and the problem, e.g. "bunny.ply: truncated binary body at vertex 17".
+class IoError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Reads a point set; the format follows the extension (case-insensitive):
+///   .ply                          PLY 1.0, ascii / binary_little_endian / binary_big_endian.
+///                                 The `vertex` element: x, y, z; nx, ny, nz as normals when all
+///                                 three exist; every other scalar property as a ScalarField (in
+///                                 file order, values as double). List properties and other
+///                                 elements are read past.
+///   .xyz .txt .csv .pts .pwn .asc text, "x y z" or "x y z nx ny nz" per line, separated by
+///                                 blanks and/or commas; every data line has the same count, 3 or
+///                                 6. Blank lines and lines starting with '#' or '//' are
+///                                 comments. The first non-comment line is skipped when none of
+///                                 its values is a number (a CSV header such as "x,y,z").
+///   .off                          OFF / NOFF (normals) / COFF / STOFF vertices (faces ignored)
+///   .las                          LAS 1.0-1.4, uncompressed point formats 0-10: x, y, z after
+///                                 scale/offset, plus ScalarFields intensity, return_number,
+///                                 number_of_returns, classification. LAZ is refused.
+/// Coordinates must be finite: a NaN or Inf coordinate is an error that names the point (normals
+/// and scalars are passed through as read). Zero points, an empty file, a missing file or an
+/// unknown extension are errors too.
+PointCloud read_point_cloud(const std::filesystem::path& path);
+
+/// Reads a triangle mesh from .ply (vertex element, and a face element with a vertex_indices or
+/// vertex_index list) or .off. Polygons become triangle fans (0, i, i+1); an index out of range,
+/// a face of fewer than three corners or a PLY without a face element is an error.
+TriangleMesh read_mesh(const std::filesystem::path& path);
+
+/// Writes binary little-endian PLY in point order: x, y, z as double, nx, ny, nz as float when
+/// present, then every scalar field as float. The file is written to a temporary in the same
+/// folder and renamed, so a failure never leaves a partial output. Refused (IoError, nothing
+/// written): normals or a scalar field whose size differs from the point count, a non-finite
+/// coordinate, a scalar name that is empty, has blanks, repeats or is one of x y z nx ny nz.
+void write_ply(const std::filesystem::path& path, const PointCloud& cloud);
+
+}  // namespace vbnoise::io

@@ -1,0 +1,33 @@
+// Local frames: the tangent plane and normal at a centre point (method.md §4).
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <span>
+
+namespace vbnoise {
+
+/// An orthonormal frame at `origin`: x, y span the tangent plane, z is the normal.
+/// Local coordinates are axes * (p - origin), so heights are measured along the normal.
+struct LocalFrame {
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d axes = Eigen::Matrix3d::Identity();  // rows: tangent x, tangent y, normal
+
+  Eigen::Vector3d to_local(const Eigen::Vector3d& p) const { return axes * (p - origin); }
+  Eigen::Vector3d normal() const { return axes.row(2).transpose(); }
+};
+
+/// The frame at `centre` from its neighbours `points[neighbours]`.
+///
+/// Normal: `given_normal` when non-null (normalised here), else the direction of least
+/// variance of the neighbours (PCA of their covariance about their mean).
+/// In-plane axes: x is the direction of largest variance of the neighbours projected onto the
+/// tangent plane, y = normal x x. Deriving them from the data makes the estimate follow a
+/// rotation of the whole cloud; the remaining sign choices (of x, and of the normal) are
+/// symmetries of the square [-r, r]^2 and of the height-field prior, so they change nothing
+/// beyond round-off.
+LocalFrame local_frame(std::span<const Eigen::Vector3d> points,
+                       std::span<const std::uint32_t> neighbours, const Eigen::Vector3d& centre,
+                       const Eigen::Vector3d* given_normal);
+
+}  // namespace vbnoise

@@ -1,0 +1,36 @@
+// The covering schedule of Section 5 (method.md §4): which points become fit centres.
+#pragma once
+
+#include <functional>
+#include <span>
+#include <vector>
+
+#include "vbnoise/fit_input.hpp"
+
+namespace vbnoise {
+
+/// Options of the schedule.
+struct ScheduleOptions {
+  FitInputOptions input;    // how each centre's neighbourhood is chosen
+  double lmax_step = 0.1;   // coverage thresholds Lmax = step, 2 step, ..., 1
+};
+
+/// The centres in the order they were chosen, with their fit inputs, and the coverage.
+struct Schedule {
+  std::vector<FitInput> fits;   // schedule order: the merge runs in this order
+  std::vector<double> coverage; // L per point (Eq. 28), from every scheduled fit
+};
+
+/// Called with the fraction done in [0, 1]; returning false cancels.
+using ScheduleProgress = std::function<bool(double)>;
+
+/// Sequential sweeps over the points for Lmax = step, 2 step, ..., 1: a point whose coverage L
+/// is below Lmax becomes a centre, and every member of its fit adds bell(|P_i - P|, r) to L.
+/// The choice depends on geometry only, never on fit results (method.md §4, exact parallel
+/// form), so the fits can run afterwards in any order. Returns the partial schedule when
+/// `progress` cancels (check `cancelled`).
+Schedule schedule_fits(const PointIndex& index, std::span<const Eigen::Vector3d> normals,
+                       const ScheduleOptions& options, const ScheduleProgress& progress,
+                       bool& cancelled);
+
+}  // namespace vbnoise

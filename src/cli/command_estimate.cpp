@@ -1,0 +1,227 @@
+// vbnoise estimate: per-point noise of a point cloud file, written as PLY scalar fields.
+#include <fmt/core.h>
+
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+#include <string>
+
+#include "commands.hpp"
+#include "output_files.hpp"
+#include "progress_bar.hpp"
+#include "vbnoise/estimate.hpp"
+#include "vbnoise/io/point_io.hpp"
+
+namespace vbnoise::cli {
+namespace {
+
+struct EstimateArgs {
+  std::string input;                         // point cloud file
+  std::string output;                        // PLY with scalar_sigma and scalar_lattice
+  int k = 100;                               // neighbours per fit radius
+  int threads = 0;                           // 0 = all cores
+  std::string normals = "auto";              // auto | given | pca
+  std::string selection = "first-increase";  // lattice selection rule
+  std::string fits_csv;                      // optional per-fit table
+  std::string json;                          // optional machine-readable summary
+  bool quiet = false;                        // no progress, no summary
+  bool progress = false;                     // progress bar even when stderr is not a terminal
+};
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+/// Mean and population variance of the finite values.
+struct Moments {
+  double mean = 0.0, variance = 0.0;
+  std::size_t count = 0;
+};
+
+template <class Values>
+Moments moments(const Values& values, double unit) {
+  Moments m;
+  for (double v : values) {
+    if (!std::isfinite(v)) continue;
+    ++m.count;
+    m.mean += v / unit;
+  }
+  if (m.count == 0) return m;
+  m.mean /= m.count;
+  for (double v : values) {
+    if (std::isfinite(v)) m.variance += (v / unit - m.mean) * (v / unit - m.mean);
+  }
+  m.variance /= m.count;
+  return m;
+}
+
+struct Summary {
+  nlohmann::ordered_json json;
+  std::string text;
+};
+
+Summary summarise(const EstimateArgs& args, const PointCloud& cloud, const NoiseEstimate& e,
+                  double read_s, double write_s) {
+  const double d = e.mean_spacing;
+  const Moments per_point = moments(e.sigma, d);
+  std::vector<double> fit_sigma;
+  std::map<std::string, int> status_counts;
+  std::map<int, int> lattice_counts;
+  for (const FitRecord& fit : e.fits) {
+    ++status_counts[std::string(to_string(fit.status))];
+    if (fit.status != FitStatus::ok) continue;
+    fit_sigma.push_back(fit.sigma);
+    ++lattice_counts[fit.m];
+  }
+  const Moments per_fit = moments(fit_sigma, d);
+  const StageTimes& t = e.times;
+  const double total = read_s + t.index + t.spacing + t.schedule + t.fits + t.merge + write_s;
+
+  Summary s;
+  s.json = {{"input", args.input},
+            {"output", args.output},
+            {"points", cloud.size()},
+            {"normals", e.normals_given ? "given" : "pca"},
+            {"k", args.k},
+            {"mean_spacing_d", d},
+            {"fits", e.fits.size()},
+            {"fit_status", status_counts},
+            {"points_without_estimate", e.without_estimate},
+            {"sigma_over_d",
+             {{"points", {{"mean", per_point.mean}, {"variance", per_point.variance}}},
+              {"fits", {{"mean", per_fit.mean}, {"variance", per_fit.variance}}}}},
+            {"times_s",
+             {{"read", read_s}, {"index", t.index}, {"spacing", t.spacing},
+              {"schedule", t.schedule}, {"fits", t.fits}, {"merge", t.merge},
+              {"write", write_s}, {"total", total}}}};
+  nlohmann::ordered_json lattice;
+  for (const auto& [m, count] : lattice_counts) lattice[std::to_string(m)] = count;
+  s.json["fit_lattice_m"] = lattice;
+
+  std::string lattice_text;
+  for (const auto& [m, count] : lattice_counts) {
+    lattice_text += fmt::format(" m={}: {:.1f}%", m, 100.0 * count / fit_sigma.size());
+  }
+  s.text = fmt::format(
+      "input:              {}\n"
+      "points:             {}\n"
+      "normals:            {}\n"
+      "d:                  {:.6g} (mean nearest-neighbour distance)\n"
+      "fits:               {} ({} ok)\n"
+      "sigma per point:    mean {:.6g} (input units)\n"
+      "sigma/d per point:  mean {:.4f}  variance {:.4f}\n"
+      "sigma/d per fit:    mean {:.4f}  variance {:.4f}\n"
+      "lattice per fit:   {}\n"
+      "time (s):           read {:.3f}  index {:.3f}  spacing {:.3f}  schedule {:.3f}  "
+      "fits {:.3f}  merge {:.3f}  write {:.3f}  total {:.3f}\n",
+      args.input, cloud.size(), e.normals_given ? "given" : "pca (k nearest neighbours)", d,
+      e.fits.size(), fit_sigma.size(), per_point.mean * d, per_point.mean, per_point.variance, per_fit.mean,
+      per_fit.variance, lattice_text, read_s, t.index, t.spacing, t.schedule, t.fits, t.merge,
+      write_s, total);
+  if (e.without_estimate > 0) {
+    s.text += fmt::format("warning:            {} points have no estimate (NaN)\n",
+                          e.without_estimate);
+  }
+  return s;
+}
+
+std::string fits_csv(const PointCloud& cloud, const NoiseEstimate& e) {
+  std::string csv = "centre,x,y,z,r,points,sigma,m,c_kl,status\n";
+  for (const FitRecord& fit : e.fits) {
+    const Eigen::Vector3d& p = cloud.positions[fit.centre];
+    csv += fmt::format("{},{:.17g},{:.17g},{:.17g},{:.9g},{},{:.9g},{},{:.12g},{}\n", fit.centre,
+                       p.x(), p.y(), p.z(), fit.radius, fit.point_count, fit.sigma, fit.m,
+                       fit.c_kl, to_string(fit.status));
+  }
+  return csv;
+}
+
+PointCloud output_cloud(const PointCloud& input, const NoiseEstimate& e) {
+  PointCloud out;
+  out.positions = input.positions;
+  out.normals = input.normals;
+  out.scalars.push_back({"scalar_sigma", e.sigma});
+  out.scalars.push_back({"scalar_lattice", e.lattice});
+  return out;
+}
+
+int usage_error(const std::string& message) {
+  fmt::print(stderr, "vbnoise estimate: error: {}\n", message);
+  return kExitUsage;
+}
+
+int run_estimate(const EstimateArgs& args) {
+  EstimateOptions options;
+  options.k = args.k;
+  options.threads = args.threads;
+  if (!parse_normal_source(args.normals, options.normals)) {
+    return usage_error("unknown --normals '" + args.normals + "'");
+  }
+  if (!parse_selection_rule(args.selection, options.fit.selection)) {
+    return usage_error("unknown --selection '" + args.selection + "'");
+  }
+  if (std::filesystem::path(args.output).extension() != ".ply") {
+    return usage_error("-o must name a .ply file, not '" + args.output + "'");
+  }
+  ProgressBar bar(!args.quiet && (args.progress || stderr_is_terminal()));
+  options.progress = [&bar](std::string_view stage, double fraction) {
+    bar.update(stage, fraction);
+    return true;
+  };
+
+  auto start = Clock::now();
+  const PointCloud cloud = io::read_point_cloud(args.input);
+  const double read_s = seconds_since(start);
+  NoiseEstimate estimate;
+  try {
+    estimate = estimate_noise(cloud.positions, cloud.normals, options);
+  } catch (const std::invalid_argument& error) {
+    bar.finish();
+    throw io::IoError(args.input + ": " + error.what());
+  }
+  bar.finish();
+
+  start = Clock::now();
+  io::write_ply(args.output, output_cloud(cloud, estimate));
+  if (!args.fits_csv.empty()) write_file_atomically(args.fits_csv, fits_csv(cloud, estimate));
+  const double write_s = seconds_since(start);
+
+  const Summary summary = summarise(args, cloud, estimate, read_s, write_s);
+  if (!args.json.empty()) write_file_atomically(args.json, summary.json.dump(2) + "\n");
+  if (!args.quiet) fmt::print("{}", summary.text);
+  return kExitOk;
+}
+
+}  // namespace
+
+Command add_estimate_command(CLI::App& app) {
+  auto args = std::make_shared<EstimateArgs>();
+  CLI::App* cmd = app.add_subcommand("estimate", "Estimate the noise sigma at every point");
+  cmd->add_option("INPUT", args->input, "Point cloud: .ply .xyz .txt .csv .pts .pwn .off .las")
+      ->required();
+  cmd->add_option("-o,--output", args->output, "Output PLY: input x y z (normals) + "
+                                               "scalar_sigma, scalar_lattice")
+      ->required();
+  cmd->add_option("--k", args->k, "Neighbours that set each fit's radius (default 100)")
+      ->check(CLI::Range(1, 100000));
+  cmd->add_option("--threads", args->threads, "Worker threads, 0 = all cores (default 0); "
+                                              "the output does not depend on it")
+      ->check(CLI::Range(0, 1024));
+  cmd->add_option("--normals", args->normals, "Tangent planes: auto | given | pca (default auto)")
+      ->check(CLI::IsMember({"auto", "given", "pca"}));
+  cmd->add_option("--selection", args->selection,
+                  "Lattice selection: first-increase | exhaustive (default first-increase)")
+      ->check(CLI::IsMember({"first-increase", "exhaustive"}));
+  cmd->add_option("--fits", args->fits_csv, "Write one CSV row per local fit");
+  cmd->add_option("--json", args->json, "Write the summary as JSON");
+  cmd->add_flag("--quiet", args->quiet, "No progress bar and no summary");
+  cmd->add_flag("--progress", args->progress, "Show the progress bar even off a terminal");
+  return {cmd, [args] { return run_estimate(*args); }};
+}
+
+}  // namespace vbnoise::cli

@@ -1,0 +1,96 @@
+// vbnoise fit: one height-field fit with model selection, printing every tried lattice
+// (Fig. 1 of the paper, for a surface).
+#include <fmt/core.h>
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <string>
+
+#include "commands.hpp"
+#include "vbnoise/io/point_io.hpp"
+#include "vbnoise/model_selection.hpp"
+#include "vbnoise/synthetic.hpp"
+
+namespace vbnoise::cli {
+namespace {
+
+struct FitArgs {
+  std::string input;                         // x y z text file in a local frame
+  double radius = 0.0;                       // half side of the square; 0 = max |x|, |y|
+  std::string selection = "first-increase";  // model selection rule
+  bool demo = false;                         // fit the generated wavy surface instead
+};
+
+// The demo: the paper's Section 4 surface, noise 0.05, 130 points.
+constexpr int kDemoPoints = 130;
+constexpr double kDemoNoise = 0.05;
+
+double footprint_radius(const std::vector<Eigen::Vector3d>& points) {
+  double radius = 0.0;
+  for (const Eigen::Vector3d& p : points) {
+    radius = std::max({radius, std::abs(p.x()), std::abs(p.y())});
+  }
+  return radius;
+}
+
+void print_fit(const HeightFieldFit& fit, std::size_t count, double radius) {
+  fmt::print("points: {}\nr: {:.6g}\n", count, radius);
+  fmt::print("{:>4}  {:>14}  {:>16}  {:>10}  {}\n", "m", "sigma", "C_KL", "iterations",
+             "selected");
+  for (const LatticeTrial& trial : fit.trials) {
+    fmt::print("{:>4}  {:>14.6g}  {:>16.8g}  {:>10}  {}\n", trial.m, trial.sigma, trial.c_kl,
+               trial.iterations, trial.m == fit.m ? "*" : "");
+  }
+  if (fit.status == FitStatus::ok) {
+    fmt::print("status: ok\nselected m: {}\nsigma: {:.6g}\n", fit.m, fit.sigma);
+  } else {
+    fmt::print("status: {}\n", to_string(fit.status));
+  }
+}
+
+int run_fit(const FitArgs& args) {
+  FitOptions options;
+  if (!parse_selection_rule(args.selection, options.selection)) {
+    fmt::print(stderr, "vbnoise fit: error: unknown --selection '{}'\n", args.selection);
+    return kExitUsage;
+  }
+  std::vector<Eigen::Vector3d> points;
+  if (args.demo) {
+    fmt::print("demo: {} points of z = 0.3 sin(3x) cos(2y) + N(0, {}^2) on [-1, 1]^2\n",
+               kDemoPoints, kDemoNoise);
+    points = wavy_surface_samples(kDemoPoints, kDemoNoise, 1);
+  } else if (args.input.empty()) {
+    fmt::print(stderr, "vbnoise fit: error: give an input FILE or --demo\n");
+    return kExitUsage;
+  } else {
+    points = io::read_point_cloud(args.input).positions;
+  }
+  const double default_radius = args.demo ? 1.0 : footprint_radius(points);  // demo: [-1, 1]^2
+  const double radius = args.radius > 0.0 ? args.radius : default_radius;
+  const HeightFieldFit fit = fit_height_field(points, radius, options);
+  print_fit(fit, points.size(), radius);
+  if (fit.status != FitStatus::ok) {
+    fmt::print(stderr, "vbnoise fit: error: {}: no estimate ({})\n",
+               args.demo ? "demo" : args.input, to_string(fit.status));
+    return kExitBadInput;
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+Command add_fit_command(CLI::App& app) {
+  auto args = std::make_shared<FitArgs>();
+  CLI::App* fit = app.add_subcommand(
+      "fit", "Fit one VB B-spline height field to an 'x y z' file already in a local frame");
+  fit->add_option("FILE", args->input, "Points x y z (text, PLY, ...), z along the normal");
+  fit->add_option("--r", args->radius, "Half side of the square domain [-r, r]^2 (default: max |x|, |y|)")
+      ->check(CLI::PositiveNumber);
+  fit->add_option("--selection", args->selection, "Lattice selection: first-increase | exhaustive")
+      ->check(CLI::IsMember({"first-increase", "exhaustive"}));
+  fit->add_flag("--demo", args->demo, "Fit a generated wavy surface with known noise 0.05");
+  return {fit, [args] { return run_fit(*args); }};
+}
+
+}  // namespace vbnoise::cli

@@ -1,0 +1,24 @@
+// The vbnoise command-line tool: one sub-command per file, registered on one CLI11 app.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <functional>
+
+namespace vbnoise::cli {
+
+/// Exit codes of every sub-command.
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitBadInput = 1;  // unreadable or invalid input, failed output
+inline constexpr int kExitUsage = 2;     // bad command line
+
+/// A registered sub-command: its CLI11 node and what runs once it has been parsed.
+struct Command {
+  CLI::App* app;
+  std::function<int()> run;
+};
+
+Command add_fit_command(CLI::App& app);
+Command add_estimate_command(CLI::App& app);
+Command add_generate_command(CLI::App& app);
+
+}  // namespace vbnoise::cli

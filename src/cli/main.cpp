@@ -1,0 +1,43 @@
+// Entry point: parses the command line and runs the chosen sub-command.
+#include <fmt/core.h>
+
+#include <exception>
+#include <vector>
+
+#include "commands.hpp"
+#include "vbnoise/io/point_io.hpp"
+
+namespace {
+
+/// Runs a sub-command; any escaping error becomes one line on stderr and exit code 1.
+int run_reporting_errors(const vbnoise::cli::Command& command) {
+  try {
+    return command.run();
+  } catch (const std::exception& error) {
+    fmt::print(stderr, "vbnoise {}: error: {}\n", command.app->get_name(), error.what());
+    return vbnoise::cli::kExitBadInput;
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"vbnoise: per-point noise of 3D point sets, by variational Bayesian B-spline fits"};
+  app.set_version_flag("--version", std::string("vbnoise ") + VBNOISE_VERSION);
+  app.require_subcommand(1);
+  const std::vector<vbnoise::cli::Command> commands = {
+      vbnoise::cli::add_fit_command(app),
+      vbnoise::cli::add_estimate_command(app),
+      vbnoise::cli::add_generate_command(app),
+  };
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& error) {
+    // --help and --version end here with code 0; every real parse error is a usage error.
+    return app.exit(error) == 0 ? vbnoise::cli::kExitOk : vbnoise::cli::kExitUsage;
+  }
+  for (const vbnoise::cli::Command& command : commands) {
+    if (command.app->parsed()) return run_reporting_errors(command);
+  }
+  return vbnoise::cli::kExitUsage;
+}

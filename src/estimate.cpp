@@ -1,0 +1,152 @@
+#include "vbnoise/estimate.hpp"
+
+#include <fmt/core.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <chrono>
+#include <stdexcept>
+
+#include "vbnoise/point_index.hpp"
+
+namespace vbnoise {
+
+bool parse_normal_source(std::string_view text, NormalSource& source) {
+  if (text == "auto") {
+    source = NormalSource::automatic;
+  } else if (text == "given") {
+    source = NormalSource::given;
+  } else if (text == "pca") {
+    source = NormalSource::pca;
+  } else {
+    return false;
+  }
+  return true;
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+void validate(std::span<const Eigen::Vector3d> positions,
+              std::span<const Eigen::Vector3d> normals, const EstimateOptions& options) {
+  if (options.k < 1) throw std::invalid_argument(fmt::format("k must be >= 1, not {}", options.k));
+  if (positions.size() < static_cast<std::size_t>(options.k) + 1) {
+    throw std::invalid_argument(fmt::format("{} points: at least k + 1 = {} are needed",
+                                            positions.size(), options.k + 1));
+  }
+  if (!normals.empty() && normals.size() != positions.size()) {
+    throw std::invalid_argument("normals and positions differ in size");
+  }
+  if (options.normals == NormalSource::given && normals.empty()) {
+    throw std::invalid_argument("normals were requested but the input has none");
+  }
+  if (!(options.lmax_step > 0.0 && options.lmax_step <= 1.0)) {
+    throw std::invalid_argument("lmax_step must be in (0, 1]");
+  }
+  for (const Eigen::Vector3d& p : positions) {
+    if (!p.allFinite()) throw std::invalid_argument("a coordinate is NaN or infinite");
+  }
+}
+
+/// A copy of `positions` moved so that its bounding box is centred on the origin.
+std::vector<Eigen::Vector3d> recentred(std::span<const Eigen::Vector3d> positions) {
+  Eigen::Vector3d lo = positions.front();
+  Eigen::Vector3d hi = positions.front();
+  for (const Eigen::Vector3d& p : positions) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  if (lo == hi) throw std::invalid_argument("all points coincide");
+  const Eigen::Vector3d middle = 0.5 * (lo + hi);
+  std::vector<Eigen::Vector3d> moved(positions.size());
+  for (std::size_t i = 0; i < positions.size(); ++i) moved[i] = positions[i] - middle;
+  return moved;
+}
+
+FitRecord run_fit(std::span<const Eigen::Vector3d> points, const FitInput& input,
+                  const FitOptions& options, std::vector<Eigen::Vector3d>& local) {
+  local_coordinates(points, input, local);
+  const HeightFieldFit fit = fit_height_field(local, input.radius, options);
+  return {input.centre, input.radius, static_cast<int>(local.size()), fit.sigma, fit.m,
+          fit.c_kl, fit.status};
+}
+
+/// Runs every scheduled fit in parallel, in batches so that progress and cancel are
+/// reported from the calling thread. Returns false when cancelled.
+bool run_fits(std::span<const Eigen::Vector3d> points, std::span<const FitInput> inputs,
+              const EstimateOptions& options, tbb::task_arena& arena,
+              std::vector<FitRecord>& records) {
+  constexpr std::size_t kBatch = 4096;
+  records.resize(inputs.size());
+  for (std::size_t begin = 0; begin < inputs.size(); begin += kBatch) {
+    const std::size_t end = std::min(inputs.size(), begin + kBatch);
+    arena.execute([&] {
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(begin, end, 8),
+                        [&](const tbb::blocked_range<std::size_t>& range) {
+                          std::vector<Eigen::Vector3d> local;
+                          for (std::size_t j = range.begin(); j != range.end(); ++j) {
+                            records[j] = run_fit(points, inputs[j], options.fit, local);
+                          }
+                        });
+    });
+    if (options.progress && !options.progress("fits", double(end) / inputs.size())) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+NoiseEstimate estimate_noise(std::span<const Eigen::Vector3d> positions,
+                             std::span<const Eigen::Vector3d> normals,
+                             const EstimateOptions& options) {
+  validate(positions, normals, options);
+  NoiseEstimate result;
+  result.normals_given = !normals.empty() && options.normals != NormalSource::pca;
+  const std::span<const Eigen::Vector3d> frame_normals =
+      result.normals_given ? normals : std::span<const Eigen::Vector3d>{};
+  tbb::task_arena arena(options.threads > 0 ? options.threads : tbb::task_arena::automatic);
+
+  auto start = Clock::now();
+  const std::vector<Eigen::Vector3d> points = recentred(positions);
+  const PointIndex index(points);
+  result.times.index = seconds_since(start);
+
+  start = Clock::now();
+  result.mean_spacing = mean_nearest_neighbour_distance(index, options.threads);
+  result.times.spacing = seconds_since(start);
+
+  start = Clock::now();
+  ScheduleOptions schedule_options;
+  schedule_options.input = {options.k, options.sheet_gap};
+  schedule_options.lmax_step = options.lmax_step;
+  ScheduleProgress schedule_progress;
+  if (options.progress) {
+    schedule_progress = [&](double fraction) { return options.progress("schedule", fraction); };
+  }
+  Schedule schedule =
+      schedule_fits(index, frame_normals, schedule_options, schedule_progress, result.cancelled);
+  result.times.schedule = seconds_since(start);
+  if (result.cancelled) return result;
+
+  start = Clock::now();
+  result.cancelled = !run_fits(points, schedule.fits, options, arena, result.fits);
+  result.times.fits = seconds_since(start);
+  if (result.cancelled) return result;
+
+  start = Clock::now();
+  MergedEstimates merged = merge_fits(points, schedule.fits, result.fits);
+  result.sigma = std::move(merged.sigma);
+  result.lattice = std::move(merged.lattice);
+  result.without_estimate = merged.without_estimate;
+  result.coverage = std::move(schedule.coverage);
+  result.times.merge = seconds_since(start);
+  return result;
+}
+
+}  // namespace vbnoise

@@ -1,0 +1,113 @@
+#include "vbnoise/fit_input.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+namespace vbnoise {
+
+namespace {
+
+/// Fewest points that count as a sheet of their own; smaller runs are outliers.
+constexpr std::size_t kMinSheetPoints = 5;
+
+/// Indices of the square's points in the centre's sheet; `heights` sorted by z in place.
+/// Indices of the points on the centre's sheet; `heights` is sorted by z in place.
+/// The sheet is the run of sorted heights around the centre (z = 0) bounded by gaps larger
+/// than max_gap. When that run holds fewer than kMinSheetPoints points the centre itself is an
+/// outlier, and its run joins the neighbouring run across the smaller gap, until it is large
+/// enough; a centre never ends up fitted alone.
+void keep_centre_sheet(std::vector<std::pair<double, std::uint32_t>>& heights, double max_gap,
+                       std::vector<std::uint32_t>& members) {
+  std::sort(heights.begin(), heights.end());
+  const std::size_t n = heights.size();
+  const auto gap_above = [&](std::size_t i) { return heights[i + 1].first - heights[i].first; };
+  // [lo, hi] positions; the centre is the first height >= 0 (its own height is exactly 0).
+  std::size_t lo = static_cast<std::size_t>(
+      std::lower_bound(heights.begin(), heights.end(), std::pair<double, std::uint32_t>{0.0, 0}) -
+      heights.begin());
+  std::size_t hi = lo;
+  const auto extend = [&] {
+    while (lo > 0 && gap_above(lo - 1) <= max_gap) --lo;
+    while (hi + 1 < n && gap_above(hi) <= max_gap) ++hi;
+  };
+  extend();
+  while (hi - lo + 1 < kMinSheetPoints && (lo > 0 || hi + 1 < n)) {
+    const bool down = hi + 1 == n || (lo > 0 && gap_above(lo - 1) <= gap_above(hi));
+    down ? --lo : ++hi;
+    extend();
+  }
+  members.clear();
+  for (std::size_t i = lo; i <= hi; ++i) members.push_back(heights[i].second);
+  std::sort(members.begin(), members.end());
+}
+
+/// The frame at the centre from the neighbours of its own sheet.
+/// A PCA over all k neighbours tilts when a second sheet lies within r (the far side of a
+/// thin part), and a tilted frame merges the sheets. So the frame grows from the nearest
+/// neighbours, which lie on the centre's sheet: at each step the next nearest neighbours are
+/// seen in the current frame, the gap rule keeps those on the centre's sheet, and their PCA is
+/// the next frame. On a single sheet the last step keeps all k neighbours, and the frame is the
+/// plain PCA of the neighbourhood, as in the paper.
+LocalFrame sheet_frame(std::span<const Eigen::Vector3d> points, const Eigen::Vector3d* normal,
+                       std::uint32_t centre, double max_gap, FitInputScratch& scratch) {
+  const Eigen::Vector3d& p = points[centre];
+  const std::span<const std::uint32_t> neighbours = scratch.knn_indices;
+  if (normal != nullptr) return local_frame(points, neighbours, p, normal);
+  constexpr std::size_t kMinSeed = 8;  // enough for a PCA plane through noisy points
+  std::size_t count = std::min(neighbours.size(), std::max(kMinSeed, neighbours.size() / 16));
+  LocalFrame frame = local_frame(points, neighbours.first(count), p, nullptr);
+  while (count < neighbours.size()) {
+    count = std::min(neighbours.size(), count * 3 / 2);
+    scratch.heights.clear();
+    for (std::uint32_t i : neighbours.first(count)) {
+      scratch.heights.emplace_back(frame.to_local(points[i]).z(), i);
+    }
+    keep_centre_sheet(scratch.heights, max_gap, scratch.sheet);
+    frame = local_frame(points, scratch.sheet, p, nullptr);
+  }
+  return frame;
+}
+
+}  // namespace
+
+FitInput fit_input(const PointIndex& index, std::span<const Eigen::Vector3d> normals,
+                   std::uint32_t centre, const FitInputOptions& options,
+                   FitInputScratch& scratch) {
+  const auto points = index.points();
+  const Eigen::Vector3d& p = points[centre];
+  FitInput input;
+  input.centre = centre;
+  index.k_nearest(p, options.k + 1, scratch.knn_indices, scratch.knn_squared_distances);
+  input.radius = std::sqrt(scratch.knn_squared_distances.back());
+  const double r = input.radius;
+  input.frame = sheet_frame(points, normals.empty() ? nullptr : &normals[centre], centre,
+                            options.sheet_gap * r, scratch);
+
+  // The ball of radius sqrt(3) r holds the whole cube [-r, r]^3 of the frame.
+  index.within_radius(p, std::numbers::sqrt3 * r, scratch.ball);
+  scratch.heights.clear();
+  for (const auto& [i, squared_distance] : scratch.ball) {
+    const Eigen::Vector3d q = input.frame.to_local(points[i]);
+    if (std::abs(q.x()) <= r && std::abs(q.y()) <= r && std::abs(q.z()) <= r) {
+      scratch.heights.emplace_back(q.z(), i);
+    }
+  }
+  keep_centre_sheet(scratch.heights, options.sheet_gap * r, input.members);
+  return input;
+}
+
+double bell_weight(double distance, double radius) {
+  const double s = 2.0 * distance / radius;
+  if (s < 1.0) return (4.0 - 6.0 * s * s + 3.0 * s * s * s) / 4.0;
+  if (s < 2.0) return (2.0 - s) * (2.0 - s) * (2.0 - s) / 4.0;
+  return 0.0;
+}
+
+void local_coordinates(std::span<const Eigen::Vector3d> points, const FitInput& input,
+                       std::vector<Eigen::Vector3d>& local) {
+  local.clear();
+  for (std::uint32_t i : input.members) local.push_back(input.frame.to_local(points[i]));
+}
+
+}  // namespace vbnoise

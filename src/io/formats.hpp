@@ -1,0 +1,77 @@
+// Private interface of the I/O stage: one reader (and the PLY writer) per format, plus the
+// helpers they share. Every reader gets the whole file as bytes; the dispatcher in point_io.cpp
+// opens the file and prefixes nothing itself: each reader names `path` in its own errors.
+#pragma once
+
+#include <cstddef>
+#include <filesystem>
+#include <string>
+#include <string_view>
+
+#include "vbnoise/io/point_io.hpp"
+#include "vbnoise/point_cloud.hpp"
+
+namespace vbnoise::io::detail {
+
+// ---- shared helpers (io_common.cpp) ----
+
+/// Throws IoError "<path>: <message>".
+[[noreturn]] void fail(const std::filesystem::path& path, const std::string& message);
+
+/// The whole file. Throws "no such file" / "cannot open" / "read error".
+std::string read_file_bytes(const std::filesystem::path& path);
+
+/// `token` cut to a readable length, non-printable bytes replaced, in single quotes: safe to
+/// embed in a one-line error message.
+std::string quote_token(std::string_view token);
+
+/// Parses the whole of `token` as a double (from_chars; a leading '+' is accepted, since
+/// from_chars rejects it but many writers emit it). False when anything is left over.
+bool parse_double(std::string_view token, double& value);
+
+/// Lowercase copy (ASCII), for extensions and format keywords.
+std::string to_lower(std::string_view text);
+
+/// True for the separators used in text bodies: space, tab, CR, vertical tab, form feed.
+inline bool is_blank(char c) {
+  return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f';
+}
+
+/// Splits `bytes` into lines ('\n' terminated; a trailing '\r' stays in the line and is
+/// treated as a blank by the tokenizers). Line numbers are 1-based.
+class LineCursor {
+ public:
+  /// Starts at byte `start`; `lines_before` is the number of lines that precede it.
+  explicit LineCursor(std::string_view bytes, std::size_t start = 0, std::size_t lines_before = 0)
+      : bytes_(bytes), pos_(start), line_number_(lines_before) {}
+  /// The next line, or false at the end.
+  bool next(std::string_view& line);
+  std::size_t line_number() const { return line_number_; }
+  std::size_t offset() const { return pos_; }
+  std::size_t remaining() const { return bytes_.size() - pos_; }
+
+ private:
+  std::string_view bytes_;
+  std::size_t pos_;
+  std::size_t line_number_;
+};
+
+/// Throws "contains no points" when the cloud is empty, and "non-finite coordinate at
+/// <point_word> <index>" for the first NaN/Inf position (index 0-based, e.g. "vertex 17").
+void check_positions(const std::filesystem::path& path, const PointCloud& cloud,
+                     std::string_view point_word);
+
+// ---- formats ----
+
+PointCloud read_ply_point_cloud(const std::filesystem::path& path, std::string_view bytes);
+TriangleMesh read_ply_mesh(const std::filesystem::path& path, std::string_view bytes);
+void write_ply_binary(const std::filesystem::path& path, const PointCloud& cloud);
+
+PointCloud read_text_point_cloud(const std::filesystem::path& path, std::string_view bytes);
+
+PointCloud read_off_point_cloud(const std::filesystem::path& path, std::string_view bytes);
+TriangleMesh read_off_mesh(const std::filesystem::path& path, std::string_view bytes);
+
+PointCloud read_las_point_cloud(const std::filesystem::path& path, std::string_view bytes);
+
+}  // namespace vbnoise::io::detail

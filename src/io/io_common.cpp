@@ -1,0 +1,97 @@
+// Helpers shared by the readers: whole-file reading, number parsing, line splitting and the
+// one-line error messages.
+#include <fmt/format.h>
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <memory>
+#include <system_error>
+
+#include "formats.hpp"
+
+namespace vbnoise::io::detail {
+
+void fail(const std::filesystem::path& path, const std::string& message) {
+  throw IoError(path.string() + ": " + message);
+}
+
+namespace {
+
+struct FileCloser {
+  void operator()(std::FILE* file) const { std::fclose(file); }
+};
+
+}  // namespace
+
+std::string read_file_bytes(const std::filesystem::path& path) {
+  std::error_code error;
+  const auto status = std::filesystem::status(path, error);
+  if (status.type() == std::filesystem::file_type::not_found) fail(path, "no such file");
+  if (std::filesystem::is_directory(status)) fail(path, "cannot open: is a directory");
+  std::unique_ptr<std::FILE, FileCloser> file(std::fopen(path.c_str(), "rb"));
+  if (!file) fail(path, fmt::format("cannot open: {}", std::strerror(errno)));
+  // Read in chunks rather than trusting file_size(): pipes and /proc files report 0.
+  std::string bytes;
+  const auto size = std::filesystem::file_size(path, error);
+  if (!error) bytes.reserve(static_cast<std::size_t>(size));
+  char chunk[1 << 16];
+  while (true) {
+    const std::size_t got = std::fread(chunk, 1, sizeof chunk, file.get());
+    bytes.append(chunk, got);
+    if (got < sizeof chunk) break;
+  }
+  if (std::ferror(file.get())) fail(path, "read error");
+  return bytes;
+}
+
+std::string quote_token(std::string_view token) {
+  constexpr std::size_t kMaxShown = 40;
+  std::string shown = "'";
+  for (std::size_t i = 0; i < token.size() && i < kMaxShown; ++i) {
+    const unsigned char c = static_cast<unsigned char>(token[i]);
+    shown += (c >= 0x20 && c < 0x7f) ? static_cast<char>(c) : '?';
+  }
+  if (token.size() > kMaxShown) shown += "...";
+  return shown + "'";
+}
+
+bool parse_double(std::string_view token, double& value) {
+  const char* first = token.data();
+  const char* last = first + token.size();
+  if (first != last && *first == '+') ++first;
+  if (first == last || (*first == '-' && first != token.data())) return false;  // no "+-1"
+  const auto [end, error] = std::from_chars(first, last, value);
+  return error == std::errc() && end == last;
+}
+
+std::string to_lower(std::string_view text) {
+  std::string lower(text);
+  for (char& c : lower) {
+    if (c >= 'A' && c <= 'Z') c = static_cast<char>(c - 'A' + 'a');
+  }
+  return lower;
+}
+
+bool LineCursor::next(std::string_view& line) {
+  if (pos_ >= bytes_.size()) return false;
+  const std::size_t end = bytes_.find('\n', pos_);
+  const std::size_t stop = end == std::string_view::npos ? bytes_.size() : end;
+  line = bytes_.substr(pos_, stop - pos_);
+  pos_ = end == std::string_view::npos ? bytes_.size() : end + 1;
+  ++line_number_;
+  return true;
+}
+
+void check_positions(const std::filesystem::path& path, const PointCloud& cloud,
+                     std::string_view point_word) {
+  if (cloud.positions.empty()) fail(path, "contains no points");
+  for (std::size_t i = 0; i < cloud.positions.size(); ++i) {
+    if (!cloud.positions[i].allFinite()) {
+      fail(path, fmt::format("non-finite coordinate at {} {}", point_word, i));
+    }
+  }
+}
+
+}  // namespace vbnoise::io::detail

@@ -1,0 +1,77 @@
+// The public entry points: pick the reader from the file extension (case-insensitive), read the
+// whole file into memory once, and hand its bytes to the format's reader.
+#include "vbnoise/io/point_io.hpp"
+
+#include <fmt/format.h>
+#include <array>
+
+#include "formats.hpp"
+
+namespace vbnoise::io {
+namespace {
+
+enum class Format { Ply, Text, Off, Las };
+
+constexpr std::string_view kSupported = ".ply .xyz .txt .csv .pts .pwn .asc .off .las";
+
+Format format_of(const std::filesystem::path& path) {
+  const std::string extension = detail::to_lower(path.extension().string());
+  if (extension == ".ply") return Format::Ply;
+  if (extension == ".off") return Format::Off;
+  if (extension == ".las") return Format::Las;
+  constexpr std::array<std::string_view, 6> kText = {".xyz", ".txt", ".csv",
+                                                     ".pts", ".pwn", ".asc"};
+  for (std::string_view text : kText) {
+    if (extension == text) return Format::Text;
+  }
+  if (extension == ".laz")
+    detail::fail(path, "compressed LAZ is not supported (decompress it to LAS)");
+  if (extension.empty()) {
+    detail::fail(path,
+                 fmt::format("no file extension to tell the format (supported: {})", kSupported));
+  }
+  detail::fail(path, fmt::format("unknown extension {} (supported: {})",
+                                 detail::quote_token(extension), kSupported));
+}
+
+/// The file's bytes; an empty file is refused here so that every format says the same.
+std::string read_nonempty(const std::filesystem::path& path) {
+  std::string bytes = detail::read_file_bytes(path);
+  if (bytes.empty()) detail::fail(path, "empty file, contains no points");
+  return bytes;
+}
+
+}  // namespace
+
+PointCloud read_point_cloud(const std::filesystem::path& path) {
+  const Format format = format_of(path);
+  const std::string bytes = read_nonempty(path);
+  switch (format) {
+    case Format::Ply:
+      return detail::read_ply_point_cloud(path, bytes);
+    case Format::Text:
+      return detail::read_text_point_cloud(path, bytes);
+    case Format::Off:
+      return detail::read_off_point_cloud(path, bytes);
+    case Format::Las:
+      return detail::read_las_point_cloud(path, bytes);
+  }
+  detail::fail(path, "unreachable format");
+}
+
+TriangleMesh read_mesh(const std::filesystem::path& path) {
+  const Format format = format_of(path);
+  if (format != Format::Ply && format != Format::Off) {
+    detail::fail(path, fmt::format("cannot read a mesh from {} (supported: .ply .off)",
+                                   detail::quote_token(path.extension().string())));
+  }
+  const std::string bytes = read_nonempty(path);
+  return format == Format::Ply ? detail::read_ply_mesh(path, bytes)
+                               : detail::read_off_mesh(path, bytes);
+}
+
+void write_ply(const std::filesystem::path& path, const PointCloud& cloud) {
+  detail::write_ply_binary(path, cloud);
+}
+
+}  // namespace vbnoise::io

@@ -1,0 +1,117 @@
+#include "vbnoise/model_selection.hpp"
+
+#include <Eigen/Eigenvalues>
+
+#include <cmath>
+#include <limits>
+
+namespace vbnoise {
+
+bool parse_selection_rule(std::string_view text, SelectionRule& rule) {
+  if (text == "first-increase") {
+    rule = SelectionRule::first_increase;
+  } else if (text == "exhaustive") {
+    rule = SelectionRule::exhaustive;
+  } else {
+    return false;
+  }
+  return true;
+}
+
+std::string_view to_string(SelectionRule rule) {
+  return rule == SelectionRule::first_increase ? "first-increase" : "exhaustive";
+}
+
+std::string_view to_string(FitStatus status) {
+  switch (status) {
+    case FitStatus::ok: return "ok";
+    case FitStatus::too_few_points: return "too_few_points";
+    case FitStatus::invalid_radius: return "invalid_radius";
+    case FitStatus::non_finite_input: return "non_finite_input";
+    case FitStatus::degenerate_footprint: return "degenerate_footprint";
+    case FitStatus::not_converged: return "not_converged";
+  }
+  return "unknown";
+}
+
+int max_admissible_lattice(int point_count, const FitOptions& options) {
+  int m = options.min_lattice - 1;
+  while (m + 1 <= options.max_lattice &&
+         (m + 1) * (m + 1) <= options.max_coefficient_fraction * point_count) {
+    ++m;
+  }
+  return m;
+}
+
+namespace {
+
+bool all_finite(std::span<const Eigen::Vector3d> points) {
+  for (const Eigen::Vector3d& p : points) {
+    if (!p.allFinite()) return false;
+  }
+  return true;
+}
+
+/// True when the xy footprint spans no area: its 2x2 scatter has a (relatively) zero
+/// eigenvalue. Collinear or coincident footprints leave the surface unidentified across the
+/// line, so the noise is undefined there.
+bool degenerate_footprint(std::span<const Eigen::Vector3d> points, double r) {
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  for (const Eigen::Vector3d& p : points) mean += p.head<2>();
+  mean /= static_cast<double>(points.size());
+  Eigen::Matrix2d scatter = Eigen::Matrix2d::Zero();
+  for (const Eigen::Vector3d& p : points) {
+    const Eigen::Vector2d q = p.head<2>() - mean;
+    scatter += q * q.transpose();
+  }
+  scatter /= static_cast<double>(points.size());
+  const double smallest = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(scatter).eigenvalues()[0];
+  return smallest <= 1e-12 * r * r;
+}
+
+HeightFieldFit failed(FitStatus status) {
+  HeightFieldFit fit;
+  fit.status = status;
+  fit.sigma = std::numeric_limits<double>::quiet_NaN();
+  fit.gamma = std::numeric_limits<double>::quiet_NaN();
+  fit.c_kl = std::numeric_limits<double>::quiet_NaN();
+  return fit;
+}
+
+}  // namespace
+
+HeightFieldFit fit_height_field(std::span<const Eigen::Vector3d> points, double r,
+                                const FitOptions& options) {
+  if (!std::isfinite(r) || r <= 0.0) return failed(FitStatus::invalid_radius);
+  if (!all_finite(points)) return failed(FitStatus::non_finite_input);
+  const int point_count = static_cast<int>(points.size());
+  const int largest = max_admissible_lattice(point_count, options);
+  if (largest < options.min_lattice) return failed(FitStatus::too_few_points);
+  if (degenerate_footprint(points, r)) return failed(FitStatus::degenerate_footprint);
+
+  const VbPriors priors = priors_for_radius(r, options.vb);
+  HeightFieldFit best = failed(FitStatus::ok);
+  for (int m = options.min_lattice; m <= largest; ++m) {
+    const VbFit fit = fit_vb(assemble_normal_equations(points, r, m), priors, options.vb);
+    best.trials.push_back({m, fit.sigma, fit.c_kl, fit.iterations, fit.converged});
+    const bool first = best.m == 0;
+    if (first || fit.c_kl < best.c_kl) {
+      best.sigma = fit.sigma;
+      best.gamma = fit.gamma;
+      best.m = m;
+      best.c_kl = fit.c_kl;
+      best.iterations = fit.iterations;
+      best.status = fit.converged ? FitStatus::ok : FitStatus::not_converged;
+    } else if (options.selection == SelectionRule::first_increase) {
+      break;  // the paper's rule: C_KL rose, keep the previous lattice
+    }
+  }
+  if (best.status != FitStatus::ok) {
+    HeightFieldFit unconverged = failed(best.status);
+    unconverged.trials = std::move(best.trials);
+    return unconverged;
+  }
+  return best;
+}
+
+}  // namespace vbnoise

@@ -1,0 +1,33 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# vbnoise_add_test(NAME SOURCES...): one GoogleTest executable, registered test by test.
+function(vbnoise_add_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE vbnoise vbnoise_oracle vbnoise_test_support
+                        GTest::gtest_main GTest::gmock)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+add_library(vbnoise_test_support STATIC support/test_support.cpp)
+target_include_directories(vbnoise_test_support PUBLIC support)
+target_link_libraries(vbnoise_test_support PUBLIC vbnoise GTest::gtest)
+# Where the tests find the CLI and the shared data; $VBNOISE_CLI / $VBNOISE_SHARED_DATA override.
+target_compile_definitions(vbnoise_test_support PRIVATE
+  VBNOISE_CLI_PATH="$<TARGET_FILE:vbnoise_cli>"
+  VBNOISE_SHARED_DATA_PATH="${CMAKE_SOURCE_DIR}/../shared/data")
+
+vbnoise_add_test(test_bspline_basis test_bspline_basis.cpp)
+vbnoise_add_test(test_vb_fit test_vb_fit.cpp)
+vbnoise_add_test(test_model_selection test_model_selection.cpp)
+vbnoise_add_test(test_estimate test_estimate.cpp)
+vbnoise_add_test(test_cli_fit test_cli_fit.cpp)
+vbnoise_add_test(test_cli_estimate test_cli_estimate.cpp)
+
+add_subdirectory(io)
+
+# The CLI tests run the vbnoise executable: build it first.
+add_dependencies(test_cli_fit vbnoise_cli)
+add_dependencies(test_cli_estimate vbnoise_cli)
+target_link_libraries(test_cli_estimate PRIVATE nlohmann_json::nlohmann_json fmt::fmt)
+target_link_libraries(test_cli_fit PRIVATE fmt::fmt)

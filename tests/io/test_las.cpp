@@ -1,0 +1,299 @@
+// LAS reader: synthetic files written here byte by byte (versions 1.0-1.4, formats 0, 1, 3, 6,
+// 7, 10, VLRs, extra bytes, the 1.4 64-bit count), every header error, and urban.las if present.
+#include <fstream>
+#include <iterator>
+#include <limits>
+
+#include "io_test_util.hpp"
+
+namespace vbnoise::test {
+namespace {
+
+using io::read_point_cloud;
+
+struct LasPoint {
+  std::int32_t x, y, z;
+  std::uint16_t intensity;
+  int return_number;
+  int number_of_returns;
+  int classification;
+};
+
+struct LasFile {
+  int minor = 2;
+  int format = 3;
+  std::size_t extra_bytes = 0;  // per record, after the format's fields
+  bool with_vlr = false;
+  std::uint8_t format_flags = 0;  // OR-ed into the format byte (LAZ sets 0x80)
+  std::array<double, 3> scale = {0.01, 0.01, 0.001};
+  std::array<double, 3> offset = {550000.0, 4200000.0, 10.0};
+  std::vector<LasPoint> points;
+};
+
+constexpr std::size_t kMinRecord[11] = {20, 28, 26, 34, 57, 63, 30, 36, 38, 59, 67};
+
+std::size_t header_size(int minor) {
+  return minor <= 2 ? 227 : minor == 3 ? 235 : 375;
+}
+
+void append_zeros(std::string& out, std::size_t count) {
+  out.append(count, '\0');
+}
+
+void append_vlr(std::string& out) {
+  append_bytes(out, std::uint16_t{0});  // reserved
+  std::string user = "vbnoise-test";
+  user.resize(16, '\0');
+  out += user;
+  append_bytes(out, std::uint16_t{42});  // record id
+  append_bytes(out, std::uint16_t{10});  // payload length
+  append_zeros(out, 32);                 // description
+  out.append(10, 'V');
+}
+
+std::string header_bytes(const LasFile& file, std::size_t vlr_size) {
+  const std::size_t size = header_size(file.minor);
+  const std::size_t record = kMinRecord[file.format] + file.extra_bytes;
+  std::string out = "LASF";
+  append_zeros(out, 4 + 16);  // file source id, global encoding, project GUID
+  out += static_cast<char>(1);
+  out += static_cast<char>(file.minor);
+  out += std::string(32, 'S') + std::string(32, 'G');  // system id, generating software
+  append_bytes(out, std::uint16_t{100});               // creation day
+  append_bytes(out, std::uint16_t{2024});              // creation year
+  append_bytes(out, static_cast<std::uint16_t>(size));
+  append_bytes(out, static_cast<std::uint32_t>(size + vlr_size));
+  append_bytes(out, std::uint32_t{file.with_vlr ? 1u : 0u});
+  out += static_cast<char>(file.format | file.format_flags);
+  append_bytes(out, static_cast<std::uint16_t>(record));
+  const bool legacy_count = file.minor < 4 || file.format <= 5;
+  append_bytes(out, static_cast<std::uint32_t>(legacy_count ? file.points.size() : 0));
+  append_zeros(out, 5 * 4);  // points by return
+  for (double s : file.scale) append_bytes(out, s);
+  for (double o : file.offset) append_bytes(out, o);
+  append_zeros(out, 6 * 8);                   // bounds
+  if (file.minor >= 3) append_zeros(out, 8);  // waveform data start
+  if (file.minor >= 4) {
+    append_zeros(out, 8 + 4);  // first EVLR, EVLR count
+    append_bytes(out, static_cast<std::uint64_t>(file.points.size()));
+    append_zeros(out, 15 * 8);
+  }
+  EXPECT_EQ(out.size(), size);
+  return out;
+}
+
+void append_record(std::string& out, const LasFile& file, const LasPoint& p) {
+  const std::size_t start = out.size();
+  append_bytes(out, p.x);
+  append_bytes(out, p.y);
+  append_bytes(out, p.z);
+  append_bytes(out, p.intensity);
+  if (file.format <= 5) {
+    // scan direction bit set, and the withheld flag above the 5-bit class
+    out += static_cast<char>(p.return_number | (p.number_of_returns << 3) | 0x40);
+    out += static_cast<char>(p.classification | 0x80);
+  } else {
+    out += static_cast<char>(p.return_number | (p.number_of_returns << 4));
+    out += static_cast<char>(0xF3);  // classification flags, channel, direction, edge
+    out += static_cast<char>(p.classification);
+  }
+  // Everything else (angles, GPS time, colours, waveforms, extra bytes) is filler the reader
+  // must step over, so make it non-zero.
+  out.append(start + kMinRecord[file.format] + file.extra_bytes - out.size(), '\xAB');
+}
+
+std::string las_bytes(const LasFile& file) {
+  std::string vlr;
+  if (file.with_vlr) append_vlr(vlr);
+  std::string out = header_bytes(file, vlr.size()) + vlr;
+  for (const LasPoint& p : file.points) append_record(out, file, p);
+  return out;
+}
+
+std::vector<LasPoint> sample_points(bool wide_returns) {
+  return {
+      {0, 0, 0, 0, 1, 1, 2},
+      {123456, -98765, 4321, 65535, 2, 3, 6},
+      {2147483647, -2147483647 - 1, -1, 777, wide_returns ? 9 : 5, wide_returns ? 15 : 7,
+       wide_returns ? 200 : 31},
+  };
+}
+
+struct LasCase {
+  int minor;
+  int format;
+};
+
+class LasFormats : public ::testing::TestWithParam<LasCase> {};
+
+TEST_P(LasFormats, ReadsScaledPositionsAndFields) {
+  LasFile file;
+  file.minor = GetParam().minor;
+  file.format = GetParam().format;
+  file.points = sample_points(file.format >= 6);
+  TempDir dir;
+  const auto path = dir / "points.las";
+  write_text(path, las_bytes(file));
+  const PointCloud cloud = read_point_cloud(path);
+  ASSERT_EQ(cloud.size(), file.points.size());
+  EXPECT_FALSE(cloud.has_normals());
+  ASSERT_EQ(cloud.scalars.size(), 4u);
+  EXPECT_EQ(cloud.scalars[0].name, "intensity");
+  EXPECT_EQ(cloud.scalars[1].name, "return_number");
+  EXPECT_EQ(cloud.scalars[2].name, "number_of_returns");
+  EXPECT_EQ(cloud.scalars[3].name, "classification");
+  for (std::size_t i = 0; i < file.points.size(); ++i) {
+    const LasPoint& p = file.points[i];
+    SCOPED_TRACE(i);
+    EXPECT_DOUBLE_EQ(cloud.positions[i].x(), p.x * 0.01 + 550000.0);
+    EXPECT_DOUBLE_EQ(cloud.positions[i].y(), p.y * 0.01 + 4200000.0);
+    EXPECT_DOUBLE_EQ(cloud.positions[i].z(), p.z * 0.001 + 10.0);
+    EXPECT_EQ(cloud.scalars[0].values[i], p.intensity);
+    EXPECT_EQ(cloud.scalars[1].values[i], p.return_number);
+    EXPECT_EQ(cloud.scalars[2].values[i], p.number_of_returns);
+    EXPECT_EQ(cloud.scalars[3].values[i], p.classification);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(VersionsAndFormats, LasFormats,
+                         ::testing::Values(LasCase{0, 0}, LasCase{1, 1}, LasCase{2, 3},
+                                           LasCase{3, 1}, LasCase{4, 3}, LasCase{4, 6},
+                                           LasCase{4, 7}, LasCase{4, 10}),
+                         [](const auto& info) {
+                           return "v1_" + std::to_string(info.param.minor) + "_format" +
+                                  std::to_string(info.param.format);
+                         });
+
+TEST(LasReader, SkipsVlrsAndExtraBytes) {
+  LasFile file;
+  file.format = 1;
+  file.with_vlr = true;
+  file.extra_bytes = 13;
+  file.scale = {0.5, 0.25, 2.0};
+  file.offset = {-1.0, 0.0, 1e6};
+  file.points = sample_points(false);
+  TempDir dir;
+  const auto path = dir / "extra.las";
+  write_text(path, las_bytes(file));
+  const PointCloud cloud = read_point_cloud(path);
+  ASSERT_EQ(cloud.size(), 3u);
+  EXPECT_EQ(cloud.positions[1],
+            Eigen::Vector3d(123456 * 0.5 - 1.0, -98765 * 0.25, 4321 * 2.0 + 1e6));
+  EXPECT_EQ(cloud.find_scalar("intensity")->values[2], 777);
+}
+
+TEST(LasReader, UppercaseExtension) {
+  LasFile file;
+  file.points = sample_points(false);
+  TempDir dir;
+  const auto path = dir / "POINTS.LAS";
+  write_text(path, las_bytes(file));
+  EXPECT_EQ(read_point_cloud(path).size(), 3u);
+}
+
+// ---------------------------------------------------------------- errors
+
+void expect_las_error(const std::string& bytes, const std::string& phrase,
+                      const std::string& name = "bad.las") {
+  TempDir dir;
+  const auto path = dir / name;
+  write_text(path, bytes);
+  expect_read_error(path, phrase);
+}
+
+LasFile valid_file() {
+  LasFile file;
+  file.points = sample_points(false);
+  return file;
+}
+
+TEST(LasReaderErrors, SignatureAndHeader) {
+  std::string bytes = las_bytes(valid_file());
+  expect_las_error("LASX" + bytes.substr(4), "not a LAS file (bad signature");
+  expect_las_error("LAS", "bad signature");
+  expect_las_error(bytes.substr(0, 200), "truncated LAS header");
+  std::string version = bytes;
+  version[24] = 2;
+  expect_las_error(version, "unsupported LAS version 2.2");
+  version[24] = 1;
+  version[25] = 5;
+  expect_las_error(version, "unsupported LAS version 1.5");
+  std::string header_size = bytes;
+  header_size[94] = 100;
+  expect_las_error(header_size, "bad header size 100");
+  std::string offset = bytes;
+  offset[96] = 10;
+  expect_las_error(offset, "bad offset to point data 10");
+}
+
+TEST(LasReaderErrors, FormatsAndRecords) {
+  LasFile laz = valid_file();
+  laz.format_flags = 0x80;
+  expect_las_error(las_bytes(laz), "compressed LAZ is not supported");
+  expect_las_error(las_bytes(laz), "compressed LAZ is not supported", "renamed.laz");
+  std::string format = las_bytes(valid_file());
+  format[104] = 11;
+  expect_las_error(format, "unsupported point data format 11");
+  std::string record = las_bytes(valid_file());
+  record[105] = 20;  // format 3 needs 34
+  expect_las_error(record, "record length 20 too short for point format 3 (needs 34)");
+}
+
+TEST(LasReaderErrors, CountsAndScale) {
+  LasFile file = valid_file();
+  const std::string bytes = las_bytes(file);
+  expect_las_error(bytes.substr(0, bytes.size() - 1),
+                   "truncated point data: header declares 3 points, file holds 2");
+  file.points.clear();
+  expect_las_error(las_bytes(file), "contains no points");
+  LasFile scale = valid_file();
+  scale.scale[1] = 0.0;
+  expect_las_error(las_bytes(scale), "invalid y scale factor 0");
+  LasFile offset = valid_file();
+  offset.offset[2] = std::numeric_limits<double>::quiet_NaN();
+  expect_las_error(las_bytes(offset), "invalid z offset");
+  LasFile short14 = valid_file();
+  short14.minor = 4;
+  std::string bytes14 = las_bytes(short14);
+  bytes14[94] = static_cast<char>(235);  // a 1.3-sized header in a 1.4 file
+  bytes14[95] = 0;
+  expect_las_error(bytes14, "LAS 1.4 header size 235 is below 375");
+}
+
+// ---------------------------------------------------------------- real data
+
+TEST(LasRealData, ReadsUrbanLidar) {
+  const auto path = shared_file("points/urban.las");
+  if (path.empty()) GTEST_SKIP() << "../shared/data/points/urban.las is absent";
+  const PointCloud cloud = read_point_cloud(path);
+  ASSERT_EQ(cloud.size(), 13511u);
+  // The header's bounding box (max x, min x, max y, min y, max z, min z at byte 179).
+  std::ifstream in(path, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  double bounds[6];
+  std::memcpy(bounds, bytes.data() + 179, sizeof bounds);
+  Eigen::Vector3d low = cloud.positions[0], high = cloud.positions[0];
+  for (const Eigen::Vector3d& p : cloud.positions) {
+    low = low.cwiseMin(p);
+    high = high.cwiseMax(p);
+  }
+  EXPECT_NEAR(high.x(), bounds[0], 1e-6);
+  EXPECT_NEAR(low.x(), bounds[1], 1e-6);
+  EXPECT_NEAR(high.y(), bounds[2], 1e-6);
+  EXPECT_NEAR(low.y(), bounds[3], 1e-6);
+  EXPECT_NEAR(high.z(), bounds[4], 1e-6);
+  EXPECT_NEAR(low.z(), bounds[5], 1e-6);
+  EXPECT_GT(low.x(), 5.0e5);
+  EXPECT_LT(high.x(), 6.0e5);
+  EXPECT_GT(low.y(), 4.1e6);
+  EXPECT_LT(high.y(), 4.3e6);
+  const ScalarField* intensity = cloud.find_scalar("intensity");
+  ASSERT_NE(intensity, nullptr);
+  EXPECT_GT(*std::max_element(intensity->values.begin(), intensity->values.end()), 0.0);
+  const ScalarField* returns = cloud.find_scalar("return_number");
+  ASSERT_NE(returns, nullptr);
+  EXPECT_GE(*std::min_element(returns->values.begin(), returns->values.end()), 1.0);
+}
+
+}  // namespace
+}  // namespace vbnoise::test

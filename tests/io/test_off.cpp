@@ -1,0 +1,130 @@
+// OFF reader: vertices, NOFF normals, COFF colours, faces as fans, comments, errors, and the
+// elephant mesh when present.
+#include "io_test_util.hpp"
+
+namespace vbnoise::test {
+namespace {
+
+using io::read_mesh;
+using io::read_point_cloud;
+using ::testing::ElementsAre;
+using Triangle = std::array<int, 3>;
+
+std::filesystem::path write_off(const TempDir& dir, const std::string& name,
+                                const std::string& content) {
+  const auto path = dir / name;
+  write_text(path, content);
+  return path;
+}
+
+const std::string kSquare =
+    "OFF\n"
+    "# a unit square and an apex\n"
+    "5 3 0\n"
+    "\n"
+    "0 0 0\n1 0 0\n1 1 0  # third\n0 1 0\n0.5 0.5 1e-3\n"
+    "3 0 1 4\n"
+    "4 0 1 2 3\n"
+    "5 0 1 2 3 4 255 0 0\n";
+
+TEST(OffReader, ReadsVerticesAndFanTriangulatesFaces) {
+  TempDir dir;
+  const auto path = write_off(dir, "square.off", kSquare);
+  const PointCloud cloud = read_point_cloud(path);
+  ASSERT_EQ(cloud.size(), 5u);
+  EXPECT_FALSE(cloud.has_normals());
+  EXPECT_EQ(cloud.positions[2], Eigen::Vector3d(1, 1, 0));
+  EXPECT_EQ(cloud.positions[4], Eigen::Vector3d(0.5, 0.5, 1e-3));
+
+  const TriangleMesh mesh = read_mesh(path);
+  EXPECT_EQ(mesh.vertices.positions, cloud.positions);
+  EXPECT_THAT(mesh.triangles, ElementsAre(Triangle{0, 1, 4}, Triangle{0, 1, 2}, Triangle{0, 2, 3},
+                                          Triangle{0, 1, 2}, Triangle{0, 2, 3}, Triangle{0, 3, 4}));
+}
+
+TEST(OffReader, CountsOnTheKeywordLineAndCrlf) {
+  TempDir dir;
+  const auto path =
+      write_off(dir, "inline.OFF", "OFF 3 1 3\r\n0 0 0\r\n2 0 0\r\n0 2 0\r\n3 2 1 0\r\n");
+  const TriangleMesh mesh = read_mesh(path);
+  EXPECT_EQ(mesh.vertices.positions[1], Eigen::Vector3d(2, 0, 0));
+  EXPECT_THAT(mesh.triangles, ElementsAre(Triangle{2, 1, 0}));
+}
+
+TEST(OffReader, ReadsNoffNormalsAndIgnoresColours) {
+  TempDir dir;
+  const PointCloud normals =
+      read_point_cloud(write_off(dir, "n.off", "NOFF\n2 0\n1 2 3 0 0 1\n4 5 6 0.6 0.8 0\n"));
+  ASSERT_TRUE(normals.has_normals());
+  EXPECT_EQ(normals.positions[1], Eigen::Vector3d(4, 5, 6));
+  EXPECT_EQ(normals.normals[1], Eigen::Vector3d(0.6, 0.8, 0));
+
+  const PointCloud colours =
+      read_point_cloud(write_off(dir, "c.off", "COFF\n1 0 0\n1 2 3 255 128 0 255\n"));
+  EXPECT_FALSE(colours.has_normals());
+  EXPECT_EQ(colours.positions[0], Eigen::Vector3d(1, 2, 3));
+
+  const PointCloud both =
+      read_point_cloud(write_off(dir, "cn.off", "STCNOFF\n1 0 0\n1 2 3 0 1 0 9 9 9 1 0.5 0.5\n"));
+  EXPECT_EQ(both.normals[0], Eigen::Vector3d(0, 1, 0));
+}
+
+TEST(OffReaderErrors, HeaderAndVertices) {
+  TempDir dir;
+  expect_read_error(write_off(dir, "nokey.off", "3 1 0\n0 0 0\n"), "missing the OFF keyword");
+  expect_read_error(write_off(dir, "4d.off", "4OFF\n1 0 0\n0 0 0 1\n"),
+                    "unsupported OFF variant '4OFF'");
+  expect_read_error(write_off(dir, "ndim.off", "nOFF\n3\n1 0 0\n0 0 0\n"),
+                    "unsupported OFF variant");
+  expect_read_error(write_off(dir, "bin.off", "OFF BINARY\n"), "binary OFF is not supported");
+  expect_read_error(write_off(dir, "nocounts.off", "OFF\n# only a comment\n"),
+                    "missing the counts line");
+  expect_read_error(write_off(dir, "badcount.off", "OFF\n3 x 0\n"), "line 2: bad face count 'x'");
+  expect_read_error(write_off(dir, "negcount.off", "OFF\n-3 0 0\n"), "negative vertex count");
+  expect_read_error(write_off(dir, "short.off", "OFF\n3 0 0\n0 0 0\n1 1 1\n"),
+                    "truncated: expected 3 vertices, found 2");
+  expect_read_error(write_off(dir, "twovalues.off", "OFF\n2 0 0\n0 0 0\n1 1\n"),
+                    "line 4: expected 3 values at vertex 1, found 2");
+  expect_read_error(write_off(dir, "noffshort.off", "NOFF\n1 0 0\n0 0 0\n"),
+                    "expected 6 values at vertex 0, found 3");
+  expect_read_error(write_off(dir, "word.off", "OFF\n2 0 0\n0 0 0\n1 one 1\n"),
+                    "line 4: non-number 'one'");
+  expect_read_error(write_off(dir, "nan.off", "OFF\n2 0 0\n0 0 0\n1 nan 1\n"),
+                    "non-finite coordinate at vertex 1");
+  expect_read_error(write_off(dir, "zero.off", "OFF\n0 0 0\n"), "contains no points");
+}
+
+TEST(OffReaderErrors, Faces) {
+  TempDir dir;
+  const std::string head = "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n";
+  expect_mesh_error(write_off(dir, "range.off", head + "3 0 1 3\n"),
+                    "line 6: face 0: vertex index 3 out of range (3 vertices)");
+  expect_mesh_error(write_off(dir, "neg.off", head + "3 0 -1 2\n"), "vertex index -1 out of range");
+  expect_mesh_error(write_off(dir, "two.off", head + "2 0 1\n"), "face 0 has 2 vertices");
+  expect_mesh_error(write_off(dir, "few.off", head + "4 0 1 2\n"),
+                    "face 0 lists 3 of its 4 vertices");
+  expect_mesh_error(write_off(dir, "nofaces.off", head), "truncated: expected 1 faces, found 0");
+  expect_mesh_error(write_off(dir, "float.off", head + "3 0 1.0 2\n"), "bad vertex index '1.0'");
+  // Faces do not matter to the point reader.
+  EXPECT_EQ(read_point_cloud(dir / "range.off").size(), 3u);
+}
+
+TEST(OffRealData, ReadsElephantMesh) {
+  const auto path = shared_file("meshes/elephant.off");
+  if (path.empty()) GTEST_SKIP() << "../shared/data/meshes/elephant.off is absent";
+  const TriangleMesh mesh = read_mesh(path);
+  ASSERT_EQ(mesh.vertices.size(), 2775u);
+  EXPECT_EQ(mesh.triangles.size(), 5558u);
+  EXPECT_EQ(mesh.vertices.positions[0], Eigen::Vector3d(0.262933, 0.102269, 0.138247));
+  EXPECT_EQ(mesh.triangles[0], (Triangle{575, 1215, 1225}));
+  std::vector<int> uses(mesh.vertices.size(), 0);
+  for (const Triangle& triangle : mesh.triangles) {
+    for (int index : triangle) ++uses.at(index);
+  }
+  // Every vertex of the elephant belongs to some triangle.
+  EXPECT_EQ(std::count(uses.begin(), uses.end(), 0), 0);
+  EXPECT_EQ(read_point_cloud(path).size(), 2775u);
+}
+
+}  // namespace
+}  // namespace vbnoise::test

@@ -1,0 +1,135 @@
+// Text point sets: separators, comments, CSV headers, column rules, errors with line numbers,
+// and the kitten / cube files when present.
+#include <cmath>
+
+#include "io_test_util.hpp"
+
+namespace vbnoise::test {
+namespace {
+
+using io::read_point_cloud;
+
+PointCloud read_text(const std::string& name, const std::string& content) {
+  TempDir dir;
+  const auto path = dir / name;
+  write_text(path, content);
+  return read_point_cloud(path);
+}
+
+void expect_text_error(const std::string& name, const std::string& content,
+                       const std::string& phrase) {
+  TempDir dir;
+  const auto path = dir / name;
+  write_text(path, content);
+  expect_read_error(path, phrase);
+}
+
+TEST(TextReader, ReadsPositionsExactly) {
+  const PointCloud cloud = read_text("points.xyz", "0.1 0.2 0.3\n-1e-300 1e300 -0\n4 5 6");
+  ASSERT_EQ(cloud.size(), 3u);
+  EXPECT_FALSE(cloud.has_normals());
+  EXPECT_TRUE(cloud.scalars.empty());
+  EXPECT_EQ(cloud.positions[0], Eigen::Vector3d(0.1, 0.2, 0.3));
+  EXPECT_EQ(cloud.positions[1], Eigen::Vector3d(-1e-300, 1e300, 0));
+  EXPECT_TRUE(std::signbit(cloud.positions[1].z()));
+  EXPECT_EQ(cloud.positions[2], Eigen::Vector3d(4, 5, 6));  // no final newline
+}
+
+TEST(TextReader, ReadsNormals) {
+  const PointCloud cloud = read_text("normals.pwn", "1 2 3 0 0 1\n4 5 6 0.6 -0.8 0\n");
+  ASSERT_EQ(cloud.size(), 2u);
+  ASSERT_TRUE(cloud.has_normals());
+  EXPECT_EQ(cloud.positions[1], Eigen::Vector3d(4, 5, 6));
+  EXPECT_EQ(cloud.normals[0], Eigen::Vector3d(0, 0, 1));
+  EXPECT_EQ(cloud.normals[1], Eigen::Vector3d(0.6, -0.8, 0));
+}
+
+TEST(TextReader, AcceptsCommasTabsCommentsAndCrlf) {
+  const PointCloud cloud = read_text("mixed.csv",
+                                     "# exported points\r\n"
+                                     "   // another comment\r\n"
+                                     "\r\n"
+                                     "1,2,3\r\n"
+                                     "  4, 5 ,\t6\r\n"
+                                     "\t# indented comment\n"
+                                     "+7.5e0\t8e-1   -9.25\n"
+                                     "\n");
+  ASSERT_EQ(cloud.size(), 3u);
+  EXPECT_EQ(cloud.positions[0], Eigen::Vector3d(1, 2, 3));
+  EXPECT_EQ(cloud.positions[1], Eigen::Vector3d(4, 5, 6));
+  EXPECT_EQ(cloud.positions[2], Eigen::Vector3d(7.5, 0.8, -9.25));
+}
+
+TEST(TextReader, SkipsACsvHeaderOnlyOnTheFirstDataLine) {
+  const PointCloud plain = read_text("header.csv", "x,y,z\n1,2,3\n");
+  ASSERT_EQ(plain.size(), 1u);
+  EXPECT_EQ(plain.positions[0], Eigen::Vector3d(1, 2, 3));
+
+  const PointCloud normals = read_text(
+      "header_normals.txt", "# comment first\n\"X\", \"Y\", Z, nx, ny, nz\n1,2,3,0,1,0\n");
+  ASSERT_EQ(normals.size(), 1u);
+  EXPECT_EQ(normals.normals[0], Eigen::Vector3d(0, 1, 0));
+
+  expect_text_error("late_header.csv", "1,2,3\nx,y,z\n", "line 2: non-number 'x'");
+  expect_text_error("mixed_header.csv", "x,1,2\n1,2,3\n", "line 1: non-number 'x'");
+}
+
+TEST(TextReader, EveryTextExtensionIsRecognisedCaseInsensitively) {
+  for (const char* name :
+       {"a.xyz", "b.txt", "c.csv", "d.pts", "e.pwn", "f.asc", "G.XYZ", "h.Csv"}) {
+    EXPECT_EQ(read_text(name, "1 2 3\n").positions.at(0), Eigen::Vector3d(1, 2, 3)) << name;
+  }
+}
+
+TEST(TextReaderErrors, ColumnCounts) {
+  expect_text_error("four.xyz", "# c\n1 2 3 4\n",
+                    "line 2: expected 3 or 6 values (x y z [nx ny nz]), found 4");
+  expect_text_error("two.xyz", "1 2\n", "line 1: expected 3 or 6 values");
+  expect_text_error("seven.xyz", "1 2 3 4 5 6 7\n", "found 7");
+  expect_text_error("ragged.xyz", "1 2 3\n\n4 5 6\n7 8 9 0 0 1\n",
+                    "line 4: expected 3 values as on line 1, found 6");
+  expect_text_error("ragged6.xyz", "1 2 3 0 0 1\n4 5 6\n",
+                    "line 2: expected 6 values as on line 1");
+}
+
+TEST(TextReaderErrors, BadNumbers) {
+  expect_text_error("word.xyz", "1 2 3\n4 5 6\n7 8 9\n1 2 3\n1 two 3\n",
+                    "line 5: non-number 'two'");
+  expect_text_error("suffix.xyz", "1 2 3m\n", "line 1: non-number '3m'");
+  expect_text_error("plusminus.xyz", "1 2 +-3\n", "non-number '+-3'");
+  expect_text_error("inline_comment.xyz", "1 2 3 # note\n", "line 1: expected 3 or 6 values");
+  expect_text_error("nan.xyz", "1 2 3\nnan 2 3\n", "line 2: non-finite coordinate");
+  expect_text_error("inf.xyz", "1 2 3\n\n1 2 -inf\n", "line 3: non-finite coordinate");
+  expect_text_error("overflow.xyz", "1 2 1e999\n", "line 1: non-number '1e999'");
+}
+
+TEST(TextReaderErrors, NoPoints) {
+  expect_text_error("comments.xyz", "# nothing\n\n// here\n", "contains no points");
+  expect_text_error("header_only.csv", "x,y,z\n", "contains no points");
+  expect_text_error("blank.xyz", "\n\n  \n", "contains no points");
+}
+
+TEST(TextRealData, ReadsKitten) {
+  const auto path = shared_file("points/kitten.xyz");
+  if (path.empty()) GTEST_SKIP() << "../shared/data/points/kitten.xyz is absent";
+  const PointCloud cloud = read_point_cloud(path);
+  ASSERT_EQ(cloud.size(), 5210u);
+  ASSERT_TRUE(cloud.has_normals());
+  EXPECT_EQ(cloud.positions[0], Eigen::Vector3d(-0.0721898, -0.159749, -0.108444));
+  EXPECT_EQ(cloud.normals[0], Eigen::Vector3d(0.340472, 0.937712, -0.0690972));
+  for (const Eigen::Vector3d& n : cloud.normals) ASSERT_NEAR(n.norm(), 1.0, 1e-3);
+}
+
+TEST(TextRealData, ReadsCube) {
+  const auto path = shared_file("points/cube.pwn");
+  if (path.empty()) GTEST_SKIP() << "../shared/data/points/cube.pwn is absent";
+  const PointCloud cloud = read_point_cloud(path);
+  ASSERT_EQ(cloud.size(), 50000u);
+  ASSERT_TRUE(cloud.has_normals());
+  EXPECT_EQ(cloud.positions[2], Eigen::Vector3d(0.5, 0.0441081, 0.196315));
+  EXPECT_EQ(cloud.normals[2], Eigen::Vector3d(1, 0, 0));
+  for (const Eigen::Vector3d& p : cloud.positions) ASSERT_LE(p.cwiseAbs().maxCoeff(), 0.5 + 1e-9);
+}
+
+}  // namespace
+}  // namespace vbnoise::test

@@ -1,0 +1,77 @@
+#include "test_support.hpp"
+
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
+namespace vbnoise::test {
+
+TempDir::TempDir() {
+  std::random_device device;
+  const auto base = std::filesystem::temp_directory_path();
+  for (int attempt = 0; attempt < 100; ++attempt) {
+    path_ = base / std::string("vbnoise-test-").append(std::to_string(device()));
+    if (std::filesystem::create_directory(path_)) return;
+  }
+  throw std::runtime_error("cannot create a temporary folder");
+}
+
+TempDir::~TempDir() {
+  std::error_code ignored;
+  std::filesystem::remove_all(path_, ignored);
+}
+
+void write_text(const std::filesystem::path& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary);
+  out << text;
+}
+
+namespace {
+
+std::string shell_quote(const std::string& arg) {
+  std::string quoted = "'";
+  for (char c : arg) {
+    if (c == '\'') {
+      quoted += "'\\''";
+    } else {
+      quoted += c;
+    }
+  }
+  quoted.push_back('\'');
+  return quoted;
+}
+
+std::string slurp(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  return buffer.str();
+}
+
+}  // namespace
+
+CliResult run_cli(const std::vector<std::string>& args) {
+  const char* configured = std::getenv("VBNOISE_CLI");
+  const std::string cli = configured != nullptr ? configured : VBNOISE_CLI_PATH;
+  TempDir capture;
+  std::string command = shell_quote(cli);
+  for (const std::string& arg : args) command.append(" ").append(shell_quote(arg));
+  command.append(" </dev/null >").append(shell_quote((capture / "out").string()));
+  command.append(" 2>").append(shell_quote((capture / "err").string()));
+  const int status = std::system(command.c_str());
+  const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  return {code, slurp(capture / "out"), slurp(capture / "err")};
+}
+
+std::filesystem::path shared_data_dir() {
+  const char* configured = std::getenv("VBNOISE_SHARED_DATA");
+  const std::filesystem::path data = configured != nullptr ? configured : VBNOISE_SHARED_DATA_PATH;
+  if (std::filesystem::is_directory(data)) return std::filesystem::weakly_canonical(data);
+  return {};
+}
+
+}  // namespace vbnoise::test

@@ -1,0 +1,42 @@
+// Helpers shared by the tests: generated surfaces, temporary folders, running the CLI.
+#pragma once
+
+#include <Eigen/Core>
+#include <filesystem>
+#include <random>
+#include <string>
+#include <vector>
+
+namespace vbnoise::test {
+
+/// A fresh empty folder under the system temp folder, removed by the destructor.
+class TempDir {
+ public:
+  TempDir();
+  ~TempDir();
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  const std::filesystem::path& path() const { return path_; }
+  std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+/// Writes `text` to `path` verbatim.
+void write_text(const std::filesystem::path& path, const std::string& text);
+
+/// Result of running the vbnoise CLI.
+struct CliResult {
+  int exit_code;
+  std::string out;  // stdout
+  std::string err;  // stderr
+};
+
+/// Runs the vbnoise executable (from $VBNOISE_CLI) with `args` (shell-quoted here).
+CliResult run_cli(const std::vector<std::string>& args);
+
+/// ../shared/data, or empty when absent (tests then GTEST_SKIP with a message).
+std::filesystem::path shared_data_dir();
+
+}  // namespace vbnoise::test

@@ -1,0 +1,244 @@
+// End-to-end tests of `vbnoise estimate` (and `generate`) on files the tests write.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <fmt/core.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "test_support.hpp"
+#include "vbnoise/io/point_io.hpp"
+#include "vbnoise/synthetic.hpp"
+
+namespace vbnoise::test {
+namespace {
+
+using ::testing::HasSubstr;
+
+std::string slurp(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  return buffer.str();
+}
+
+/// A noisy sphere written by `vbnoise generate`.
+std::filesystem::path generated_sphere(const TempDir& dir, int points = 4000) {
+  const auto path = dir / "sphere.ply";
+  const CliResult result = run_cli({"generate", "sphere", "-o", path.string(), "--points",
+                                    std::to_string(points), "--sigma", "1", "--seed", "5"});
+  EXPECT_EQ(result.exit_code, 0) << result.err;
+  return path;
+}
+
+/// Text of a point per line, "x y z".
+std::string xyz_text(const std::vector<Eigen::Vector3d>& points) {
+  std::string text;
+  for (const Eigen::Vector3d& p : points) {
+    text += fmt::format("{:.17g} {:.17g} {:.17g}\n", p.x(), p.y(), p.z());
+  }
+  return text;
+}
+
+TEST(CliEstimate, WritesSigmaAndLatticeAndASummary) {
+  TempDir dir;
+  const auto input = generated_sphere(dir);
+  const auto output = dir / "sigma.ply";
+  const CliResult result = run_cli({"estimate", input.string(), "-o", output.string(), "--json",
+                                    (dir / "report.json").string(), "--fits",
+                                    (dir / "fits.csv").string()});
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  EXPECT_THAT(result.out, HasSubstr("points:             4000"));
+  EXPECT_THAT(result.out, HasSubstr("sigma/d per point:"));
+  EXPECT_THAT(result.out, HasSubstr("sigma/d per fit:"));
+  EXPECT_TRUE(result.err.empty()) << "no progress bar off a terminal: " << result.err;
+
+  const PointCloud cloud = io::read_point_cloud(output);
+  const PointCloud truth = io::read_point_cloud(input);
+  ASSERT_EQ(cloud.size(), 4000u);
+  EXPECT_EQ(cloud.positions, truth.positions);  // input order and exact coordinates
+  const ScalarField* sigma = cloud.find_scalar("scalar_sigma");
+  ASSERT_NE(sigma, nullptr);
+  ASSERT_NE(cloud.find_scalar("scalar_lattice"), nullptr);
+  double mean_sigma = 0.0, truth_squares = 0.0;
+  const ScalarField* displacement = truth.find_scalar("scalar_displacement");
+  ASSERT_NE(displacement, nullptr);
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    mean_sigma += sigma->values[i] / cloud.size();
+    truth_squares += displacement->values[i] * displacement->values[i] / cloud.size();
+  }
+  EXPECT_NEAR(mean_sigma / std::sqrt(truth_squares), 1.0, 0.05);
+
+  const auto report = nlohmann::json::parse(slurp(dir / "report.json"));
+  EXPECT_EQ(report["points"], 4000);
+  EXPECT_GT(report["sigma_over_d"]["points"]["mean"].get<double>(), 0.0);
+  EXPECT_TRUE(report["times_s"].contains("fits"));
+  const std::string csv = slurp(dir / "fits.csv");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), report["fits"].get<int>() + 1);
+}
+
+TEST(CliEstimate, OutputBytesIdenticalForOneTwoAndEightThreads) {
+  TempDir dir;
+  const auto input = generated_sphere(dir, 3000);
+  std::string reference;
+  for (const char* threads : {"1", "2", "8"}) {
+    const auto output = dir / fmt::format("out{}.ply", threads);
+    const CliResult result = run_cli(
+        {"estimate", input.string(), "-o", output.string(), "--threads", threads, "--quiet"});
+    ASSERT_EQ(result.exit_code, 0) << result.err;
+    EXPECT_TRUE(result.out.empty());
+    const std::string bytes = slurp(output);
+    if (reference.empty()) reference = bytes;
+    EXPECT_EQ(bytes, reference) << threads << " threads";
+  }
+}
+
+TEST(CliEstimate, ProgressBarWhenAsked) {
+  TempDir dir;
+  const auto input = generated_sphere(dir, 2000);
+  const CliResult result = run_cli(
+      {"estimate", input.string(), "-o", (dir / "o.ply").string(), "--progress"});
+  ASSERT_EQ(result.exit_code, 0);
+  EXPECT_THAT(result.err, HasSubstr("100%"));
+}
+
+TEST(CliEstimate, DuplicatedPointsAreEstimated) {
+  TempDir dir;
+  auto points = sphere_samples(1500, 1.0, 3).positions;
+  points.insert(points.end(), points.begin(), points.begin() + 500);
+  write_text(dir / "dup.xyz", xyz_text(points));
+  const CliResult result =
+      run_cli({"estimate", (dir / "dup.xyz").string(), "-o", (dir / "o.ply").string()});
+  EXPECT_EQ(result.exit_code, 0) << result.err;
+  EXPECT_THAT(result.out, ::testing::Not(HasSubstr("no estimate")));
+}
+
+TEST(CliEstimate, GivenNormalsAreUsed) {
+  TempDir dir;
+  const auto path = dir / "with_normals.ply";
+  ASSERT_EQ(run_cli({"generate", "sphere", "-o", path.string(), "--points", "2000", "--normals"})
+                .exit_code,
+            0);
+  const CliResult given =
+      run_cli({"estimate", path.string(), "-o", (dir / "o.ply").string(), "--normals", "given"});
+  ASSERT_EQ(given.exit_code, 0) << given.err;
+  EXPECT_THAT(given.out, HasSubstr("normals:            given"));
+  EXPECT_EQ(io::read_point_cloud(dir / "o.ply").normals.size(), 2000u);
+  const CliResult pca =
+      run_cli({"estimate", path.string(), "-o", (dir / "p.ply").string(), "--normals", "pca"});
+  EXPECT_THAT(pca.out, HasSubstr("normals:            pca"));
+}
+
+// --- Bad input: exit 1, one line on stderr naming the file, and no output file. ---
+
+struct BadInput {
+  std::string name;      // test label
+  std::string file;      // file name (its extension selects the reader)
+  std::string content;   // bytes written; "<none>" for a missing file
+  std::string expected;  // substring of the error
+};
+
+void PrintTo(const BadInput& bad, std::ostream* os) { *os << bad.name; }
+
+class CliEstimateBadInput : public ::testing::TestWithParam<BadInput> {};
+
+TEST_P(CliEstimateBadInput, ExitsOneWithAClearLineAndNoOutput) {
+  const BadInput& bad = GetParam();
+  TempDir dir;
+  const auto input = dir / bad.file;
+  if (bad.content != "<none>") write_text(input, bad.content);
+  const auto output = dir / "out.ply";
+  const CliResult result = run_cli({"estimate", input.string(), "-o", output.string()});
+  EXPECT_EQ(result.exit_code, 1) << result.err;
+  EXPECT_THAT(result.err, HasSubstr(bad.file));
+  EXPECT_THAT(result.err, HasSubstr(bad.expected));
+  EXPECT_EQ(std::count(result.err.begin(), result.err.end(), '\n'), 1) << result.err;
+  EXPECT_FALSE(std::filesystem::exists(output));
+  for (const auto& entry : std::filesystem::directory_iterator(dir.path())) {
+    EXPECT_NE(entry.path().filename().string().front(), '.') << "temporary left behind";
+  }
+}
+
+std::string sphere_text(int count) { return xyz_text(sphere_samples(count, 1.0, 2).positions); }
+
+std::string identical_points() {
+  std::string text;
+  for (int i = 0; i < 300; ++i) text += "1.5 2.5 3.5\n";
+  return text;
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Cases, CliEstimateBadInput,
+    ::testing::Values(
+        BadInput{"MissingFile", "missing.xyz", "<none>", "no such file"},
+        BadInput{"EmptyFile", "empty.xyz", "", "no points"},
+        BadInput{"UnknownExtension", "cloud.abc", "0 0 0\n", ".abc"},
+        BadInput{"PlyWrongHeader", "bad.ply", "ply\nformat ascii 1.0\nelement vertex 1\n"
+                                              "property float x\nbogus line\nend_header\n0\n",
+                 "bad.ply"},
+        BadInput{"PlyTruncatedBody", "trunc.ply",
+                 "ply\nformat binary_little_endian 1.0\nelement vertex 10\nproperty float x\n"
+                 "property float y\nproperty float z\nend_header\n\x01\x02\x03",
+                 "truncated"},
+        BadInput{"PlyNoX", "nox.ply", "ply\nformat ascii 1.0\nelement vertex 1\n"
+                                      "property float y\nproperty float z\nend_header\n1 2\n",
+                 "x"},
+        BadInput{"TextNonNumber", "word.xyz", "0 0 0\n1 abc 0\n", "abc"},
+        BadInput{"TextNaN", "nan.xyz", "0 0 0\n1 nan 0\n", "non-finite"},
+        BadInput{"TextInf", "inf.xyz", "0 0 0\ninf 0 0\n", "non-finite"},
+        BadInput{"FewerThanKPlusOne", "few.xyz", sphere_text(100), "at least k + 1 = 101"},
+        BadInput{"AllIdentical", "same.xyz", identical_points(), "all points coincide"}),
+    [](const ::testing::TestParamInfo<BadInput>& info) { return info.param.name; });
+
+TEST(CliEstimateUsage, BadCommandLinesExitTwo) {
+  TempDir dir;
+  write_text(dir / "c.xyz", sphere_text(300));
+  const std::string in = (dir / "c.xyz").string();
+  const std::string out = (dir / "o.ply").string();
+  EXPECT_EQ(run_cli({"estimate", in}).exit_code, 2);  // no -o
+  EXPECT_EQ(run_cli({"estimate", in, "-o", out, "--normals", "maybe"}).exit_code, 2);
+  EXPECT_EQ(run_cli({"estimate", in, "-o", out, "--k", "0"}).exit_code, 2);
+  EXPECT_EQ(run_cli({"estimate", in, "-o", out, "--k", "many"}).exit_code, 2);
+  EXPECT_EQ(run_cli({"estimate", in, "-o", (dir / "o.txt").string()}).exit_code, 2);
+  EXPECT_FALSE(std::filesystem::exists(out));
+}
+
+TEST(CliEstimateBadInputNormals, GivenNormalsMissing) {
+  TempDir dir;
+  write_text(dir / "c.xyz", sphere_text(300));
+  const CliResult result = run_cli({"estimate", (dir / "c.xyz").string(), "-o",
+                                    (dir / "o.ply").string(), "--normals", "given"});
+  EXPECT_EQ(result.exit_code, 1);
+  EXPECT_THAT(result.err, HasSubstr("normals"));
+}
+
+TEST(CliEstimateBadInputOutput, UnwritableOutputFolder) {
+  TempDir dir;
+  write_text(dir / "c.xyz", sphere_text(300));
+  const CliResult result = run_cli(
+      {"estimate", (dir / "c.xyz").string(), "-o", (dir / "no/such/folder/o.ply").string()});
+  EXPECT_EQ(result.exit_code, 1);
+  EXPECT_THAT(result.err, HasSubstr("o.ply"));
+}
+
+TEST(CliEstimateSharedData, CubePwnWithNormals) {
+  const auto data = shared_data_dir();
+  if (data.empty()) GTEST_SKIP() << "../shared/data is absent: skipping the cube.pwn run";
+  TempDir dir;
+  const CliResult result =
+      run_cli({"estimate", (data / "points/cube.pwn").string(), "-o", (dir / "cube.ply").string(),
+               "--json", (dir / "cube.json").string()});
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  EXPECT_THAT(result.out, HasSubstr("points:             50000"));
+  EXPECT_THAT(result.out, HasSubstr("normals:            given"));
+  const auto report = nlohmann::json::parse(slurp(dir / "cube.json"));
+  EXPECT_EQ(report["points_without_estimate"], 0);
+  const double mean = report["sigma_over_d"]["points"]["mean"].get<double>();
+  EXPECT_GT(mean, 0.05);  // a real estimate: neither the prior's floor
+  EXPECT_LT(mean, 5.0);   // nor a fit across the cube
+}
+
+}  // namespace
+}  // namespace vbnoise::test

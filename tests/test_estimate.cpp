@@ -1,0 +1,261 @@
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <random>
+#include <cstring>
+#include <stdexcept>
+
+#include "vbnoise/estimate.hpp"
+#include "vbnoise/point_index.hpp"
+#include "vbnoise/synthetic.hpp"
+
+namespace vbnoise {
+namespace {
+
+using Points = std::vector<Eigen::Vector3d>;
+
+double mean(const std::vector<double>& values) {
+  return std::accumulate(values.begin(), values.end(), 0.0) / values.size();
+}
+
+double rms(const std::vector<double>& values) {
+  double sum = 0.0;
+  for (double v : values) sum += v * v;
+  return std::sqrt(sum / values.size());
+}
+
+double pearson(const std::vector<double>& a, const std::vector<double>& b) {
+  const double ma = mean(a), mb = mean(b);
+  double sab = 0.0, saa = 0.0, sbb = 0.0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    sab += (a[i] - ma) * (b[i] - mb);
+    saa += (a[i] - ma) * (a[i] - ma);
+    sbb += (b[i] - mb) * (b[i] - mb);
+  }
+  return sab / std::sqrt(saa * sbb);
+}
+
+double mean_fit_sigma(const NoiseEstimate& estimate) {
+  double sum = 0.0;
+  for (const FitRecord& fit : estimate.fits) sum += fit.sigma;
+  return sum / estimate.fits.size();
+}
+
+double clean_spacing(const Points& points) {
+  const PointIndex index(points);
+  return mean_nearest_neighbour_distance(index);
+}
+
+/// A unit sphere of `count` points with Gaussian noise of sigma[i] along the normal.
+struct NoisySphere {
+  Points positions;
+  Points normals;
+  std::vector<double> true_sigma;
+  std::vector<double> displacement;
+  double spacing;
+};
+
+NoisySphere noisy_sphere(int count, double lo, double hi, std::uint64_t seed) {
+  const SurfaceSamples clean = sphere_samples(count, 1.0, seed);
+  NoisySphere sphere{clean.positions, clean.normals, {}, {}, clean_spacing(clean.positions)};
+  for (const Eigen::Vector3d& p : clean.positions) {
+    // Linear in x from lo d at x = -1 to hi d at x = 1 (constant when lo == hi).
+    sphere.true_sigma.push_back(sphere.spacing * (lo + (hi - lo) * (p.x() + 1.0) / 2.0));
+  }
+  sphere.displacement =
+      displace_along_normals(sphere.positions, clean.normals, sphere.true_sigma, 0.01, seed + 1)
+          .displacement;
+  return sphere;
+}
+
+class SphereNoise : public ::testing::TestWithParam<double> {};
+
+TEST_P(SphereNoise, MeanSigmaWithinThreePercentOfRealisedNoise) {
+  const NoisySphere sphere = noisy_sphere(20000, GetParam(), GetParam(), 42);
+  const double truth = rms(sphere.displacement);
+  const NoiseEstimate estimate = estimate_noise(sphere.positions, {});
+  EXPECT_FALSE(estimate.normals_given);
+  EXPECT_EQ(estimate.without_estimate, 0u);
+  EXPECT_NEAR(mean(estimate.sigma) / truth, 1.0, 0.03);
+  EXPECT_NEAR(mean_fit_sigma(estimate) / truth, 1.0, 0.03);
+  for (double coverage : estimate.coverage) ASSERT_GE(coverage, 1.0);
+}
+
+INSTANTIATE_TEST_SUITE_P(PaperSets, SphereNoise, ::testing::Values(0.5, 1.0, 2.0));
+
+TEST(Estimate, RampNoiseCorrelatesWithTruth) {
+  const NoisySphere sphere = noisy_sphere(20000, 0.25, 2.5, 7);
+  const NoiseEstimate estimate = estimate_noise(sphere.positions, {});
+  EXPECT_GE(pearson(estimate.sigma, sphere.true_sigma), 0.9);
+}
+
+TEST(Estimate, BitIdenticalForAnyThreadCount) {
+  const NoisySphere sphere = noisy_sphere(6000, 1.0, 1.0, 3);
+  EstimateOptions options;
+  options.threads = 1;
+  const NoiseEstimate one = estimate_noise(sphere.positions, {}, options);
+  for (int threads : {2, 8}) {
+    options.threads = threads;
+    const NoiseEstimate many = estimate_noise(sphere.positions, {}, options);
+    ASSERT_EQ(many.sigma.size(), one.sigma.size());
+    for (std::size_t i = 0; i < one.sigma.size(); ++i) {
+      ASSERT_EQ(std::memcmp(&many.sigma[i], &one.sigma[i], sizeof(double)), 0) << i;
+      ASSERT_EQ(std::memcmp(&many.lattice[i], &one.lattice[i], sizeof(double)), 0) << i;
+    }
+    EXPECT_EQ(many.fits.size(), one.fits.size());
+    EXPECT_EQ(many.mean_spacing, one.mean_spacing);
+  }
+}
+
+double max_relative_difference(const std::vector<double>& a, const std::vector<double>& b,
+                               double scale_b = 1.0) {
+  double worst = 0.0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    worst = std::max(worst, std::abs(a[i] * scale_b - b[i]) / std::abs(b[i]));
+  }
+  return worst;
+}
+
+TEST(Estimate, TranslationByAMillionKeepsSigma) {
+  const NoisySphere sphere = noisy_sphere(6000, 1.0, 1.0, 5);
+  const NoiseEstimate reference = estimate_noise(sphere.positions, {});
+  Points moved = sphere.positions;
+  for (Eigen::Vector3d& p : moved) p += Eigen::Vector3d(1e6, -2e6, 1e6);
+  const NoiseEstimate estimate = estimate_noise(moved, {});
+  ASSERT_EQ(estimate.fits.size(), reference.fits.size());
+  EXPECT_LT(max_relative_difference(estimate.sigma, reference.sigma), 1e-6);
+}
+
+TEST(Estimate, ScalingByAThousandScalesSigma) {
+  const NoisySphere sphere = noisy_sphere(6000, 1.0, 1.0, 6);
+  const NoiseEstimate reference = estimate_noise(sphere.positions, {});
+  Points scaled = sphere.positions;
+  for (Eigen::Vector3d& p : scaled) p *= 1000.0;
+  const NoiseEstimate estimate = estimate_noise(scaled, {});
+  ASSERT_EQ(estimate.fits.size(), reference.fits.size());
+  EXPECT_LT(max_relative_difference(reference.sigma, estimate.sigma, 1000.0), 1e-6);
+  EXPECT_NEAR(estimate.mean_spacing / reference.mean_spacing, 1000.0, 1e-6);
+}
+
+TEST(Estimate, RotatingTheCloudKeepsSigma) {
+  // The in-plane axes follow the data, so a rigid rotation changes nothing but round-off.
+  const NoisySphere sphere = noisy_sphere(6000, 1.0, 1.0, 8);
+  const NoiseEstimate reference = estimate_noise(sphere.positions, {});
+  const Eigen::Matrix3d rotation =
+      Eigen::AngleAxisd(0.7, Eigen::Vector3d(1.0, 2.0, -0.5).normalized()).toRotationMatrix();
+  Points rotated = sphere.positions;
+  for (Eigen::Vector3d& p : rotated) p = rotation * p;
+  const NoiseEstimate estimate = estimate_noise(rotated, {});
+  ASSERT_EQ(estimate.fits.size(), reference.fits.size());
+  EXPECT_LT(max_relative_difference(estimate.sigma, reference.sigma), 1e-6);
+}
+
+TEST(Estimate, FlippingGivenNormalsChangesNothing) {
+  // The sign of the normal (and with it of the second tangent axis) is a symmetry of the
+  // square and of the zero-mean prior: the frame choice must not show in the result.
+  const NoisySphere sphere = noisy_sphere(6000, 1.0, 1.0, 9);
+  const NoiseEstimate outward = estimate_noise(sphere.positions, sphere.normals);
+  EXPECT_TRUE(outward.normals_given);
+  Points flipped = sphere.normals;
+  for (std::size_t i = 0; i < flipped.size(); i += 2) flipped[i] = -flipped[i];
+  const NoiseEstimate mixed = estimate_noise(sphere.positions, flipped);
+  EXPECT_LT(max_relative_difference(mixed.sigma, outward.sigma), 1e-9);
+}
+
+TEST(Estimate, PcaIgnoresGivenNormals) {
+  const NoisySphere sphere = noisy_sphere(3000, 1.0, 1.0, 10);
+  EstimateOptions options;
+  options.normals = NormalSource::pca;
+  const NoiseEstimate with = estimate_noise(sphere.positions, sphere.normals, options);
+  const NoiseEstimate without = estimate_noise(sphere.positions, {});
+  EXPECT_FALSE(with.normals_given);
+  EXPECT_EQ(with.sigma, without.sigma);
+}
+
+TEST(Estimate, TwoParallelPlanesEachReportTheirOwnNoise) {
+  // Two noisy unit squares 0.5 r apart: the far sheet must not leak into a fit.
+  constexpr int kPerPlane = 10000;
+  constexpr double kSeparation = 0.0213;  // about 0.5 r for k = 100 at this density
+  constexpr double kNoiseLow = 0.001, kNoiseHigh = 0.002;
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  Points points;
+  for (int i = 0; i < 2 * kPerPlane; ++i) {
+    const bool upper = i % 2 == 1;
+    const double z = upper ? kSeparation + kNoiseHigh * gauss(rng) : kNoiseLow * gauss(rng);
+    points.emplace_back(uniform(rng), uniform(rng), z);
+  }
+  const NoiseEstimate estimate = estimate_noise(points, {});
+  double mean_radius = 0.0;
+  for (const FitRecord& fit : estimate.fits) mean_radius += fit.radius / estimate.fits.size();
+  ASSERT_NEAR(kSeparation / mean_radius, 0.5, 0.1) << "the set-up must put the planes 0.5 r apart";
+
+  double low = 0.0, high = 0.0;
+  int low_count = 0, high_count = 0;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    // Away from the squares' borders, where the fits see only half a neighbourhood.
+    if (std::min({points[i].x(), points[i].y(), 1.0 - points[i].x(), 1.0 - points[i].y()}) < 0.1) {
+      continue;
+    }
+    (i % 2 == 1 ? high : low) += estimate.sigma[i];
+    ++(i % 2 == 1 ? high_count : low_count);
+  }
+  EXPECT_NEAR(low / low_count / kNoiseLow, 1.0, 0.1);
+  EXPECT_NEAR(high / high_count / kNoiseHigh, 1.0, 0.1);
+
+  // The paper's whole prism mixes the sheets: the check above is not vacuous.
+  EstimateOptions prism;
+  prism.sheet_gap = INFINITY;
+  const NoiseEstimate mixed = estimate_noise(points, {}, prism);
+  EXPECT_GT(mean(mixed.sigma), 3.0 * kNoiseHigh);
+}
+
+TEST(Estimate, ProgressReachesTheEndAndCanCancel) {
+  const NoisySphere sphere = noisy_sphere(3000, 1.0, 1.0, 12);
+  double last_fits = 0.0;
+  EstimateOptions options;
+  options.progress = [&](std::string_view stage, double fraction) {
+    if (stage == "fits") last_fits = fraction;
+    EXPECT_GE(fraction, 0.0);
+    EXPECT_LE(fraction, 1.0);
+    return true;
+  };
+  const NoiseEstimate done = estimate_noise(sphere.positions, {}, options);
+  EXPECT_FALSE(done.cancelled);
+  EXPECT_DOUBLE_EQ(last_fits, 1.0);
+
+  options.progress = [](std::string_view, double) { return false; };
+  const NoiseEstimate cancelled = estimate_noise(sphere.positions, {}, options);
+  EXPECT_TRUE(cancelled.cancelled);
+  EXPECT_TRUE(cancelled.sigma.empty());
+}
+
+TEST(Estimate, DuplicatedPointsStillGetAnEstimate) {
+  NoisySphere sphere = noisy_sphere(3000, 1.0, 1.0, 13);
+  const Points copy = sphere.positions;
+  sphere.positions.insert(sphere.positions.end(), copy.begin(), copy.begin() + 1000);
+  const NoiseEstimate estimate = estimate_noise(sphere.positions, {});
+  EXPECT_EQ(estimate.without_estimate, 0u);
+  for (double sigma : estimate.sigma) ASSERT_TRUE(std::isfinite(sigma));
+}
+
+TEST(Estimate, BadInputThrowsInvalidArgument) {
+  const NoisySphere sphere = noisy_sphere(100, 1.0, 1.0, 14);
+  EXPECT_THROW(estimate_noise(sphere.positions, {}), std::invalid_argument);  // < k + 1
+  const Points same(500, Eigen::Vector3d(1.0, 2.0, 3.0));
+  EXPECT_THROW(estimate_noise(same, {}), std::invalid_argument);
+  EstimateOptions given;
+  given.normals = NormalSource::given;
+  const NoisySphere bigger = noisy_sphere(500, 1.0, 1.0, 15);
+  EXPECT_THROW(estimate_noise(bigger.positions, {}, given), std::invalid_argument);
+  Points bad = bigger.positions;
+  bad[3].y() = std::nan("");
+  EXPECT_THROW(estimate_noise(bad, {}), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace vbnoise
