@@ -29,6 +29,7 @@ find_path(NANOFLANN_INCLUDE_DIR nanoflann.hpp REQUIRED)
 include(src/io/io_sources.cmake)
 add_library(vbnoise
   ${VBNOISE_IO_SOURCES}
+  src/io/scan_configuration.cpp
   src/bspline_basis.cpp
   src/vb_fit.cpp
   src/model_selection.cpp

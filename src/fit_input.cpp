@@ -10,6 +10,8 @@ namespace {
 
 /// Fewest points that count as a sheet of their own; smaller runs are outliers.
 constexpr std::size_t kMinSheetPoints = 5;
+/// Twice the factor by which the frame's neighbourhood grows per step (3: by half again).
+constexpr std::size_t kGrowth = 3;
 
 /// Indices of the square's points in the centre's sheet; `heights` sorted by z in place.
 /// Indices of the points on the centre's sheet; `heights` is sorted by z in place.
@@ -42,13 +44,22 @@ void keep_centre_sheet(std::vector<std::pair<double, std::uint32_t>>& heights, d
   std::sort(members.begin(), members.end());
 }
 
+/// The neighbours of `neighbours` on the centre's sheet as seen in `frame`.
+void neighbours_on_sheet(std::span<const Eigen::Vector3d> points,
+                         std::span<const std::uint32_t> neighbours, const LocalFrame& frame,
+                         double max_gap, FitInputScratch& scratch) {
+  scratch.heights.clear();
+  for (std::uint32_t i : neighbours) scratch.heights.emplace_back(frame.to_local(points[i]).z(), i);
+  keep_centre_sheet(scratch.heights, max_gap, scratch.sheet);
+}
+
 /// The frame at the centre from the neighbours of its own sheet.
-/// A PCA over all k neighbours tilts when a second sheet lies within r (the far side of a
-/// thin part), and a tilted frame merges the sheets. So the frame grows from the nearest
-/// neighbours, which lie on the centre's sheet: at each step the next nearest neighbours are
-/// seen in the current frame, the gap rule keeps those on the centre's sheet, and their PCA is
-/// the next frame. On a single sheet the last step keeps all k neighbours, and the frame is the
-/// plain PCA of the neighbourhood, as in the paper.
+/// The plain PCA of the k neighbours (the paper's frame) tilts when a second sheet lies within
+/// r (the far side of a thin part), and a tilted frame can merge the sheets. So the frame
+/// grows from the nearest neighbours, which lie on the centre's sheet: at each step kGrowth/2
+/// times as many neighbours are seen in the current frame, the gap rule keeps those on the
+/// centre's sheet, and their PCA is the next frame. On a single sheet the last step keeps all k
+/// neighbours and the frame is the paper's plain PCA.
 LocalFrame sheet_frame(std::span<const Eigen::Vector3d> points, const Eigen::Vector3d* normal,
                        std::uint32_t centre, double max_gap, FitInputScratch& scratch) {
   const Eigen::Vector3d& p = points[centre];
@@ -58,12 +69,8 @@ LocalFrame sheet_frame(std::span<const Eigen::Vector3d> points, const Eigen::Vec
   std::size_t count = std::min(neighbours.size(), std::max(kMinSeed, neighbours.size() / 16));
   LocalFrame frame = local_frame(points, neighbours.first(count), p, nullptr);
   while (count < neighbours.size()) {
-    count = std::min(neighbours.size(), count * 3 / 2);
-    scratch.heights.clear();
-    for (std::uint32_t i : neighbours.first(count)) {
-      scratch.heights.emplace_back(frame.to_local(points[i]).z(), i);
-    }
-    keep_centre_sheet(scratch.heights, max_gap, scratch.sheet);
+    count = std::min(neighbours.size(), count * kGrowth / 2);
+    neighbours_on_sheet(points, neighbours.first(count), frame, max_gap, scratch);
     frame = local_frame(points, scratch.sheet, p, nullptr);
   }
   return frame;

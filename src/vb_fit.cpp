@@ -24,17 +24,20 @@ NormalEquations assemble_normal_equations(std::span<const Eigen::Vector3d> point
   eq.point_count = static_cast<int>(points.size());
   eq.FFt = Eigen::MatrixXd::Zero(n, n);
   eq.Fz = Eigen::VectorXd::Zero(n);
+  double* fft = eq.FFt.data();  // column-major: entry (i, j) at i + n * j
   for (const Eigen::Vector3d& p : points) {
     const BasisRow row = basis_row(p.x(), p.y(), r, m);
-    for (const BasisTerm& a : row) {
-      eq.Fz[a.index] += a.weight * p.z();
-      // Lower triangle only; mirrored below. Each point touches 16 x 16 entries.
-      for (const BasisTerm& b : row) {
-        if (b.index <= a.index) eq.FFt(a.index, b.index) += a.weight * b.weight;
-      }
+    // basis_row lists its indices in increasing order, so the pairs b <= a are the lower
+    // triangle: 136 of the 256 products, mirrored once at the end.
+    for (int a = 0; a < 16; ++a) {
+      const double wa = row[a].weight;
+      eq.Fz[row[a].index] += wa * p.z();
+      double* column = fft + static_cast<std::ptrdiff_t>(n) * row[a].index;
+      for (int b = a; b < 16; ++b) column[row[b].index] += wa * row[b].weight;
     }
     eq.zz += p.z() * p.z();
   }
+  // Column j of the accumulated triangle holds rows i >= j: the lower triangle.
   eq.FFt.triangularView<Eigen::StrictlyUpper>() = eq.FFt.transpose();
   return eq;
 }

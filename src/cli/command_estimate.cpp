@@ -14,6 +14,7 @@
 #include "progress_bar.hpp"
 #include "vbnoise/estimate.hpp"
 #include "vbnoise/io/point_io.hpp"
+#include "vbnoise/io/scan_configuration.hpp"
 
 namespace vbnoise::cli {
 namespace {
@@ -175,7 +176,9 @@ int run_estimate(const EstimateArgs& args) {
   };
 
   auto start = Clock::now();
-  const PointCloud cloud = io::read_point_cloud(args.input);
+  const PointCloud cloud = std::filesystem::path(args.input).extension() == ".conf"
+                               ? io::read_scan_configuration(args.input)
+                               : io::read_point_cloud(args.input);
   const double read_s = seconds_since(start);
   NoiseEstimate estimate;
   try {

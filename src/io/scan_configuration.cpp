@@ -1,0 +1,84 @@
+// Stanford scan configuration files (.conf), as shipped with the Stanford 3D Scanning
+// Repository's range scans: "camera ..." lines (ignored) and one "bmesh FILE tx ty tz qx qy qz
+// qw" line per scan. The scans are read with read_point_cloud and merged.
+#include "vbnoise/io/scan_configuration.hpp"
+
+#include <fmt/format.h>
+
+#include <sstream>
+
+#include "formats.hpp"
+#include "vbnoise/io/point_io.hpp"
+
+namespace vbnoise::io {
+
+namespace {
+
+ScanPlacement parse_bmesh_line(const std::filesystem::path& conf, std::string_view line,
+                               std::size_t line_number) {
+  std::istringstream fields{std::string(line)};
+  std::string keyword, file;
+  double values[7];
+  fields >> keyword >> file;
+  for (double& value : values) fields >> value;
+  std::string extra;
+  if (!fields || (fields >> extra)) {
+    detail::fail(conf, fmt::format("line {}: expected 'bmesh FILE tx ty tz qx qy qz qw'",
+                                   line_number));
+  }
+  const Eigen::Quaterniond q(values[6], values[3], values[4], values[5]);  // (w, x, y, z)
+  if (!(q.norm() > 0.0)) detail::fail(conf, fmt::format("line {}: zero quaternion", line_number));
+  return {conf.parent_path() / file, Eigen::Vector3d(values[0], values[1], values[2]),
+          q.normalized()};
+}
+
+}  // namespace
+
+std::vector<ScanPlacement> read_scan_placements(const std::filesystem::path& conf) {
+  const std::string bytes = detail::read_file_bytes(conf);
+  std::vector<ScanPlacement> placements;
+  detail::LineCursor cursor(bytes);
+  std::string_view line;
+  while (cursor.next(line)) {
+    const std::size_t start = line.find_first_not_of(" \t\r");
+    if (start == std::string_view::npos || line[start] == '#') continue;
+    if (line.substr(start).starts_with("camera")) continue;
+    if (!line.substr(start).starts_with("bmesh")) {
+      detail::fail(conf, fmt::format("line {}: unknown keyword (expected camera or bmesh)",
+                                     cursor.line_number()));
+    }
+    placements.push_back(parse_bmesh_line(conf, line.substr(start), cursor.line_number()));
+  }
+  if (placements.empty()) detail::fail(conf, "no bmesh line: the configuration lists no scan");
+  return placements;
+}
+
+Eigen::Matrix3d scan_rotation(const ScanPlacement& placement) {
+  return placement.rotation.toRotationMatrix().transpose();
+}
+
+Eigen::Vector3d place_point(const ScanPlacement& placement, const Eigen::Vector3d& p) {
+  return scan_rotation(placement) * p + placement.translation;
+}
+
+PointCloud read_scan_configuration(const std::filesystem::path& conf) {
+  PointCloud merged;
+  std::vector<double> scan_index;
+  bool all_have_normals = true;
+  const std::vector<ScanPlacement> placements = read_scan_placements(conf);
+  for (std::size_t s = 0; s < placements.size(); ++s) {
+    const PointCloud scan = read_point_cloud(placements[s].file);
+    const Eigen::Matrix3d rotation = scan_rotation(placements[s]);
+    all_have_normals = all_have_normals && scan.has_normals();
+    for (std::size_t i = 0; i < scan.size(); ++i) {
+      merged.positions.push_back(rotation * scan.positions[i] + placements[s].translation);
+      if (all_have_normals) merged.normals.push_back(rotation * scan.normals[i]);
+      scan_index.push_back(static_cast<double>(s));
+    }
+  }
+  if (!all_have_normals) merged.normals.clear();
+  merged.scalars.push_back({"scalar_scan", std::move(scan_index)});
+  return merged;
+}
+
+}  // namespace vbnoise::io
