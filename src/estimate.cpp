@@ -130,7 +130,8 @@ NoiseEstimate estimate_noise(std::span<const Eigen::Vector3d> positions,
     schedule_progress = [&](double fraction) { return options.progress("schedule", fraction); };
   }
   Schedule schedule =
-      schedule_fits(index, frame_normals, schedule_options, schedule_progress, result.cancelled);
+      schedule_fits(index, frame_normals, schedule_options, schedule_progress, result.cancelled,
+                    options.threads);
   result.times.schedule = seconds_since(start);
   if (result.cancelled) return result;
 

@@ -1,6 +1,12 @@
 #include "vbnoise/schedule.hpp"
 
+#include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
 #include <cmath>
+#include <optional>
 
 namespace vbnoise {
 
@@ -15,28 +21,117 @@ void cover(std::span<const Eigen::Vector3d> points, const FitInput& input,
   }
 }
 
+// Candidates looked at per window of the speculative sweep.
+constexpr std::size_t kWindow = 256;
+// A candidate this close (in units of the last centre's r) to a candidate predicted to become
+// a centre earlier in the window is predicted to be covered by it, and is not precomputed.
+constexpr double kPredictedCover = 0.5;
+
+/// One sweep at threshold lmax, exactly as the sequential algorithm: in point order, a point
+/// with coverage < lmax becomes a centre. To use the threads, the fit inputs of the points
+/// likely to become centres are computed ahead, in parallel, a window at a time; the decisions
+/// are still taken in order against the current coverage, and a point whose prediction was
+/// wrong is computed on the spot. The predictions change the speed, never the result, since a
+/// fit input depends on geometry only.
+class Sweep {
+ public:
+  Sweep(const PointIndex& index, std::span<const Eigen::Vector3d> normals,
+        const FitInputOptions& options, tbb::task_arena& arena, Schedule& schedule)
+      : index_(index), normals_(normals), options_(options), arena_(arena), schedule_(schedule) {}
+
+  /// Sweeps points [begin, end) at threshold lmax; returns the end of what was swept.
+  void run(std::size_t begin, std::size_t end, double lmax) {
+    std::size_t next = begin;
+    while (next < end) next = window(next, end, lmax);
+  }
+
+  double typical_radius = 0.0;  // r of the latest centre, for the predictions
+
+ private:
+  /// Collects up to kWindow candidates from `next`, precomputes the likely centres, then
+  /// decides them in order. Returns the first point after the window.
+  std::size_t window(std::size_t next, std::size_t end, double lmax) {
+    const auto points = index_.points();
+    candidates_.clear();
+    predicted_centres_.clear();
+    for (; next < end && candidates_.size() < kWindow; ++next) {
+      if (schedule_.coverage[next] >= lmax) continue;  // covered now, so covered then
+      const bool likely = !near_predicted_centre(points[next]);
+      if (likely) predicted_centres_.push_back(next);
+      candidates_.push_back({static_cast<std::uint32_t>(next), likely});
+    }
+    precompute();
+    std::size_t slot = 0;
+    for (const Candidate& candidate : candidates_) {
+      std::optional<FitInput> input;
+      if (candidate.precomputed) input = std::move(precomputed_[slot++]);
+      if (schedule_.coverage[candidate.point] >= lmax) continue;
+      if (!input) input = fit_input(index_, normals_, candidate.point, options_, scratch_.local());
+      cover(points, *input, schedule_.coverage);
+      typical_radius = input->radius;
+      schedule_.fits.push_back(std::move(*input));
+    }
+    return next;
+  }
+
+  bool near_predicted_centre(const Eigen::Vector3d& p) const {
+    const double reach = kPredictedCover * typical_radius;
+    for (std::uint32_t c : predicted_centres_) {
+      if ((index_.points()[c] - p).squaredNorm() < reach * reach) return true;
+    }
+    return false;
+  }
+
+  void precompute() {
+    precomputed_.resize(predicted_centres_.size());
+    arena_.execute([&] {
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, predicted_centres_.size(), 4),
+                        [&](const tbb::blocked_range<std::size_t>& range) {
+                          FitInputScratch& scratch = scratch_.local();
+                          for (std::size_t j = range.begin(); j != range.end(); ++j) {
+                            precomputed_[j] = fit_input(index_, normals_, predicted_centres_[j],
+                                                        options_, scratch);
+                          }
+                        });
+    });
+  }
+
+  struct Candidate {
+    std::uint32_t point;
+    bool precomputed;
+  };
+
+  const PointIndex& index_;
+  std::span<const Eigen::Vector3d> normals_;
+  const FitInputOptions& options_;
+  tbb::task_arena& arena_;
+  Schedule& schedule_;
+  std::vector<Candidate> candidates_;
+  std::vector<std::uint32_t> predicted_centres_;
+  std::vector<FitInput> precomputed_;
+  tbb::enumerable_thread_specific<FitInputScratch> scratch_;
+};
+
 }  // namespace
 
 Schedule schedule_fits(const PointIndex& index, std::span<const Eigen::Vector3d> normals,
                        const ScheduleOptions& options, const ScheduleProgress& progress,
-                       bool& cancelled) {
-  const auto points = index.points();
-  const std::size_t count = points.size();
+                       bool& cancelled, int threads) {
+  const std::size_t count = index.points().size();
   Schedule schedule;
   schedule.coverage.assign(count, 0.0);
   cancelled = false;
-  FitInputScratch scratch;
+  tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
+  Sweep sweep(index, normals, options.input, arena, schedule);
   const int levels = static_cast<int>(std::lround(1.0 / options.lmax_step));
+  constexpr std::size_t kProgressBlock = 16384;  // points per progress report
   for (int level = 1; level <= levels; ++level) {
     // Lmax from the level number, not by repeated addition, so 10 x 0.1 is exactly 1.
     const double lmax = level == levels ? 1.0 : level * options.lmax_step;
-    for (std::size_t i = 0; i < count; ++i) {
-      if (schedule.coverage[i] >= lmax) continue;
-      schedule.fits.push_back(fit_input(index, normals, static_cast<std::uint32_t>(i),
-                                        options.input, scratch));
-      cover(points, schedule.fits.back(), schedule.coverage);
-      if (progress && (i & 4095) == 0 &&
-          !progress((level - 1 + double(i) / count) / levels)) {
+    for (std::size_t begin = 0; begin < count; begin += kProgressBlock) {
+      sweep.run(begin, std::min(count, begin + kProgressBlock), lmax);
+      const double done = (level - 1 + double(std::min(count, begin + kProgressBlock)) / count);
+      if (progress && !progress(done / levels)) {
         cancelled = true;
         return schedule;
       }

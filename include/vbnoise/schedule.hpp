@@ -27,10 +27,12 @@ using ScheduleProgress = std::function<bool(double)>;
 /// Sequential sweeps over the points for Lmax = step, 2 step, ..., 1: a point whose coverage L
 /// is below Lmax becomes a centre, and every member of its fit adds bell(|P_i - P|, r) to L.
 /// The choice depends on geometry only, never on fit results (method.md §4, exact parallel
-/// form), so the fits can run afterwards in any order. Returns the partial schedule when
-/// `progress` cancels (check `cancelled`).
+/// form), so the fits can run afterwards in any order. The sweeps are this sequential
+/// algorithm exactly; `threads` (0 = all cores) only precompute, speculatively, the
+/// neighbourhoods of the points likely to become centres, and never change the result.
+/// Returns the partial schedule when `progress` cancels (check `cancelled`).
 Schedule schedule_fits(const PointIndex& index, std::span<const Eigen::Vector3d> normals,
                        const ScheduleOptions& options, const ScheduleProgress& progress,
-                       bool& cancelled);
+                       bool& cancelled, int threads = 0);
 
 }  // namespace vbnoise

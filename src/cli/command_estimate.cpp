@@ -14,7 +14,6 @@
 #include "progress_bar.hpp"
 #include "vbnoise/estimate.hpp"
 #include "vbnoise/io/point_io.hpp"
-#include "vbnoise/io/scan_configuration.hpp"
 
 namespace vbnoise::cli {
 namespace {
@@ -176,9 +175,7 @@ int run_estimate(const EstimateArgs& args) {
   };
 
   auto start = Clock::now();
-  const PointCloud cloud = std::filesystem::path(args.input).extension() == ".conf"
-                               ? io::read_scan_configuration(args.input)
-                               : io::read_point_cloud(args.input);
+  const PointCloud cloud = io::read_point_cloud(args.input);
   const double read_s = seconds_since(start);
   NoiseEstimate estimate;
   try {
@@ -205,7 +202,7 @@ int run_estimate(const EstimateArgs& args) {
 Command add_estimate_command(CLI::App& app) {
   auto args = std::make_shared<EstimateArgs>();
   CLI::App* cmd = app.add_subcommand("estimate", "Estimate the noise sigma at every point");
-  cmd->add_option("INPUT", args->input, "Point cloud: .ply .xyz .txt .csv .pts .pwn .off .las")
+  cmd->add_option("INPUT", args->input, "Point cloud: .ply .xyz .txt .csv .pts .pwn .asc .off .las .pcd, or a .conf scan set")
       ->required();
   cmd->add_option("-o,--output", args->output, "Output PLY: input x y z (normals) + "
                                                "scalar_sigma, scalar_lattice")

@@ -74,4 +74,6 @@ TriangleMesh read_off_mesh(const std::filesystem::path& path, std::string_view b
 
 PointCloud read_las_point_cloud(const std::filesystem::path& path, std::string_view bytes);
 
+PointCloud read_pcd_point_cloud(const std::filesystem::path& path, std::string_view bytes);
+
 }  // namespace vbnoise::io::detail

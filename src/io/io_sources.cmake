@@ -7,4 +7,5 @@ set(VBNOISE_IO_SOURCES
   src/io/text.cpp
   src/io/off.cpp
   src/io/las.cpp
+  src/io/pcd.cpp
 )

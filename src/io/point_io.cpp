@@ -6,19 +6,23 @@
 #include <array>
 
 #include "formats.hpp"
+#include "vbnoise/io/scan_configuration.hpp"
 
 namespace vbnoise::io {
 namespace {
 
-enum class Format { Ply, Text, Off, Las };
+enum class Format { Ply, Text, Off, Las, Pcd, ScanConfiguration };
 
-constexpr std::string_view kSupported = ".ply .xyz .txt .csv .pts .pwn .asc .off .las";
+constexpr std::string_view kSupported =
+    ".ply .xyz .txt .csv .pts .pwn .asc .off .las .pcd .conf";
 
 Format format_of(const std::filesystem::path& path) {
   const std::string extension = detail::to_lower(path.extension().string());
   if (extension == ".ply") return Format::Ply;
   if (extension == ".off") return Format::Off;
   if (extension == ".las") return Format::Las;
+  if (extension == ".pcd") return Format::Pcd;
+  if (extension == ".conf") return Format::ScanConfiguration;
   constexpr std::array<std::string_view, 6> kText = {".xyz", ".txt", ".csv",
                                                      ".pts", ".pwn", ".asc"};
   for (std::string_view text : kText) {
@@ -45,6 +49,8 @@ std::string read_nonempty(const std::filesystem::path& path) {
 
 PointCloud read_point_cloud(const std::filesystem::path& path) {
   const Format format = format_of(path);
+  // A scan set reads each listed scan through this function itself.
+  if (format == Format::ScanConfiguration) return read_scan_configuration(path);
   const std::string bytes = read_nonempty(path);
   switch (format) {
     case Format::Ply:
@@ -55,6 +61,10 @@ PointCloud read_point_cloud(const std::filesystem::path& path) {
       return detail::read_off_point_cloud(path, bytes);
     case Format::Las:
       return detail::read_las_point_cloud(path, bytes);
+    case Format::Pcd:
+      return detail::read_pcd_point_cloud(path, bytes);
+    case Format::ScanConfiguration:
+      break;  // handled above
   }
   detail::fail(path, "unreachable format");
 }

@@ -67,6 +67,10 @@ PointCloud read_scan_configuration(const std::filesystem::path& conf) {
   bool all_have_normals = true;
   const std::vector<ScanPlacement> placements = read_scan_placements(conf);
   for (std::size_t s = 0; s < placements.size(); ++s) {
+    if (placements[s].file.extension() == ".conf") {
+      detail::fail(conf, "a scan set cannot list another scan set (" +
+                             placements[s].file.filename().string() + ")");
+    }
     const PointCloud scan = read_point_cloud(placements[s].file);
     const Eigen::Matrix3d rotation = scan_rotation(placements[s]);
     all_have_normals = all_have_normals && scan.has_normals();

@@ -51,6 +51,8 @@ TEST(ScanConfiguration, MalformedLinesNameTheFileAndLine) {
   EXPECT_THROW(read_scan_configuration(dir / "empty.conf"), IoError);
   write_text(dir / "missing.conf", "bmesh nothing.ply 0 0 0 0 0 0 1\n");
   EXPECT_THROW(read_scan_configuration(dir / "missing.conf"), IoError);
+  write_text(dir / "self.conf", "bmesh self.conf 0 0 0 0 0 0 1\n");
+  EXPECT_THROW(read_point_cloud(dir / "self.conf"), IoError);  // no endless recursion
 }
 
 /// Fraction of scan `s`'s points within `radius` of a point of another scan.

@@ -1,4 +1,4 @@
-// Reading and writing point sets and meshes: PLY, OFF, LAS, XYZ-style text.
+// Reading and writing point sets and meshes: PLY, OFF, LAS, PCD, XYZ-style text.
 // The PLY and LAS readers are the project's own (no Debian package reads them).
 #pragma once
 
@@ -32,6 +32,14 @@ class IoError : public std::runtime_error {
 ///   .las                          LAS 1.0-1.4, uncompressed point formats 0-10: x, y, z after
 ///                                 scale/offset, plus ScalarFields intensity, return_number,
 ///                                 number_of_returns, classification. LAZ is refused.
+///   .pcd                          PCD (Point Cloud Library) 0.5-0.7, DATA ascii / binary /
+///                                 binary_compressed (LZF); types I U F of 1-8 bytes. x, y, z;
+///                                 normal_x, normal_y, normal_z as normals when all three exist;
+///                                 every other single-valued field as a ScalarField. Fields with
+///                                 COUNT > 1, `_` padding and packed rgb / rgba are skipped.
+///                                 NaN points of organized clouds are errors (remove them first).
+///   .conf                         a Stanford scan set: every `bmesh` scan, read by this function
+///                                 and placed in the common frame (io/scan_configuration.hpp)
 /// Coordinates must be finite: a NaN or Inf coordinate is an error that names the point (normals
 /// and scalars are passed through as read). Zero points, an empty file, a missing file or an
 /// unknown extension are errors too.
