@@ -152,7 +152,8 @@ std::string pcd_bytes(const PcdFile& file) {
   if (file.data == "ascii") {
     for (const Row& row : file.rows) {
       for (std::size_t i = 0; i < row.size(); ++i) {
-        out += (i ? " " : "") + number_text(row[i]);
+        if (i > 0) out += ' ';
+        out += number_text(row[i]);
       }
       out += "\n";
     }
