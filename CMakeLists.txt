@@ -40,11 +40,15 @@ add_library(vbnoise
   src/schedule.cpp
   src/merge.cpp
   src/estimate.cpp
+  src/peers.cpp
+  src/mesh_sampling.cpp
+  src/compare.cpp
+  src/render.cpp
 )
 target_include_directories(vbnoise PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   ${NANOFLANN_INCLUDE_DIR})
-target_link_libraries(vbnoise PUBLIC Eigen3::Eigen PRIVATE TBB::tbb fmt::fmt)
+target_link_libraries(vbnoise PUBLIC Eigen3::Eigen PRIVATE TBB::tbb fmt::fmt PNG::PNG)
 target_compile_definitions(vbnoise PUBLIC VBNOISE_VERSION="${PROJECT_VERSION}")
 
 add_executable(vbnoise_cli
@@ -54,6 +58,10 @@ add_executable(vbnoise_cli
   src/cli/command_generate.cpp
   src/cli/output_files.cpp
   src/cli/progress_bar.cpp
+  src/cli/noise_levels.cpp
+  src/cli/command_perturb.cpp
+  src/cli/command_compare.cpp
+  src/cli/command_render.cpp
 )
 set_target_properties(vbnoise_cli PROPERTIES OUTPUT_NAME vbnoise)
 target_link_libraries(vbnoise_cli PRIVATE vbnoise CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)

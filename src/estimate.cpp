@@ -33,12 +33,15 @@ double seconds_since(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
 }
 
-void validate(std::span<const Eigen::Vector3d> positions,
-              std::span<const Eigen::Vector3d> normals, const EstimateOptions& options) {
+void validate(std::span<const Eigen::Vector3d> positions, std::span<const Eigen::Vector3d> normals,
+              const EstimateOptions& options) {
   if (options.k < 1) throw std::invalid_argument(fmt::format("k must be >= 1, not {}", options.k));
+  if (options.method == NoiseMethod::jet2 && options.k < 6) {
+    throw std::invalid_argument("jet2 needs k >= 6 (six coefficients per neighbourhood)");
+  }
   if (positions.size() < static_cast<std::size_t>(options.k) + 1) {
-    throw std::invalid_argument(fmt::format("{} points: at least k + 1 = {} are needed",
-                                            positions.size(), options.k + 1));
+    throw std::invalid_argument(
+        fmt::format("{} points: at least k + 1 = {} are needed", positions.size(), options.k + 1));
   }
   if (!normals.empty() && normals.size() != positions.size()) {
     throw std::invalid_argument("normals and positions differ in size");
@@ -74,7 +77,7 @@ FitRecord run_fit(std::span<const Eigen::Vector3d> points, const FitInput& input
   local_coordinates(points, input, local);
   const HeightFieldFit fit = fit_height_field(local, input.radius, options);
   return {input.centre, input.radius, static_cast<int>(local.size()), fit.sigma, fit.m,
-          fit.c_kl, fit.status};
+          fit.c_kl,     fit.status};
 }
 
 /// Runs every scheduled fit in parallel, in batches so that progress and cancel are
@@ -121,6 +124,13 @@ NoiseEstimate estimate_noise(std::span<const Eigen::Vector3d> positions,
   result.mean_spacing = mean_nearest_neighbour_distance(index, options.threads);
   result.times.spacing = seconds_since(start);
 
+  if (options.method != NoiseMethod::vb) {
+    start = Clock::now();
+    result.sigma = peer_noise_sigma(index, options.k, options.method, options.threads);
+    result.times.fits = seconds_since(start);
+    return result;
+  }
+
   start = Clock::now();
   ScheduleOptions schedule_options;
   schedule_options.input = {options.k, options.sheet_gap};
@@ -129,9 +139,8 @@ NoiseEstimate estimate_noise(std::span<const Eigen::Vector3d> positions,
   if (options.progress) {
     schedule_progress = [&](double fraction) { return options.progress("schedule", fraction); };
   }
-  Schedule schedule =
-      schedule_fits(index, frame_normals, schedule_options, schedule_progress, result.cancelled,
-                    options.threads);
+  Schedule schedule = schedule_fits(index, frame_normals, schedule_options, schedule_progress,
+                                    result.cancelled, options.threads);
   result.times.schedule = seconds_since(start);
   if (result.cancelled) return result;
 

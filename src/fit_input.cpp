@@ -79,8 +79,7 @@ LocalFrame sheet_frame(std::span<const Eigen::Vector3d> points, const Eigen::Vec
 }  // namespace
 
 FitInput fit_input(const PointIndex& index, std::span<const Eigen::Vector3d> normals,
-                   std::uint32_t centre, const FitInputOptions& options,
-                   FitInputScratch& scratch) {
+                   std::uint32_t centre, const FitInputOptions& options, FitInputScratch& scratch) {
   const auto points = index.points();
   const Eigen::Vector3d& p = points[centre];
   FitInput input;

@@ -53,8 +53,8 @@ LocalFrame local_frame(std::span<const Eigen::Vector3d> points,
     tangent = major_tangent(covariance, normal);
   } else {
     const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(covariance);
-    normal = solver.eigenvectors().col(0).normalized();   // least variance
-    tangent = major_tangent(covariance, normal);          // re-orthogonalised to the normal
+    normal = solver.eigenvectors().col(0).normalized();  // least variance
+    tangent = major_tangent(covariance, normal);         // re-orthogonalised to the normal
   }
   LocalFrame frame;
   frame.origin = centre;

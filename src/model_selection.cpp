@@ -24,12 +24,18 @@ std::string_view to_string(SelectionRule rule) {
 
 std::string_view to_string(FitStatus status) {
   switch (status) {
-    case FitStatus::ok: return "ok";
-    case FitStatus::too_few_points: return "too_few_points";
-    case FitStatus::invalid_radius: return "invalid_radius";
-    case FitStatus::non_finite_input: return "non_finite_input";
-    case FitStatus::degenerate_footprint: return "degenerate_footprint";
-    case FitStatus::not_converged: return "not_converged";
+    case FitStatus::ok:
+      return "ok";
+    case FitStatus::too_few_points:
+      return "too_few_points";
+    case FitStatus::invalid_radius:
+      return "invalid_radius";
+    case FitStatus::non_finite_input:
+      return "non_finite_input";
+    case FitStatus::degenerate_footprint:
+      return "degenerate_footprint";
+    case FitStatus::not_converged:
+      return "not_converged";
   }
   return "unknown";
 }

@@ -1,9 +1,9 @@
 #include "vbnoise/point_index.hpp"
 
-#include <nanoflann.hpp>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_reduce.h>
 #include <tbb/task_arena.h>
+#include <nanoflann.hpp>
 
 #include <cmath>
 #include <functional>
@@ -41,8 +41,7 @@ PointIndex::PointIndex(std::span<const Eigen::Vector3d> points)
 
 PointIndex::~PointIndex() = default;
 
-void PointIndex::k_nearest(const Eigen::Vector3d& query, int k,
-                           std::vector<std::uint32_t>& indices,
+void PointIndex::k_nearest(const Eigen::Vector3d& query, int k, std::vector<std::uint32_t>& indices,
                            std::vector<double>& squared_distances) const {
   indices.resize(k);
   squared_distances.resize(k);

@@ -42,8 +42,8 @@ NormalEquations assemble_normal_equations(std::span<const Eigen::Vector3d> point
   return eq;
 }
 
-CklTerms kl_cost(const VbPriors& priors, int coefficient_count, int point_count, double a,
-                 double b, double alpha_trace_plus_norm, double log_det_lambda, double e_res) {
+CklTerms kl_cost(const VbPriors& priors, int coefficient_count, int point_count, double a, double b,
+                 double alpha_trace_plus_norm, double log_det_lambda, double e_res) {
   using Eigen::numext::digamma;
   const double n = coefficient_count;
   const double i = point_count;
@@ -76,8 +76,8 @@ struct EigenbasisState {
   double log_det_lambda;  // log det Lambda
 };
 
-EigenbasisState eigenbasis_state(const Eigen::VectorXd& lambda, const Eigen::VectorXd& c,
-                                 double zz, double alpha, double g, Eigen::VectorXd& v) {
+EigenbasisState eigenbasis_state(const Eigen::VectorXd& lambda, const Eigen::VectorXd& c, double zz,
+                                 double alpha, double g, Eigen::VectorXd& v) {
   EigenbasisState s{0.0, 0.0, 0.0, 0.0};
   double cross = 0.0;  // v^T c
   double quad = 0.0;   // sum lambda v^2

@@ -48,8 +48,8 @@ TEST(BsplineBasis, RowIsPartitionOfUnityOnTheClosedDomain) {
   std::uniform_real_distribution<double> uniform(-1.0, 1.0);
   const double r = 1.5;
   for (int m = 4; m <= 10; ++m) {
-    std::vector<std::pair<double, double>> samples = {
-        {-r, -r}, {r, r}, {-r, r}, {r, -r}, {0.0, 0.0}, {r, 0.0}, {0.0, -r}};
+    std::vector<std::pair<double, double>> samples = {{-r, -r},   {r, r},   {-r, r},  {r, -r},
+                                                      {0.0, 0.0}, {r, 0.0}, {0.0, -r}};
     for (int i = 0; i < 200; ++i) samples.emplace_back(r * uniform(rng), r * uniform(rng));
     for (const auto& [x, y] : samples) {
       const BasisRow row = basis_row(x, y, r, m);

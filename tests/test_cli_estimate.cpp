@@ -46,9 +46,9 @@ TEST(CliEstimate, WritesSigmaAndLatticeAndASummary) {
   TempDir dir;
   const auto input = generated_sphere(dir);
   const auto output = dir / "sigma.ply";
-  const CliResult result = run_cli({"estimate", input.string(), "-o", output.string(), "--json",
-                                    (dir / "report.json").string(), "--fits",
-                                    (dir / "fits.csv").string()});
+  const CliResult result =
+      run_cli({"estimate", input.string(), "-o", output.string(), "--json",
+               (dir / "report.json").string(), "--fits", (dir / "fits.csv").string()});
   ASSERT_EQ(result.exit_code, 0) << result.err;
   EXPECT_THAT(result.out, HasSubstr("points:             4000"));
   EXPECT_THAT(result.out, HasSubstr("sigma/d per point:"));
@@ -98,8 +98,8 @@ TEST(CliEstimate, OutputBytesIdenticalForOneTwoAndEightThreads) {
 TEST(CliEstimate, ProgressBarWhenAsked) {
   TempDir dir;
   const auto input = generated_sphere(dir, 2000);
-  const CliResult result = run_cli(
-      {"estimate", input.string(), "-o", (dir / "o.ply").string(), "--progress"});
+  const CliResult result =
+      run_cli({"estimate", input.string(), "-o", (dir / "o.ply").string(), "--progress"});
   ASSERT_EQ(result.exit_code, 0);
   EXPECT_THAT(result.err, HasSubstr("100%"));
 }
@@ -140,7 +140,9 @@ struct BadInput {
   std::string expected;  // substring of the error
 };
 
-void PrintTo(const BadInput& bad, std::ostream* os) { *os << bad.name; }
+void PrintTo(const BadInput& bad, std::ostream* os) {
+  *os << bad.name;
+}
 
 class CliEstimateBadInput : public ::testing::TestWithParam<BadInput> {};
 
@@ -161,7 +163,9 @@ TEST_P(CliEstimateBadInput, ExitsOneWithAClearLineAndNoOutput) {
   }
 }
 
-std::string sphere_text(int count) { return xyz_text(sphere_samples(count, 1.0, 2).positions); }
+std::string sphere_text(int count) {
+  return xyz_text(sphere_samples(count, 1.0, 2).positions);
+}
 
 std::string identical_points() {
   std::string text;
@@ -175,15 +179,17 @@ INSTANTIATE_TEST_SUITE_P(
         BadInput{"MissingFile", "missing.xyz", "<none>", "no such file"},
         BadInput{"EmptyFile", "empty.xyz", "", "no points"},
         BadInput{"UnknownExtension", "cloud.abc", "0 0 0\n", ".abc"},
-        BadInput{"PlyWrongHeader", "bad.ply", "ply\nformat ascii 1.0\nelement vertex 1\n"
-                                              "property float x\nbogus line\nend_header\n0\n",
+        BadInput{"PlyWrongHeader", "bad.ply",
+                 "ply\nformat ascii 1.0\nelement vertex 1\n"
+                 "property float x\nbogus line\nend_header\n0\n",
                  "bad.ply"},
         BadInput{"PlyTruncatedBody", "trunc.ply",
                  "ply\nformat binary_little_endian 1.0\nelement vertex 10\nproperty float x\n"
                  "property float y\nproperty float z\nend_header\n\x01\x02\x03",
                  "truncated"},
-        BadInput{"PlyNoX", "nox.ply", "ply\nformat ascii 1.0\nelement vertex 1\n"
-                                      "property float y\nproperty float z\nend_header\n1 2\n",
+        BadInput{"PlyNoX", "nox.ply",
+                 "ply\nformat ascii 1.0\nelement vertex 1\n"
+                 "property float y\nproperty float z\nend_header\n1 2\n",
                  "x"},
         BadInput{"TextNonNumber", "word.xyz", "0 0 0\n1 abc 0\n", "abc"},
         BadInput{"TextNaN", "nan.xyz", "0 0 0\n1 nan 0\n", "non-finite"},
@@ -208,8 +214,8 @@ TEST(CliEstimateUsage, BadCommandLinesExitTwo) {
 TEST(CliEstimateBadInputNormals, GivenNormalsMissing) {
   TempDir dir;
   write_text(dir / "c.xyz", sphere_text(300));
-  const CliResult result = run_cli({"estimate", (dir / "c.xyz").string(), "-o",
-                                    (dir / "o.ply").string(), "--normals", "given"});
+  const CliResult result = run_cli(
+      {"estimate", (dir / "c.xyz").string(), "-o", (dir / "o.ply").string(), "--normals", "given"});
   EXPECT_EQ(result.exit_code, 1);
   EXPECT_THAT(result.err, HasSubstr("normals"));
 }

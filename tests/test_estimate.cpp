@@ -3,9 +3,9 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <numeric>
 #include <random>
-#include <cstring>
 #include <stdexcept>
 
 #include "vbnoise/estimate.hpp"

@@ -57,7 +57,8 @@ TEST(ModelSelection, PaperRuleSelectsSixAtLowNoise) {
   for (double noise : {0.01, 0.05}) {
     const NoiseLevelSummary summary = summarise(noise, SelectionRule::first_increase);
     EXPECT_EQ(most_frequent(summary.selected_m), 6) << "noise " << noise;
-    EXPECT_GE(summary.selected_m.count(6) ? summary.selected_m.at(6) : 0, kSeeds * 3 / 4) << "noise " << noise;
+    EXPECT_GE(summary.selected_m.count(6) ? summary.selected_m.at(6) : 0, kSeeds * 3 / 4)
+        << "noise " << noise;
   }
 }
 
@@ -175,8 +176,8 @@ TEST(ModelSelectionDegenerate, AllHeightsEqualGiveNearZeroSigma) {
     EXPECT_EQ(fit.status, FitStatus::ok);
     EXPECT_EQ(fit.m, 4);
     ASSERT_TRUE(std::isfinite(fit.sigma));
-    EXPECT_GT(fit.sigma, 0.0);     // the Gamma prior's floor, not an exact zero
-    EXPECT_LT(fit.sigma, 1e-2);    // but far below any real noise on a unit domain
+    EXPECT_GT(fit.sigma, 0.0);   // the Gamma prior's floor, not an exact zero
+    EXPECT_LT(fit.sigma, 1e-2);  // but far below any real noise on a unit domain
   }
 }
 

@@ -20,7 +20,9 @@ std::vector<Eigen::Vector3d> random_points(int count, unsigned seed) {
   return points;
 }
 
-double relative(double a, double b) { return std::abs(a - b) / std::max(std::abs(b), 1e-300); }
+double relative(double a, double b) {
+  return std::abs(a - b) / std::max(std::abs(b), 1e-300);
+}
 
 TEST(VbFit, EigenbasisEqualsDenseIteration) {
   const VbOptions options;
@@ -83,8 +85,8 @@ TEST(VbFit, ReportsNonConvergenceWhenCappedAtOneIteration) {
   const auto points = wavy_surface_samples(130, 0.05, 2);
   VbOptions options;
   options.max_iterations = 1;
-  const VbFit fit = fit_vb(assemble_normal_equations(points, 1.0, 5),
-                           priors_for_radius(1.0, options), options);
+  const VbFit fit =
+      fit_vb(assemble_normal_equations(points, 1.0, 5), priors_for_radius(1.0, options), options);
   EXPECT_FALSE(fit.converged);
   EXPECT_EQ(fit.iterations, 1);
 }

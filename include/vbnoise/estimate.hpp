@@ -9,6 +9,7 @@
 
 #include "vbnoise/merge.hpp"
 #include "vbnoise/model_selection.hpp"
+#include "vbnoise/peers.hpp"
 #include "vbnoise/schedule.hpp"
 
 namespace vbnoise {
@@ -28,14 +29,15 @@ using ProgressCallback = std::function<bool(std::string_view stage, double fract
 
 /// Options of estimate_noise. The defaults are the paper's.
 struct EstimateOptions {
-  int k = 100;                                 // neighbours that set each fit's radius r
-  double lmax_step = 0.1;                      // schedule thresholds Lmax = 0.1, 0.2, ..., 1
-  double sheet_gap = 0.15;                     // height gap (units of r) that ends a sheet
+  NoiseMethod method = NoiseMethod::vb;            // vb, or a simple peer (plane, jet2)
+  int k = 100;                                     // neighbours that set each fit's radius r
+  double lmax_step = 0.1;                          // schedule thresholds Lmax = 0.1, 0.2, ..., 1
+  double sheet_gap = 0.15;                         // height gap (units of r) that ends a sheet
   NormalSource normals = NormalSource::automatic;  // tangent planes: given or PCA
-  FitOptions fit;                              // VB priors and lattice selection per fit
-  int threads = 0;                             // worker threads, 0 = all cores; never changes
-                                               // the result
-  ProgressCallback progress;                   // optional progress and cancel
+  FitOptions fit;                                  // VB priors and lattice selection per fit
+  int threads = 0;                                 // worker threads, 0 = all cores; never changes
+                                                   // the result
+  ProgressCallback progress;                       // optional progress and cancel
 };
 
 /// Wall time of each stage, in seconds.
@@ -48,15 +50,16 @@ struct StageTimes {
 };
 
 /// Everything estimate_noise produces.
+/// With a peer method only sigma, mean_spacing and times (fits: the peer's time) are filled.
 struct NoiseEstimate {
-  std::vector<double> sigma;     // per point, input units; NaN where no fit gave an estimate
-  std::vector<double> lattice;   // per point, bell-weighted mean lattice side m
-  std::vector<double> coverage;  // per point, L of Eq. 28 (>= 1 once every sweep is done)
-  std::vector<FitRecord> fits;   // per fit, in schedule order
-  double mean_spacing = 0.0;     // d: mean nearest-neighbour distance, input units
+  std::vector<double> sigma;         // per point, input units; NaN where no fit gave an estimate
+  std::vector<double> lattice;       // per point, bell-weighted mean lattice side m (vb only)
+  std::vector<double> coverage;      // per point, L of Eq. 28, >= 1 once every sweep is done (vb)
+  std::vector<FitRecord> fits;       // per fit, in schedule order (vb only)
+  double mean_spacing = 0.0;         // d: mean nearest-neighbour distance, input units
   std::size_t without_estimate = 0;  // points with NaN sigma
-  bool normals_given = false;    // the frames used the input's normals
-  bool cancelled = false;        // the progress callback stopped the run
+  bool normals_given = false;        // the frames used the input's normals
+  bool cancelled = false;            // the progress callback stopped the run
   StageTimes times;
 };
 

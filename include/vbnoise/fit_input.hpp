@@ -15,8 +15,8 @@ namespace vbnoise {
 
 /// How a centre's neighbourhood is chosen.
 struct FitInputOptions {
-  int k = 100;             // neighbours that set r: the distance to the k-th nearest (Section 5)
-  double sheet_gap = 0.15; // largest step in height, in units of r, within the centre's sheet
+  int k = 100;              // neighbours that set r: the distance to the k-th nearest (Section 5)
+  double sheet_gap = 0.15;  // largest step in height, in units of r, within the centre's sheet
 };
 
 /// The points one fit sees, and the frame they are seen in.
@@ -33,7 +33,7 @@ struct FitInputScratch {
   std::vector<double> knn_squared_distances;
   std::vector<std::pair<std::uint32_t, double>> ball;
   std::vector<std::pair<double, std::uint32_t>> heights;  // (z, index) of the square's points
-  std::vector<std::uint32_t> sheet;  // neighbours on the centre's sheet
+  std::vector<std::uint32_t> sheet;                       // neighbours on the centre's sheet
 };
 
 /// The fit input of centre `centre`:
@@ -47,8 +47,7 @@ struct FitInputScratch {
 ///   paper's whole prism is sheet_gap = infinity.
 /// Requires index.points().size() > k.
 FitInput fit_input(const PointIndex& index, std::span<const Eigen::Vector3d> normals,
-                   std::uint32_t centre, const FitInputOptions& options,
-                   FitInputScratch& scratch);
+                   std::uint32_t centre, const FitInputOptions& options, FitInputScratch& scratch);
 
 /// The cubic B-spline bell of Eq. 27-28 with support radius r and bell(0) = 1:
 /// s = 2 distance / r; (4 - 6 s^2 + 3 s^3) / 4 for s < 1, (2 - s)^3 / 4 for s < 2, else 0.

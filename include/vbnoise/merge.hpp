@@ -12,20 +12,20 @@ namespace vbnoise {
 
 /// The outcome of one scheduled fit.
 struct FitRecord {
-  std::uint32_t centre = 0;        // index of the centre point
-  double radius = 0.0;             // r, input units
-  int point_count = 0;             // points in the fit
-  double sigma = 0.0;              // sigma_surf, input units (NaN unless status is ok)
-  int m = 0;                       // selected lattice side (0 unless status is ok)
-  double c_kl = 0.0;               // C_KL of the selected lattice
+  std::uint32_t centre = 0;  // index of the centre point
+  double radius = 0.0;       // r, input units
+  int point_count = 0;       // points in the fit
+  double sigma = 0.0;        // sigma_surf, input units (NaN unless status is ok)
+  int m = 0;                 // selected lattice side (0 unless status is ok)
+  double c_kl = 0.0;         // C_KL of the selected lattice
   FitStatus status = FitStatus::ok;
 };
 
 /// Per-point merged estimates.
 struct MergedEstimates {
-  std::vector<double> sigma;    // Eq. 29: sum phi sigma_surf / sum phi, input units; NaN if no
-                                // successful fit covers the point
-  std::vector<double> lattice;  // the same bell-weighted mean of the lattice side m (Fig. 2d)
+  std::vector<double> sigma;         // Eq. 29: sum phi sigma_surf / sum phi, input units; NaN if no
+                                     // successful fit covers the point
+  std::vector<double> lattice;       // the same bell-weighted mean of the lattice side m (Fig. 2d)
   std::size_t without_estimate = 0;  // points whose sigma is NaN
 };
 

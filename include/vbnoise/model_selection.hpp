@@ -22,11 +22,11 @@ std::string_view to_string(SelectionRule rule);
 
 /// Options of one height-field fit with model selection.
 struct FitOptions {
-  VbOptions vb;                                         // priors and convergence (Eq. 26)
+  VbOptions vb;                                             // priors and convergence (Eq. 26)
   SelectionRule selection = SelectionRule::first_increase;  // the paper's rule by default
-  int min_lattice = 4;                   // smallest lattice side tried (one bicubic patch)
-  int max_lattice = 12;                  // largest lattice side ever tried
-  double max_coefficient_fraction = 0.5; // never fit m*m > fraction * points (keeps I >= 2N)
+  int min_lattice = 4;                    // smallest lattice side tried (one bicubic patch)
+  int max_lattice = 12;                   // largest lattice side ever tried
+  double max_coefficient_fraction = 0.5;  // never fit m*m > fraction * points (keeps I >= 2N)
 };
 
 /// Outcome of a fit. Every status other than `ok` leaves sigma NaN and m = 0.
@@ -42,21 +42,21 @@ std::string_view to_string(FitStatus status);
 
 /// One tried lattice size: Fig. 1 of the paper, for a surface.
 struct LatticeTrial {
-  int m;            // lattice side
-  double sigma;     // sigma_surf = sqrt(b / a), units of z
-  double c_kl;      // KL cost
-  int iterations;   // fixed-point updates
-  bool converged;   // the fixed point met the tolerance
+  int m;           // lattice side
+  double sigma;    // sigma_surf = sqrt(b / a), units of z
+  double c_kl;     // KL cost
+  int iterations;  // fixed-point updates
+  bool converged;  // the fixed point met the tolerance
 };
 
 /// Result of fit_height_field.
 struct HeightFieldFit {
   FitStatus status = FitStatus::ok;
-  double sigma = 0.0;       // noise standard deviation of the selected model, units of z
-  double gamma = 0.0;       // noise precision E[gamma] of the selected model
-  int m = 0;                // selected lattice side
-  double c_kl = 0.0;        // C_KL of the selected model
-  int iterations = 0;       // fixed-point updates of the selected model
+  double sigma = 0.0;                // noise standard deviation of the selected model, units of z
+  double gamma = 0.0;                // noise precision E[gamma] of the selected model
+  int m = 0;                         // selected lattice side
+  double c_kl = 0.0;                 // C_KL of the selected model
+  int iterations = 0;                // fixed-point updates of the selected model
   std::vector<LatticeTrial> trials;  // every tried m, in order
 };
 

@@ -11,14 +11,14 @@ namespace vbnoise {
 
 /// Options of the schedule.
 struct ScheduleOptions {
-  FitInputOptions input;    // how each centre's neighbourhood is chosen
-  double lmax_step = 0.1;   // coverage thresholds Lmax = step, 2 step, ..., 1
+  FitInputOptions input;   // how each centre's neighbourhood is chosen
+  double lmax_step = 0.1;  // coverage thresholds Lmax = step, 2 step, ..., 1
 };
 
 /// The centres in the order they were chosen, with their fit inputs, and the coverage.
 struct Schedule {
-  std::vector<FitInput> fits;   // schedule order: the merge runs in this order
-  std::vector<double> coverage; // L per point (Eq. 28), from every scheduled fit
+  std::vector<FitInput> fits;    // schedule order: the merge runs in this order
+  std::vector<double> coverage;  // L per point (Eq. 28), from every scheduled fit
 };
 
 /// Called with the fraction done in [0, 1]; returning false cancels.

@@ -21,6 +21,7 @@ namespace {
 struct EstimateArgs {
   std::string input;                         // point cloud file
   std::string output;                        // PLY with scalar_sigma and scalar_lattice
+  std::string method = "vb";                 // vb | plane | jet2
   int k = 100;                               // neighbours per fit radius
   int threads = 0;                           // 0 = all cores
   std::string normals = "auto";              // auto | given | pca
@@ -84,6 +85,7 @@ Summary summarise(const EstimateArgs& args, const PointCloud& cloud, const Noise
 
   Summary s;
   s.json = {{"input", args.input},
+            {"method", args.method},
             {"output", args.output},
             {"points", cloud.size()},
             {"normals", e.normals_given ? "given" : "pca"},
@@ -96,9 +98,14 @@ Summary summarise(const EstimateArgs& args, const PointCloud& cloud, const Noise
              {{"points", {{"mean", per_point.mean}, {"variance", per_point.variance}}},
               {"fits", {{"mean", per_fit.mean}, {"variance", per_fit.variance}}}}},
             {"times_s",
-             {{"read", read_s}, {"index", t.index}, {"spacing", t.spacing},
-              {"schedule", t.schedule}, {"fits", t.fits}, {"merge", t.merge},
-              {"write", write_s}, {"total", total}}}};
+             {{"read", read_s},
+              {"index", t.index},
+              {"spacing", t.spacing},
+              {"schedule", t.schedule},
+              {"fits", t.fits},
+              {"merge", t.merge},
+              {"write", write_s},
+              {"total", total}}}};
   nlohmann::ordered_json lattice;
   for (const auto& [m, count] : lattice_counts) lattice[std::to_string(m)] = count;
   s.json["fit_lattice_m"] = lattice;
@@ -109,6 +116,7 @@ Summary summarise(const EstimateArgs& args, const PointCloud& cloud, const Noise
   }
   s.text = fmt::format(
       "input:              {}\n"
+      "method:             {}\n"
       "points:             {}\n"
       "normals:            {}\n"
       "d:                  {:.6g} (mean nearest-neighbour distance)\n"
@@ -119,13 +127,13 @@ Summary summarise(const EstimateArgs& args, const PointCloud& cloud, const Noise
       "lattice per fit:   {}\n"
       "time (s):           read {:.3f}  index {:.3f}  spacing {:.3f}  schedule {:.3f}  "
       "fits {:.3f}  merge {:.3f}  write {:.3f}  total {:.3f}\n",
-      args.input, cloud.size(), e.normals_given ? "given" : "pca (k nearest neighbours)", d,
-      e.fits.size(), fit_sigma.size(), per_point.mean * d, per_point.mean, per_point.variance, per_fit.mean,
-      per_fit.variance, lattice_text, read_s, t.index, t.spacing, t.schedule, t.fits, t.merge,
-      write_s, total);
+      args.input, args.method, cloud.size(),
+      e.normals_given ? "given" : "pca (k nearest neighbours)", d, e.fits.size(), fit_sigma.size(),
+      per_point.mean * d, per_point.mean, per_point.variance, per_fit.mean, per_fit.variance,
+      lattice_text, read_s, t.index, t.spacing, t.schedule, t.fits, t.merge, write_s, total);
   if (e.without_estimate > 0) {
-    s.text += fmt::format("warning:            {} points have no estimate (NaN)\n",
-                          e.without_estimate);
+    s.text +=
+        fmt::format("warning:            {} points have no estimate (NaN)\n", e.without_estimate);
   }
   return s;
 }
@@ -135,8 +143,8 @@ std::string fits_csv(const PointCloud& cloud, const NoiseEstimate& e) {
   for (const FitRecord& fit : e.fits) {
     const Eigen::Vector3d& p = cloud.positions[fit.centre];
     csv += fmt::format("{},{:.17g},{:.17g},{:.17g},{:.9g},{},{:.9g},{},{:.12g},{}\n", fit.centre,
-                       p.x(), p.y(), p.z(), fit.radius, fit.point_count, fit.sigma, fit.m,
-                       fit.c_kl, to_string(fit.status));
+                       p.x(), p.y(), p.z(), fit.radius, fit.point_count, fit.sigma, fit.m, fit.c_kl,
+                       to_string(fit.status));
   }
   return csv;
 }
@@ -146,7 +154,7 @@ PointCloud output_cloud(const PointCloud& input, const NoiseEstimate& e) {
   out.positions = input.positions;
   out.normals = input.normals;
   out.scalars.push_back({"scalar_sigma", e.sigma});
-  out.scalars.push_back({"scalar_lattice", e.lattice});
+  if (!e.lattice.empty()) out.scalars.push_back({"scalar_lattice", e.lattice});
   return out;
 }
 
@@ -157,6 +165,9 @@ int usage_error(const std::string& message) {
 
 int run_estimate(const EstimateArgs& args) {
   EstimateOptions options;
+  if (!parse_noise_method(args.method, options.method)) {
+    return usage_error("unknown --method '" + args.method + "'");
+  }
   options.k = args.k;
   options.threads = args.threads;
   if (!parse_normal_source(args.normals, options.normals)) {
@@ -202,15 +213,24 @@ int run_estimate(const EstimateArgs& args) {
 Command add_estimate_command(CLI::App& app) {
   auto args = std::make_shared<EstimateArgs>();
   CLI::App* cmd = app.add_subcommand("estimate", "Estimate the noise sigma at every point");
-  cmd->add_option("INPUT", args->input, "Point cloud: .ply .xyz .txt .csv .pts .pwn .asc .off .las .pcd, or a .conf scan set")
+  cmd->add_option(
+         "INPUT", args->input,
+         "Point cloud: .ply .xyz .txt .csv .pts .pwn .asc .off .las .pcd, or a .conf scan set")
       ->required();
-  cmd->add_option("-o,--output", args->output, "Output PLY: input x y z (normals) + "
-                                               "scalar_sigma, scalar_lattice")
+  cmd->add_option("-o,--output", args->output,
+                  "Output PLY: input x y z (normals) + "
+                  "scalar_sigma, scalar_lattice")
       ->required();
+  cmd->add_option("--method", args->method,
+                  "vb (default), or a simple peer for comparison: plane (residual deviation to a "
+                  "least-squares plane, like CloudCompare's Roughness) | jet2 (to a quadric "
+                  "height field, like CGAL's jet fitting), over the same k neighbours")
+      ->check(CLI::IsMember({"vb", "plane", "jet2"}));
   cmd->add_option("--k", args->k, "Neighbours that set each fit's radius (default 100)")
       ->check(CLI::Range(1, 100000));
-  cmd->add_option("--threads", args->threads, "Worker threads, 0 = all cores (default 0); "
-                                              "the output does not depend on it")
+  cmd->add_option("--threads", args->threads,
+                  "Worker threads, 0 = all cores (default 0); "
+                  "the output does not depend on it")
       ->check(CLI::Range(0, 1024));
   cmd->add_option("--normals", args->normals, "Tangent planes: auto | given | pca (default auto)")
       ->check(CLI::IsMember({"auto", "given", "pca"}));

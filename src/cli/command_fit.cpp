@@ -36,8 +36,7 @@ double footprint_radius(const std::vector<Eigen::Vector3d>& points) {
 
 void print_fit(const HeightFieldFit& fit, std::size_t count, double radius) {
   fmt::print("points: {}\nr: {:.6g}\n", count, radius);
-  fmt::print("{:>4}  {:>14}  {:>16}  {:>10}  {}\n", "m", "sigma", "C_KL", "iterations",
-             "selected");
+  fmt::print("{:>4}  {:>14}  {:>16}  {:>10}  {}\n", "m", "sigma", "C_KL", "iterations", "selected");
   for (const LatticeTrial& trial : fit.trials) {
     fmt::print("{:>4}  {:>14.6g}  {:>16.8g}  {:>10}  {}\n", trial.m, trial.sigma, trial.c_kl,
                trial.iterations, trial.m == fit.m ? "*" : "");
@@ -85,7 +84,8 @@ Command add_fit_command(CLI::App& app) {
   CLI::App* fit = app.add_subcommand(
       "fit", "Fit one VB B-spline height field to an 'x y z' file already in a local frame");
   fit->add_option("FILE", args->input, "Points x y z (text, PLY, ...), z along the normal");
-  fit->add_option("--r", args->radius, "Half side of the square domain [-r, r]^2 (default: max |x|, |y|)")
+  fit->add_option("--r", args->radius,
+                  "Half side of the square domain [-r, r]^2 (default: max |x|, |y|)")
       ->check(CLI::PositiveNumber);
   fit->add_option("--selection", args->selection, "Lattice selection: first-increase | exhaustive")
       ->check(CLI::IsMember({"first-increase", "exhaustive"}));

@@ -20,5 +20,8 @@ struct Command {
 Command add_fit_command(CLI::App& app);
 Command add_estimate_command(CLI::App& app);
 Command add_generate_command(CLI::App& app);
+Command add_perturb_command(CLI::App& app);
+Command add_compare_command(CLI::App& app);
+Command add_render_command(CLI::App& app);
 
 }  // namespace vbnoise::cli

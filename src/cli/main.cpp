@@ -26,9 +26,9 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string("vbnoise ") + VBNOISE_VERSION);
   app.require_subcommand(1);
   const std::vector<vbnoise::cli::Command> commands = {
-      vbnoise::cli::add_fit_command(app),
-      vbnoise::cli::add_estimate_command(app),
-      vbnoise::cli::add_generate_command(app),
+      vbnoise::cli::add_fit_command(app),      vbnoise::cli::add_estimate_command(app),
+      vbnoise::cli::add_generate_command(app), vbnoise::cli::add_perturb_command(app),
+      vbnoise::cli::add_compare_command(app),  vbnoise::cli::add_render_command(app),
   };
   try {
     app.parse(argc, argv);

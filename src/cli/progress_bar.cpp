@@ -8,7 +8,9 @@
 
 namespace vbnoise::cli {
 
-bool stderr_is_terminal() { return ::isatty(STDERR_FILENO) == 1; }
+bool stderr_is_terminal() {
+  return ::isatty(STDERR_FILENO) == 1;
+}
 
 void ProgressBar::update(std::string_view stage, double fraction) {
   if (!enabled_) return;

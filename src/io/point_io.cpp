@@ -13,8 +13,7 @@ namespace {
 
 enum class Format { Ply, Text, Off, Las, Pcd, ScanConfiguration };
 
-constexpr std::string_view kSupported =
-    ".ply .xyz .txt .csv .pts .pwn .asc .off .las .pcd .conf";
+constexpr std::string_view kSupported = ".ply .xyz .txt .csv .pts .pwn .asc .off .las .pcd .conf";
 
 Format format_of(const std::filesystem::path& path) {
   const std::string extension = detail::to_lower(path.extension().string());

@@ -23,8 +23,8 @@ ScanPlacement parse_bmesh_line(const std::filesystem::path& conf, std::string_vi
   for (double& value : values) fields >> value;
   std::string extra;
   if (!fields || (fields >> extra)) {
-    detail::fail(conf, fmt::format("line {}: expected 'bmesh FILE tx ty tz qx qy qz qw'",
-                                   line_number));
+    detail::fail(conf,
+                 fmt::format("line {}: expected 'bmesh FILE tx ty tz qx qy qz qw'", line_number));
   }
   const Eigen::Quaterniond q(values[6], values[3], values[4], values[5]);  // (w, x, y, z)
   if (!(q.norm() > 0.0)) detail::fail(conf, fmt::format("line {}: zero quaternion", line_number));

@@ -8,8 +8,8 @@
 
 namespace vbnoise::oracle {
 
-VbFit fit_vb_dense(std::span<const Eigen::Vector3d> points, double r, int m,
-                   const VbPriors& priors, const VbOptions& options) {
+VbFit fit_vb_dense(std::span<const Eigen::Vector3d> points, double r, int m, const VbPriors& priors,
+                   const VbOptions& options) {
   const int n = m * m;
   const int count = static_cast<int>(points.size());
   Eigen::MatrixXd f = Eigen::MatrixXd::Zero(n, count);  // F, N x I (Eq. 10)
@@ -39,9 +39,9 @@ VbFit fit_vb_dense(std::span<const Eigen::Vector3d> points, double r, int m,
         priors.alpha_w * Eigen::MatrixXd::Identity(n, n) + g * fft;  // Eq. 18
     const Eigen::LLT<Eigen::MatrixXd> llt(lambda);
     s = llt.solve(Eigen::MatrixXd::Identity(n, n));  // S = Lambda^-1 (erratum 1)
-    fit.wbar = g * s * fz;                             // Eq. 19
+    fit.wbar = g * s * fz;                           // Eq. 19
     e_res = (z - f.transpose() * fit.wbar).squaredNorm() + (s * fft).trace();  // Eq. 22
-    fit.b = priors.b0 + 0.5 * e_res;                                            // Eq. 21
+    fit.b = priors.b0 + 0.5 * e_res;                                           // Eq. 21
     const double g_new = a / fit.b;
     if (std::abs(g_new - g) <= options.tolerance * g) {
       fit.converged = true;
@@ -55,9 +55,9 @@ VbFit fit_vb_dense(std::span<const Eigen::Vector3d> points, double r, int m,
   const double log_det = 2.0 * llt.matrixL().toDenseMatrix().diagonal().array().log().sum();
   fit.gamma = a / fit.b;
   fit.sigma = std::sqrt(fit.b / a);
-  const CklTerms terms = kl_cost(priors, n, count, a, fit.b,
-                                 priors.alpha_w * (s.trace() + fit.wbar.squaredNorm()), log_det,
-                                 e_res);
+  const CklTerms terms =
+      kl_cost(priors, n, count, a, fit.b, priors.alpha_w * (s.trace() + fit.wbar.squaredNorm()),
+              log_det, e_res);
   fit.kl_w = terms.kl_w;
   fit.kl_gamma = terms.kl_gamma;
   fit.expected_log_likelihood = terms.expected_log_likelihood;

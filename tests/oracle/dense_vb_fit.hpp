@@ -12,7 +12,7 @@ namespace vbnoise::oracle {
 /// Same inputs, same fixed-point sequence and same stopping rule as vbnoise::fit_vb, but each
 /// iteration forms Lambda = alpha_w I + g F F^T, inverts it densely and evaluates E_res from
 /// the residual vector z - F^T wbar.
-VbFit fit_vb_dense(std::span<const Eigen::Vector3d> points, double r, int m,
-                   const VbPriors& priors, const VbOptions& options);
+VbFit fit_vb_dense(std::span<const Eigen::Vector3d> points, double r, int m, const VbPriors& priors,
+                   const VbOptions& options);
 
 }  // namespace vbnoise::oracle

@@ -13,9 +13,9 @@ namespace vbnoise::io {
 
 /// One `bmesh FILE tx ty tz qx qy qz qw` line.
 struct ScanPlacement {
-  std::filesystem::path file;       // relative to the .conf file's folder
-  Eigen::Vector3d translation;      // t
-  Eigen::Quaterniond rotation;      // q = (qx, qy, qz, qw), normalised
+  std::filesystem::path file;   // relative to the .conf file's folder
+  Eigen::Vector3d translation;  // t
+  Eigen::Quaterniond rotation;  // q = (qx, qy, qz, qw), normalised
 };
 
 /// Parses the bmesh lines of a .conf file (camera lines and # comments are ignored).

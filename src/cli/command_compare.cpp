@@ -1,0 +1,170 @@
+// vbnoise compare: how close a per-point noise estimate is to the known truth of a synthetic
+// set (the output of `vbnoise estimate` against that of `vbnoise perturb` or `generate`).
+#include <fmt/core.h>
+
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+
+#include "commands.hpp"
+#include "output_files.hpp"
+#include "vbnoise/compare.hpp"
+#include "vbnoise/io/point_io.hpp"
+#include "vbnoise/point_index.hpp"
+
+namespace vbnoise::cli {
+namespace {
+
+struct CompareArgs {
+  std::string estimate;                           // PLY (or any point file) with the estimate
+  std::string truth;                              // file with the true sigma, same point order
+  std::string json;                               // optional machine-readable metrics
+  std::string estimate_field = "scalar_sigma";    // estimated sigma, input units
+  std::string truth_field = "scalar_true_sigma";  // true sigma, input units
+};
+
+constexpr const char* kDisplacementField = "scalar_displacement";
+
+/// The values of `field` in `cloud` read from `path`; a missing field is an error naming both.
+const std::vector<double>& field_values(const std::string& path, const PointCloud& cloud,
+                                        const std::string& field) {
+  const ScalarField* found = cloud.find_scalar(field);
+  if (found != nullptr) return found->values;
+  std::string names;
+  for (const ScalarField& f : cloud.scalars) names.append(names.empty() ? "" : ", ").append(f.name);
+  throw io::IoError(fmt::format("{}: no scalar field '{}' (fields: {})", path, field,
+                                names.empty() ? "none" : names));
+}
+
+double estimate_spacing(const std::string& path, const PointCloud& cloud) {
+  const PointIndex index(cloud.positions);
+  const double d = mean_nearest_neighbour_distance(index);
+  if (!(d > 0.0)) throw io::IoError(path + ": d = 0 (fewer than 2 points, or all coincide)");
+  return d;
+}
+
+nlohmann::ordered_json optional_json(const std::optional<double>& value) {
+  return value ? nlohmann::ordered_json(*value) : nlohmann::ordered_json(nullptr);
+}
+
+std::string optional_text(const std::optional<double>& value, const char* format) {
+  return value ? fmt::format(fmt::runtime(format), *value) : std::string("n/a");
+}
+
+std::string correlation_text(const std::optional<double>& value) {
+  return value ? fmt::format("{:.4f}", *value)
+               : std::string("n/a (undefined: the truth or the estimate is constant)");
+}
+
+nlohmann::ordered_json metrics_json(const CompareArgs& args, const ComparisonMetrics& m) {
+  nlohmann::ordered_json profile = nlohmann::ordered_json::array();
+  for (const ProfileBin& bin : m.profile) {
+    profile.push_back({{"truth_lo", bin.truth_lo},
+                       {"truth_hi", bin.truth_hi},
+                       {"count", bin.count},
+                       {"mean_truth", optional_json(bin.mean_truth)},
+                       {"mean_estimate", optional_json(bin.mean_estimate)}});
+  }
+  return {{"estimate", args.estimate},
+          {"truth", args.truth},
+          {"estimate_field", args.estimate_field},
+          {"truth_field", args.truth_field},
+          {"points", m.points},
+          {"skipped_not_finite", m.skipped},
+          {"mean_spacing_d", m.mean_spacing},
+          {"estimate_over_d",
+           {{"mean", m.mean_estimate_over_d}, {"variance", m.variance_estimate_over_d}}},
+          {"displacement_rms", optional_json(m.displacement_rms)},
+          {"bias", optional_json(m.bias)},
+          {"bias_reference", m.displacement_rms ? "displacement_rms" : "mean_truth"},
+          {"pearson", optional_json(m.pearson)},
+          {"spearman", optional_json(m.spearman)},
+          {"median_relative_error", optional_json(m.median_relative_error)},
+          {"rmse_over_d", m.rmse_over_d},
+          {"profile", profile}};
+}
+
+std::string displacement_text(const ComparisonMetrics& m) {
+  if (!m.displacement_rms) return fmt::format("n/a (no {} in the truth)", kDisplacementField);
+  return fmt::format("{:.6g} (input units) = {:.4f} d", *m.displacement_rms,
+                     *m.displacement_rms / m.mean_spacing);
+}
+
+std::string profile_text(const ComparisonMetrics& m) {
+  std::string text =
+      fmt::format("profile ({} equal bins of the truth's range, input units):\n", m.profile.size());
+  text += fmt::format("  {:>12} {:>12} {:>9} {:>12} {:>14}\n", "truth from", "to", "points",
+                      "mean truth", "mean estimate");
+  for (const ProfileBin& bin : m.profile) {
+    text += fmt::format("  {:>12.6g} {:>12.6g} {:>9} {:>12} {:>14}\n", bin.truth_lo, bin.truth_hi,
+                        bin.count, optional_text(bin.mean_truth, "{:.6g}"),
+                        optional_text(bin.mean_estimate, "{:.6g}"));
+  }
+  return text;
+}
+
+std::string metrics_text(const CompareArgs& args, const ComparisonMetrics& m) {
+  const char* reference = m.displacement_rms ? "displacement RMS" : "mean truth";
+  std::string text = fmt::format(
+      "estimate:           {} ({})\n"
+      "truth:              {} ({})\n"
+      "points:             {} ({} skipped: a value is not finite)\n"
+      "d:                  {:.6g} (mean nearest-neighbour distance of the estimate's points)\n"
+      "estimate/d:         mean {:.4f}  variance {:.4f}\n"
+      "displacement RMS:   {}\n"
+      "bias:               {} (mean estimate / {} - 1)\n"
+      "pearson:            {}\n"
+      "spearman:           {}\n"
+      "median rel. error:  {} (median of |estimate - truth| / truth)\n"
+      "RMSE/d:             {:.4f}\n",
+      args.estimate, args.estimate_field, args.truth, args.truth_field, m.points, m.skipped,
+      m.mean_spacing, m.mean_estimate_over_d, m.variance_estimate_over_d, displacement_text(m),
+      optional_text(m.bias, "{:+.4f}"), reference, correlation_text(m.pearson),
+      correlation_text(m.spearman), optional_text(m.median_relative_error, "{:.4f}"),
+      m.rmse_over_d);
+  return text + profile_text(m);
+}
+
+int run_compare(const CompareArgs& args) {
+  const PointCloud estimate = io::read_point_cloud(args.estimate);
+  const PointCloud truth = io::read_point_cloud(args.truth);
+  if (estimate.size() != truth.size()) {
+    throw io::IoError(
+        fmt::format("{} has {} points but {} has {}: compare needs the same points "
+                    "in the same order",
+                    args.estimate, estimate.size(), args.truth, truth.size()));
+  }
+  const std::vector<double>& estimated = field_values(args.estimate, estimate, args.estimate_field);
+  const std::vector<double>& true_sigma = field_values(args.truth, truth, args.truth_field);
+  const ScalarField* displacement = truth.find_scalar(kDisplacementField);
+  const double d = estimate_spacing(args.estimate, estimate);
+  const ComparisonMetrics metrics =
+      compare_estimate(estimated, true_sigma, d,
+                       displacement != nullptr ? std::span<const double>(displacement->values)
+                                               : std::span<const double>());
+  if (!args.json.empty())
+    write_file_atomically(args.json, metrics_json(args, metrics).dump(2) + "\n");
+  fmt::print("{}", metrics_text(args, metrics));
+  return kExitOk;
+}
+
+}  // namespace
+
+Command add_compare_command(CLI::App& app) {
+  auto args = std::make_shared<CompareArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "compare", "Compare a per-point noise estimate with the truth of a synthetic set");
+  cmd->add_option("ESTIMATE", args->estimate, "Estimate, e.g. the output of vbnoise estimate")
+      ->required();
+  cmd->add_option("TRUTH", args->truth, "Truth, e.g. the output of vbnoise perturb or generate")
+      ->required();
+  cmd->add_option("--json", args->json, "Also write the metrics as JSON");
+  cmd->add_option("--estimate-field", args->estimate_field,
+                  "Scalar field of the estimate (default scalar_sigma)");
+  cmd->add_option("--truth-field", args->truth_field,
+                  "Scalar field of the truth (default scalar_true_sigma)");
+  return {cmd, [args] { return run_compare(*args); }};
+}
+
+}  // namespace vbnoise::cli

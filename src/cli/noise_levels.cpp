@@ -1,0 +1,103 @@
+#include "noise_levels.hpp"
+
+#include <fmt/core.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "vbnoise/synthetic.hpp"
+
+namespace vbnoise::cli {
+namespace {
+
+bool parse_ramp(const std::string& text, double& lo, double& hi) {
+  char trailing = 0;
+  return std::sscanf(text.c_str(), "%lf:%lf%c", &lo, &hi, &trailing) == 2 && lo >= 0.0 &&
+         hi >= 0.0 && std::isfinite(lo) && std::isfinite(hi);
+}
+
+/// CLI11 check of --ramp: an empty string when valid, else the message.
+std::string check_ramp(const std::string& text) {
+  double lo = 0.0, hi = 0.0;
+  if (parse_ramp(text, lo, hi)) return {};
+  std::string message = "wants LO:HI with LO, HI >= 0 (units of d), not '";
+  message.append(text).append("'");
+  return message;
+}
+
+}  // namespace
+
+void add_noise_options(CLI::App& command, NoiseOptions& options) {
+  CLI::Option* sigma = command
+                           .add_option("--sigma", options.sigma,
+                                       "Noise standard deviation in units of d "
+                                       "(default 1)")
+                           ->check(CLI::NonNegativeNumber);
+  command.add_option("--ramp", options.ramp, "LO:HI noise in units of d, rising along --axis")
+      ->check(CLI::Validator(check_ramp, "LO:HI"))
+      ->excludes(sigma);
+  command.add_option("--axis", options.axis, "Axis of the ramp: x | y | z (default x)")
+      ->check(CLI::IsMember({"x", "y", "z"}));
+  command
+      .add_option("--cancel", options.cancel,
+                  "Fraction of the largest displacements set to zero (default 0.01)")
+      ->check(CLI::Range(0.0, 1.0));
+  command.add_option("--seed", options.seed, "Random seed (default 1)");
+  command.add_flag("--normals", options.normals, "Also write the clean surface normals");
+}
+
+NoiseLevels noise_levels(const NoiseOptions& options) {
+  NoiseLevels levels;
+  levels.lo = levels.hi = options.sigma;
+  levels.ramp = !options.ramp.empty() && parse_ramp(options.ramp, levels.lo, levels.hi);
+  levels.axis = options.axis == "x" ? 0 : options.axis == "y" ? 1 : 2;
+  return levels;
+}
+
+std::string describe(const NoiseLevels& levels) {
+  if (!levels.ramp) return fmt::format("{} d", levels.lo);
+  return fmt::format("{} d to {} d (ramp along {})", levels.lo, levels.hi, "xyz"[levels.axis]);
+}
+
+std::vector<double> nominal_sigma(std::span<const Eigen::Vector3d> positions,
+                                  const NoiseLevels& levels, double d) {
+  double axis_min = positions.empty() ? 0.0 : positions.front()[levels.axis];
+  double axis_max = axis_min;
+  for (const Eigen::Vector3d& p : positions) {
+    axis_min = std::min(axis_min, p[levels.axis]);
+    axis_max = std::max(axis_max, p[levels.axis]);
+  }
+  const double extent = axis_max - axis_min;
+  std::vector<double> sigma;
+  sigma.reserve(positions.size());
+  for (const Eigen::Vector3d& p : positions) {
+    const double t = extent > 0.0 ? (p[levels.axis] - axis_min) / extent : 0.0;
+    sigma.push_back(d * (levels.lo + (levels.hi - levels.lo) * t));
+  }
+  return sigma;
+}
+
+PointCloud add_normal_noise(std::span<const Eigen::Vector3d> positions,
+                            std::span<const Eigen::Vector3d> normals, const NoiseOptions& options,
+                            double d) {
+  const std::vector<double> true_sigma = nominal_sigma(positions, noise_levels(options), d);
+  PointCloud cloud;
+  cloud.positions.assign(positions.begin(), positions.end());
+  const NormalNoise noise = displace_along_normals(cloud.positions, normals, true_sigma,
+                                                   options.cancel, options.seed + 1);
+  if (options.normals) cloud.normals.assign(normals.begin(), normals.end());
+  cloud.scalars.push_back({"scalar_true_sigma", true_sigma});
+  cloud.scalars.push_back({"scalar_displacement", noise.displacement});
+  return cloud;
+}
+
+double realised_displacement_rms(const PointCloud& noisy) {
+  const ScalarField* displacement = noisy.find_scalar("scalar_displacement");
+  if (displacement == nullptr || displacement->values.empty()) return 0.0;
+  double squares = 0.0;
+  for (double offset : displacement->values) squares += offset * offset;
+  return std::sqrt(squares / displacement->values.size());
+}
+
+}  // namespace vbnoise::cli

@@ -1,0 +1,364 @@
+// End-to-end tests of the validation commands: `vbnoise perturb`, `compare` and `render`.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <fmt/format.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "test_support.hpp"
+#include "vbnoise/compare.hpp"
+#include "vbnoise/io/point_io.hpp"
+#include "vbnoise/point_index.hpp"
+
+namespace vbnoise::test {
+namespace {
+
+using ::testing::HasSubstr;
+
+std::string slurp(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  return buffer.str();
+}
+
+/// The unit icosphere: the icosahedron with every triangle split in four `levels` times and the
+/// vertices pushed onto the sphere; triangles wound counter-clockwise from outside.
+TriangleMesh icosphere(int levels) {
+  const double t = (1.0 + std::sqrt(5.0)) / 2.0;
+  TriangleMesh mesh;
+  auto& v = mesh.vertices.positions;
+  v = {{-1, t, 0},  {1, t, 0},  {-1, -t, 0}, {1, -t, 0}, {0, -1, t},  {0, 1, t},
+       {0, -1, -t}, {0, 1, -t}, {t, 0, -1},  {t, 0, 1},  {-t, 0, -1}, {-t, 0, 1}};
+  for (auto& p : v) p.normalize();
+  mesh.triangles = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
+                    {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
+                    {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},
+                    {4, 9, 5},  {2, 4, 11}, {6, 2, 10},  {8, 6, 7},  {9, 8, 1}};
+  for (int level = 0; level < levels; ++level) {
+    std::map<std::pair<int, int>, int> midpoints;
+    const auto midpoint = [&](int a, int b) {
+      const auto key = std::minmax(a, b);
+      const auto found = midpoints.find(key);
+      if (found != midpoints.end()) return found->second;
+      v.push_back((v[a] + v[b]).normalized());
+      return midpoints[key] = static_cast<int>(v.size()) - 1;
+    };
+    std::vector<std::array<int, 3>> finer;
+    for (const auto& [a, b, c] : mesh.triangles) {
+      const int ab = midpoint(a, b), bc = midpoint(b, c), ca = midpoint(c, a);
+      finer.insert(finer.end(), {{a, ab, ca}, {b, bc, ab}, {c, ca, bc}, {ab, bc, ca}});
+    }
+    mesh.triangles = std::move(finer);
+  }
+  return mesh;
+}
+
+std::string off_text(const TriangleMesh& mesh) {
+  std::string text = fmt::format("OFF\n{} {} 0\n", mesh.vertices.size(), mesh.triangles.size());
+  for (const auto& p : mesh.vertices.positions) {
+    text += fmt::format("{:.17g} {:.17g} {:.17g}\n", p.x(), p.y(), p.z());
+  }
+  for (const auto& [a, b, c] : mesh.triangles) text += fmt::format("3 {} {} {}\n", a, b, c);
+  return text;
+}
+
+/// An icosphere of 2562 vertices written as OFF into `dir`.
+std::filesystem::path icosphere_off(const TempDir& dir) {
+  const auto path = dir / "icosphere.off";
+  write_text(path, off_text(icosphere(4)));
+  return path;
+}
+
+const std::vector<double>& field(const PointCloud& cloud, const std::string& name) {
+  const ScalarField* found = cloud.find_scalar(name);
+  if (found == nullptr) throw std::runtime_error("no field " + name);
+  return found->values;
+}
+
+double rms(const std::vector<double>& values) {
+  double squares = 0.0;
+  for (double v : values) squares += v * v;
+  return std::sqrt(squares / values.size());
+}
+
+double mean(const std::vector<double>& values) {
+  double sum = 0.0;
+  for (double v : values) sum += v;
+  return sum / values.size();
+}
+
+/// Width and height from the IHDR chunk of a PNG file; fails the test when not a PNG.
+std::pair<std::uint32_t, std::uint32_t> png_size(const std::filesystem::path& path) {
+  const std::string bytes = slurp(path);
+  EXPECT_GE(bytes.size(), 33u);
+  if (bytes.size() < 33) return {0, 0};
+  EXPECT_EQ(bytes.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
+  EXPECT_EQ(bytes.substr(12, 4), "IHDR");
+  const auto be32 = [&](std::size_t at) {
+    std::uint32_t value = 0;
+    for (std::size_t i = 0; i < 4; ++i)
+      value = value << 8 | static_cast<unsigned char>(bytes[at + i]);
+    return value;
+  };
+  return {be32(16), be32(20)};
+}
+
+TEST(CliValidation, PerturbMeshVertices) {
+  TempDir dir;
+  const auto input = icosphere_off(dir);
+  const auto output = dir / "noisy.ply";
+  const CliResult result =
+      run_cli({"perturb", input.string(), "-o", output.string(), "--sigma", "1", "--seed", "3"});
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  EXPECT_THAT(result.out, HasSubstr("realised displacement RMS"));
+
+  const PointCloud noisy = io::read_point_cloud(output);
+  const TriangleMesh clean = io::read_mesh(input);
+  ASSERT_EQ(noisy.size(), 2562u);
+  EXPECT_FALSE(noisy.has_normals());
+  const auto& true_sigma = field(noisy, "scalar_true_sigma");
+  const auto& displacement = field(noisy, "scalar_displacement");
+  const PointIndex index(clean.vertices.positions);
+  const double d = mean_nearest_neighbour_distance(index);
+  for (std::size_t i = 0; i < noisy.size(); ++i) {
+    EXPECT_NEAR(true_sigma[i], d, 1e-6 * d) << i;  // stored as float
+    const double moved = (noisy.positions[i] - clean.vertices.positions[i]).norm();
+    EXPECT_NEAR(moved, std::abs(displacement[i]), 1e-6 * d) << i;
+  }
+  EXPECT_EQ(std::count(displacement.begin(), displacement.end(), 0.0), 25);  // 1% of 2562
+  EXPECT_NEAR(rms(displacement) / mean(true_sigma), 0.957, 0.05);
+}
+
+TEST(CliValidation, PerturbSamplesRealiseTheNominalNoise) {
+  TempDir dir;
+  const auto output = dir / "noisy.ply";
+  const CliResult result = run_cli({"perturb", icosphere_off(dir).string(), "-o", output.string(),
+                                    "--sample", "20000", "--sigma", "0.5", "--normals"});
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  const PointCloud noisy = io::read_point_cloud(output);
+  ASSERT_EQ(noisy.size(), 20000u);
+  ASSERT_TRUE(noisy.has_normals());
+  EXPECT_NEAR(noisy.normals[0].norm(), 1.0, 1e-6);
+  EXPECT_NEAR(rms(field(noisy, "scalar_displacement")) / mean(field(noisy, "scalar_true_sigma")),
+              0.957, 0.025);
+  EXPECT_NEAR(noisy.positions[0].norm(), 1.0, 0.05);  // near the sphere still
+}
+
+TEST(CliValidation, PerturbRampRisesAlongTheAxis) {
+  TempDir dir;
+  const auto input = icosphere_off(dir);
+  const auto output = dir / "ramp.ply";
+  const CliResult result = run_cli({"perturb", input.string(), "-o", output.string(), "--ramp",
+                                    "0.5:2", "--axis", "z", "--cancel", "0"});
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  const PointCloud noisy = io::read_point_cloud(output);
+  const TriangleMesh clean = io::read_mesh(input);
+  const auto& true_sigma = field(noisy, "scalar_true_sigma");
+  std::vector<double> z;
+  for (const auto& p : clean.vertices.positions) z.push_back(p.z());
+  const auto rho = spearman_correlation(z, true_sigma);
+  ASSERT_TRUE(rho);
+  EXPECT_NEAR(*rho, 1.0, 1e-6);  // the stored sigma is a float: near-ties may swap
+  const auto [lo, hi] = std::minmax_element(true_sigma.begin(), true_sigma.end());
+  EXPECT_NEAR(*hi / *lo, 4.0, 1e-5);
+  const auto& displacement = field(noisy, "scalar_displacement");
+  EXPECT_EQ(std::count(displacement.begin(), displacement.end(), 0.0), 0);
+}
+
+TEST(CliValidation, PerturbPointsWithAndWithoutNormals) {
+  TempDir dir;
+  std::string with, without;
+  const TriangleMesh sphere = icosphere(3);
+  for (const auto& p : sphere.vertices.positions) {
+    without += fmt::format("{} {} {}\n", p.x(), p.y(), p.z());
+    with += fmt::format("{} {} {} {} {} {}\n", p.x(), p.y(), p.z(), p.x(), p.y(), p.z());
+  }
+  write_text(dir / "with.xyz", with);
+  write_text(dir / "without.xyz", without);
+  CliResult result =
+      run_cli({"perturb", (dir / "with.xyz").string(), "-o", (dir / "a.ply").string()});
+  EXPECT_EQ(result.exit_code, 0) << result.err;
+  result = run_cli({"perturb", (dir / "without.xyz").string(), "-o", (dir / "b.ply").string()});
+  EXPECT_EQ(result.exit_code, 1);
+  EXPECT_THAT(result.err, HasSubstr("without.xyz: no normals and no faces"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "b.ply"));
+  result = run_cli(
+      {"perturb", (dir / "with.xyz").string(), "-o", (dir / "c.ply").string(), "--sample", "100"});
+  EXPECT_EQ(result.exit_code, 1);
+  EXPECT_THAT(result.err, HasSubstr("--sample needs a mesh"));
+}
+
+TEST(CliValidation, BadCommandLines) {
+  TempDir dir;
+  const auto input = icosphere_off(dir);
+  const std::vector<std::vector<std::string>> usages = {
+      {"perturb", input.string(), "-o", (dir / "x.ply").string(), "--ramp", "1"},
+      {"perturb", input.string(), "-o", (dir / "x.ply").string(), "--ramp", "1:2", "--sigma", "1"},
+      {"perturb", input.string(), "-o", (dir / "x.xyz").string()},
+      {"perturb", input.string(), "-o", (dir / "x.ply").string(), "--sample", "0"},
+      {"generate", "sphere", "-o", (dir / "x.ply").string(), "--ramp", "-1:2"},
+      {"render", input.string(), "-o", (dir / "x.jpg").string()},
+      {"render", input.string(), "-o", (dir / "x.png").string(), "--range", "2:1"},
+      {"compare", input.string()},
+  };
+  for (const auto& args : usages) {
+    const CliResult result = run_cli(args);
+    EXPECT_EQ(result.exit_code, 2) << fmt::format("{}", fmt::join(args, " "));
+  }
+  for (const char* name : {"x.ply", "x.xyz", "x.jpg", "x.png"}) {
+    EXPECT_FALSE(std::filesystem::exists(dir / name)) << name;
+  }
+}
+
+TEST(CliValidation, GenerateStillWritesTheTruth) {
+  TempDir dir;
+  const auto output = dir / "torus.ply";
+  const CliResult result = run_cli({"generate", "torus", "-o", output.string(), "--points", "5000",
+                                    "--ramp", "0.5:1.5", "--axis", "y"});
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  EXPECT_THAT(result.out, HasSubstr("0.5 d to 1.5 d (ramp along y)"));
+  const PointCloud noisy = io::read_point_cloud(output);
+  const auto& true_sigma = field(noisy, "scalar_true_sigma");
+  const auto [lo, hi] = std::minmax_element(true_sigma.begin(), true_sigma.end());
+  EXPECT_NEAR(*hi / *lo, 3.0, 1e-5);
+}
+
+/// perturb + estimate on the icosphere; returns the truth and estimate paths.
+std::pair<std::filesystem::path, std::filesystem::path> estimated_icosphere(
+    const TempDir& dir, const std::vector<std::string>& noise) {
+  const auto truth = dir / "truth.ply", estimate = dir / "estimate.ply";
+  std::vector<std::string> args = {
+      "perturb", icosphere_off(dir).string(), "-o", truth.string(), "--sample", "6000"};
+  args.insert(args.end(), noise.begin(), noise.end());
+  CliResult result = run_cli(args);
+  EXPECT_EQ(result.exit_code, 0) << result.err;
+  result = run_cli({"estimate", truth.string(), "-o", estimate.string(), "--quiet"});
+  EXPECT_EQ(result.exit_code, 0) << result.err;
+  return {truth, estimate};
+}
+
+TEST(CliValidation, CompareEstimateWithTheTruth) {
+  TempDir dir;
+  const auto [truth, estimate] = estimated_icosphere(dir, {"--ramp", "0.5:2", "--axis", "x"});
+  const auto json_path = dir / "metrics.json";
+  const CliResult result =
+      run_cli({"compare", estimate.string(), truth.string(), "--json", json_path.string()});
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  for (const char* line :
+       {"points:             6000", "d:", "estimate/d:", "displacement RMS:", "bias:", "pearson:",
+        "spearman:", "median rel. error:", "RMSE/d:", "profile (10 equal bins"}) {
+    EXPECT_THAT(result.out, HasSubstr(line));
+  }
+  const auto json = nlohmann::json::parse(slurp(json_path));
+  EXPECT_EQ(json["points"], 6000);
+  EXPECT_EQ(json["profile"].size(), 10u);
+  int total = 0;
+  for (const auto& bin : json["profile"]) total += bin["count"].get<int>();
+  EXPECT_EQ(total, 6000);
+  EXPECT_GT(json["pearson"].get<double>(), 0.5);
+  EXPECT_GT(json["spearman"].get<double>(), 0.5);
+  EXPECT_LT(std::abs(json["bias"].get<double>()), 0.3);
+  EXPECT_EQ(json["bias_reference"], "displacement_rms");
+}
+
+TEST(CliValidation, CompareConstantTruthHasNoCorrelation) {
+  TempDir dir;
+  const auto [truth, estimate] = estimated_icosphere(dir, {"--sigma", "1"});
+  const auto json_path = dir / "metrics.json";
+  const CliResult result =
+      run_cli({"compare", estimate.string(), truth.string(), "--json", json_path.string()});
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  EXPECT_THAT(result.out, HasSubstr("pearson:            n/a"));
+  const auto json = nlohmann::json::parse(slurp(json_path));
+  EXPECT_TRUE(json["pearson"].is_null());
+  EXPECT_TRUE(json["spearman"].is_null());
+  EXPECT_TRUE(json["bias"].is_number());
+}
+
+TEST(CliValidation, CompareRefusesMismatches) {
+  TempDir dir;
+  const auto [truth, estimate] = estimated_icosphere(dir, {});
+  const auto other = dir / "other.ply";
+  ASSERT_EQ(run_cli({"generate", "sphere", "-o", other.string(), "--points", "500"}).exit_code, 0);
+  CliResult result = run_cli({"compare", estimate.string(), other.string()});
+  EXPECT_EQ(result.exit_code, 1);
+  EXPECT_THAT(result.err, HasSubstr("6000 points"));
+  EXPECT_THAT(result.err, HasSubstr("has 500"));
+  result = run_cli({"compare", estimate.string(), truth.string(), "--truth-field", "nope"});
+  EXPECT_EQ(result.exit_code, 1);
+  EXPECT_THAT(result.err, HasSubstr("truth.ply: no scalar field 'nope'"));
+  result = run_cli({"compare", truth.string(), truth.string()});  // truth has no scalar_sigma
+  EXPECT_EQ(result.exit_code, 1);
+  EXPECT_THAT(result.err, HasSubstr("no scalar field 'scalar_sigma'"));
+  result = run_cli({"compare", estimate.string(), truth.string(), "--json",
+                    (dir / "missing" / "m.json").string()});
+  EXPECT_EQ(result.exit_code, 1);
+  EXPECT_FALSE(std::filesystem::exists(dir / "missing"));
+}
+
+TEST(CliValidation, RenderWritesPngs) {
+  TempDir dir;
+  const auto noisy = dir / "noisy.ply";
+  ASSERT_EQ(
+      run_cli({"perturb", icosphere_off(dir).string(), "-o", noisy.string(), "--ramp", "0.5:2"})
+          .exit_code,
+      0);
+  const auto view = dir / "view.png", hist = dir / "hist.png";
+  CliResult result =
+      run_cli({"render", noisy.string(), "-o", view.string(), "--by", "scalar_true_sigma",
+               "--width", "640", "--height", "480", "--view", "z"});
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  EXPECT_EQ(png_size(view), (std::pair<std::uint32_t, std::uint32_t>{640, 480}));
+  result = run_cli({"render", noisy.string(), "-o", hist.string(), "--by", "scalar_displacement",
+                    "--histogram", "--range", "-0.1:0.1"});
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  EXPECT_EQ(png_size(hist), (std::pair<std::uint32_t, std::uint32_t>{1200, 900}));
+}
+
+TEST(CliValidation, RenderFailuresLeaveNoFile) {
+  TempDir dir;
+  const auto noisy = dir / "noisy.ply";
+  ASSERT_EQ(run_cli({"perturb", icosphere_off(dir).string(), "-o", noisy.string()}).exit_code, 0);
+  CliResult result =
+      run_cli({"render", noisy.string(), "-o", (dir / "a.png").string(), "--by", "scalar_sigma"});
+  EXPECT_EQ(result.exit_code, 1);
+  EXPECT_THAT(result.err, HasSubstr("noisy.ply: no scalar field 'scalar_sigma' (fields: "
+                                    "scalar_true_sigma, scalar_displacement)"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "a.png"));
+  result = run_cli({"render", noisy.string(), "-o", (dir / "missing" / "a.png").string(), "--by",
+                    "scalar_true_sigma"});
+  EXPECT_EQ(result.exit_code, 1);
+  EXPECT_THAT(result.err, HasSubstr("cannot create"));
+  result = run_cli(
+      {"perturb", (dir / "icosphere.off").string(), "-o", (dir / "missing" / "n.ply").string()});
+  EXPECT_EQ(result.exit_code, 1);
+  EXPECT_FALSE(std::filesystem::exists(dir / "missing"));
+}
+
+TEST(CliValidation, PerturbSharedMeshes) {
+  const std::filesystem::path data = shared_data_dir();
+  if (data.empty()) GTEST_SKIP() << "../shared/data is absent: the shared meshes are not tested";
+  TempDir dir;
+  CliResult result = run_cli({"perturb", (data / "meshes" / "elephant.off").string(), "-o",
+                              (dir / "elephant.ply").string()});
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  EXPECT_EQ(io::read_point_cloud(dir / "elephant.ply").size(), 2775u);
+  result = run_cli({"perturb", (data / "meshes" / "fandisk.off").string(), "-o",
+                    (dir / "fandisk.ply").string(), "--sample", "20000"});
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  const PointCloud fandisk = io::read_point_cloud(dir / "fandisk.ply");
+  ASSERT_EQ(fandisk.size(), 20000u);
+  EXPECT_NEAR(
+      rms(field(fandisk, "scalar_displacement")) / mean(field(fandisk, "scalar_true_sigma")), 0.957,
+      0.025);
+}
+
+}  // namespace
+}  // namespace vbnoise::test
