@@ -41,15 +41,14 @@ void keep_centre_sheet(std::vector<std::pair<double, std::uint32_t>>& heights, d
   }
   members.clear();
   for (std::size_t i = lo; i <= hi; ++i) members.push_back(heights[i].second);
-  std::sort(members.begin(), members.end());
 }
 
-/// The neighbours of `neighbours` on the centre's sheet as seen in `frame`.
+/// The neighbours of `neighbours` on the centre's sheet, heights measured along `normal`.
 void neighbours_on_sheet(std::span<const Eigen::Vector3d> points,
-                         std::span<const std::uint32_t> neighbours, const LocalFrame& frame,
-                         double max_gap, FitInputScratch& scratch) {
+                         std::span<const std::uint32_t> neighbours, const Eigen::Vector3d& centre,
+                         const Eigen::Vector3d& normal, double max_gap, FitInputScratch& scratch) {
   scratch.heights.clear();
-  for (std::uint32_t i : neighbours) scratch.heights.emplace_back(frame.to_local(points[i]).z(), i);
+  for (std::uint32_t i : neighbours) scratch.heights.emplace_back(normal.dot(points[i] - centre), i);
   keep_centre_sheet(scratch.heights, max_gap, scratch.sheet);
 }
 
@@ -67,13 +66,15 @@ LocalFrame sheet_frame(std::span<const Eigen::Vector3d> points, const Eigen::Vec
   if (normal != nullptr) return local_frame(points, neighbours, p, normal);
   constexpr std::size_t kMinSeed = 8;  // enough for a PCA plane through noisy points
   std::size_t count = std::min(neighbours.size(), std::max(kMinSeed, neighbours.size() / 16));
-  LocalFrame frame = local_frame(points, neighbours.first(count), p, nullptr);
-  while (count < neighbours.size()) {
+  // Only the normal matters while growing; the tangent axes come from the last sheet.
+  Eigen::Vector3d growing_normal = pca_normal(points, neighbours.first(count), p);
+  while (true) {
     count = std::min(neighbours.size(), count * kGrowth / 2);
-    neighbours_on_sheet(points, neighbours.first(count), frame, max_gap, scratch);
-    frame = local_frame(points, scratch.sheet, p, nullptr);
+    neighbours_on_sheet(points, neighbours.first(count), p, growing_normal, max_gap, scratch);
+    if (count == neighbours.size()) break;
+    growing_normal = pca_normal(points, scratch.sheet, p);
   }
-  return frame;
+  return local_frame(points, scratch.sheet, p, nullptr);
 }
 
 }  // namespace

@@ -40,7 +40,17 @@ Eigen::Vector3d major_tangent(const Eigen::Matrix3d& covariance, const Eigen::Ve
   return (basis * solver.eigenvectors().col(1)).normalized();
 }
 
+Eigen::Vector3d least_variance_direction(const Eigen::Matrix3d& covariance) {
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(covariance);
+  return solver.eigenvectors().col(0).normalized();
+}
+
 }  // namespace
+
+Eigen::Vector3d pca_normal(std::span<const Eigen::Vector3d> points,
+                           std::span<const std::uint32_t> neighbours, const Eigen::Vector3d& centre) {
+  return least_variance_direction(neighbour_covariance(points, neighbours, centre));
+}
 
 LocalFrame local_frame(std::span<const Eigen::Vector3d> points,
                        std::span<const std::uint32_t> neighbours, const Eigen::Vector3d& centre,

@@ -23,13 +23,11 @@ void cover(std::span<const Eigen::Vector3d> points, const FitInput& input,
 
 // Candidates looked at per window of the speculative sweep.
 constexpr std::size_t kWindow = 256;
-// A candidate this close (in units of the last centre's r) to a candidate predicted to become
-// a centre earlier in the window is predicted to be covered by it, and is not precomputed.
-constexpr double kPredictedCover = 0.5;
 
 /// One sweep at threshold lmax, exactly as the sequential algorithm: in point order, a point
 /// with coverage < lmax becomes a centre. To use the threads, the fit inputs of the points
-/// likely to become centres are computed ahead, in parallel, a window at a time; the decisions
+/// likely to become centres (by their coverage plus the bells of the likely centres before
+/// them) are computed ahead, in parallel, a window at a time; the decisions
 /// are still taken in order against the current coverage, and a point whose prediction was
 /// wrong is computed on the spot. The predictions change the speed, never the result, since a
 /// fit input depends on geometry only.
@@ -56,7 +54,7 @@ class Sweep {
     predicted_centres_.clear();
     for (; next < end && candidates_.size() < kWindow; ++next) {
       if (schedule_.coverage[next] >= lmax) continue;  // covered now, so covered then
-      const bool likely = !near_predicted_centre(points[next]);
+      const bool likely = predicted_coverage(next) < lmax;
       if (likely) predicted_centres_.push_back(next);
       candidates_.push_back({static_cast<std::uint32_t>(next), likely});
     }
@@ -74,12 +72,17 @@ class Sweep {
     return next;
   }
 
-  bool near_predicted_centre(const Eigen::Vector3d& p) const {
-    const double reach = kPredictedCover * typical_radius;
+  /// The coverage `point` would have if every earlier likely centre of the window became one,
+  /// with the latest centre's r standing for theirs.
+  double predicted_coverage(std::size_t point) const {
+    const auto points = index_.points();
+    const double reach2 = typical_radius * typical_radius;
+    double coverage = schedule_.coverage[point];
     for (std::uint32_t c : predicted_centres_) {
-      if ((index_.points()[c] - p).squaredNorm() < reach * reach) return true;
+      const double distance2 = (points[c] - points[point]).squaredNorm();
+      if (distance2 < reach2) coverage += bell_weight(std::sqrt(distance2), typical_radius);
     }
-    return false;
+    return coverage;
   }
 
   void precompute() {

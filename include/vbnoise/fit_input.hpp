@@ -24,7 +24,7 @@ struct FitInput {
   std::uint32_t centre = 0;            // index of the centre point P
   double radius = 0.0;                 // r, input units
   LocalFrame frame;                    // tangent plane and normal at P
-  std::vector<std::uint32_t> members;  // points of the fit, ascending index
+  std::vector<std::uint32_t> members;  // points of the fit, by increasing height
 };
 
 /// Reusable buffers of fit_input(), one per thread, to keep allocation off the hot path.

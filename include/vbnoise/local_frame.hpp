@@ -26,6 +26,11 @@ struct LocalFrame {
 /// rotation of the whole cloud; the remaining sign choices (of x, and of the normal) are
 /// symmetries of the square [-r, r]^2 and of the height-field prior, so they change nothing
 /// beyond round-off.
+/// The unit normal alone: the direction of least variance of `points[neighbours]`, sign
+/// arbitrary. Cheaper than local_frame when the tangent axes are not needed.
+Eigen::Vector3d pca_normal(std::span<const Eigen::Vector3d> points,
+                           std::span<const std::uint32_t> neighbours, const Eigen::Vector3d& centre);
+
 LocalFrame local_frame(std::span<const Eigen::Vector3d> points,
                        std::span<const std::uint32_t> neighbours, const Eigen::Vector3d& centre,
                        const Eigen::Vector3d* given_normal);
