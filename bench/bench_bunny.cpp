@@ -1,0 +1,194 @@
+// The end-to-end benchmark of the paper's real data set: vbnoise estimate on the ten Stanford
+// bunny scans merged per bun.conf (362,272 points). Prints wall time per stage, fits per second
+// and peak RSS for 1 and 2 threads, the plane peer over every point in the same run, the ratios
+// between them, and the time at 1/4, 1/2 and the full size against n log n.
+//
+//   build/bench/bench_bunny [PATH/TO/bun.conf] [--repeat N]
+//
+// Each configuration runs in a child process of its own (this program with --run), so that
+// peak RSS is that run's alone; the figure per configuration is the median over the repeats.
+#include <fmt/core.h>
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "vbnoise/estimate.hpp"
+#include "vbnoise/io/point_io.hpp"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+/// One configuration: method, threads, and the stride of the subsample (1, 2, 4).
+struct Config {
+  std::string method;
+  int threads;
+  int stride;
+};
+
+/// Child: runs one configuration and prints "key value" pairs on one line.
+int run_child(const std::filesystem::path& conf, const Config& config) {
+  auto start = Clock::now();
+  vbnoise::PointCloud cloud = vbnoise::io::read_point_cloud(conf);
+  if (config.stride > 1) {
+    vbnoise::PointCloud every;
+    for (std::size_t i = 0; i < cloud.size(); i += config.stride) {
+      every.positions.push_back(cloud.positions[i]);
+    }
+    cloud = std::move(every);
+  }
+  const double read_s = seconds_since(start);
+  vbnoise::EstimateOptions options;
+  options.threads = config.threads;
+  vbnoise::parse_noise_method(config.method, options.method);
+  const vbnoise::NoiseEstimate e = vbnoise::estimate_noise(cloud.positions, {}, options);
+
+  start = Clock::now();
+  vbnoise::PointCloud out;
+  out.positions = cloud.positions;
+  out.scalars.push_back({"scalar_sigma", e.sigma});
+  if (!e.lattice.empty()) out.scalars.push_back({"scalar_lattice", e.lattice});
+  const auto path = std::filesystem::temp_directory_path() /
+                    fmt::format("vbnoise-bench-{}.ply", static_cast<long>(::getpid()));
+  vbnoise::io::write_ply(path, out);
+  std::filesystem::remove(path);
+  const double write_s = seconds_since(start);
+
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  const auto& t = e.times;
+  const double total = read_s + t.index + t.spacing + t.schedule + t.fits + t.merge + write_s;
+  fmt::print(
+      "points {} fits {} read {:.4f} index {:.4f} spacing {:.4f} schedule {:.4f} fit {:.4f} "
+      "merge {:.4f} write {:.4f} total {:.4f} rss_mb {:.1f}\n",
+      cloud.size(), e.fits.size(), read_s, t.index, t.spacing, t.schedule, t.fits, t.merge,
+      write_s, total, usage.ru_maxrss / 1024.0);
+  return 0;
+}
+
+using Figures = std::map<std::string, double>;
+
+/// Runs `self --run ...` and parses its line.
+Figures run_config(const std::string& self, const std::filesystem::path& conf,
+                   const Config& config) {
+  const std::string command = fmt::format("'{}' --run '{}' {} {} {}", self, conf.string(),
+                                          config.method, config.threads, config.stride);
+  FILE* pipe = ::popen(command.c_str(), "r");
+  if (pipe == nullptr) throw std::runtime_error("cannot start " + command);
+  char buffer[1024];
+  std::string line;
+  while (std::fgets(buffer, sizeof buffer, pipe) != nullptr) line += buffer;
+  if (::pclose(pipe) != 0) throw std::runtime_error("failed: " + command);
+  Figures figures;
+  std::istringstream fields(line);
+  std::string key;
+  double value;
+  while (fields >> key >> value) figures[key] = value;
+  return figures;
+}
+
+/// Median of each figure over `repeat` runs.
+Figures median_run(const std::string& self, const std::filesystem::path& conf,
+                   const Config& config, int repeat) {
+  std::map<std::string, std::vector<double>> runs;
+  for (int r = 0; r < repeat; ++r) {
+    for (const auto& [key, value] : run_config(self, conf, config)) runs[key].push_back(value);
+  }
+  Figures median;
+  for (auto& [key, values] : runs) {
+    std::sort(values.begin(), values.end());
+    median[key] = values[values.size() / 2];
+  }
+  return median;
+}
+
+std::string cpu_model() {
+  std::ifstream cpuinfo("/proc/cpuinfo");
+  std::string line;
+  while (std::getline(cpuinfo, line)) {
+    if (line.rfind("model name", 0) == 0) return line.substr(line.find(':') + 2);
+  }
+  return "unknown CPU";
+}
+
+void print_row(const std::string& label, const Figures& f) {
+  fmt::print("{:<22} {:>7.0f} {:>6.0f} {:>6.3f} {:>6.3f} {:>7.3f} {:>8.3f} {:>6.3f} {:>6.3f} "
+             "{:>6.3f} {:>6.3f} {:>8.0f} {:>7.1f}\n",
+             label, f.at("points"), f.at("fits"), f.at("read"), f.at("index"), f.at("spacing"),
+             f.at("schedule"), f.at("fit"), f.at("merge"), f.at("write"), f.at("total"),
+             f.at("fits") > 0 ? f.at("fits") / f.at("fit") : 0.0, f.at("rss_mb"));
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<std::string> args(argv + 1, argv + argc);
+  if (args.size() == 5 && args[0] == "--run") {
+    return run_child(args[1], {args[2], std::stoi(args[3]), std::stoi(args[4])});
+  }
+  std::filesystem::path conf = "../shared/data/stanford-bunny-scans/bun.conf";
+  int repeat = 3;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    if (args[i] == "--repeat" && i + 1 < args.size()) {
+      repeat = std::max(1, std::stoi(args[++i]));
+    } else {
+      conf = args[i];
+    }
+  }
+  if (!std::filesystem::exists(conf)) {
+    fmt::print("bench_bunny: {} is absent (../shared/data is not in this checkout): skipped\n",
+               conf.string());
+    return 0;
+  }
+  const std::string self = std::filesystem::canonical("/proc/self/exe").string();
+  fmt::print("vbnoise bunny benchmark: {}\nmachine: {}, {} hardware threads; median of {} runs\n\n",
+             conf.string(), cpu_model(), std::thread::hardware_concurrency(), repeat);
+  fmt::print("{:<22} {:>7} {:>6} {:>6} {:>6} {:>7} {:>8} {:>6} {:>6} {:>6} {:>6} {:>8} {:>7}\n",
+             "config (wall s)", "points", "fits", "read", "index", "spacing", "schedule", "fits",
+             "merge", "write", "total", "fits/s", "RSS MB");
+  const Figures vb1 = median_run(self, conf, {"vb", 1, 1}, repeat);
+  print_row("vb, 1 thread", vb1);
+  const Figures vb2 = median_run(self, conf, {"vb", 2, 1}, repeat);
+  print_row("vb, 2 threads", vb2);
+  const Figures plane1 = median_run(self, conf, {"plane", 1, 1}, repeat);
+  print_row("plane peer, 1 thread", plane1);
+  const Figures plane2 = median_run(self, conf, {"plane", 2, 1}, repeat);
+  print_row("plane peer, 2 threads", plane2);
+  const Figures quarter = median_run(self, conf, {"vb", 2, 4}, repeat);
+  print_row("vb 1/4, 2 threads", quarter);
+  const Figures half = median_run(self, conf, {"vb", 2, 2}, repeat);
+  print_row("vb 1/2, 2 threads", half);
+
+  const auto n_log_n = [](double n) { return n * std::log(n); };
+  fmt::print("\nspeedup 1 -> 2 threads (vb):        {:.2f}x   (target >= 1.7x)\n",
+             vb1.at("total") / vb2.at("total"));
+  fmt::print("vb time / plane time (2 threads):   {:.2f}    (target < 1)\n",
+             vb2.at("total") / plane2.at("total"));
+  fmt::print("vb total, 2 threads:                {:.2f} s  (target <= 3 s; paper 299 s)\n",
+             vb2.at("total"));
+  fmt::print("peak RSS, vb 2 threads:             {:.0f} MB (target <= 200 MB)\n",
+             vb2.at("rss_mb"));
+  // The subsamples are cut after reading the full scans, so the scaling leaves the read out.
+  const auto compute = [](const Figures& f) { return f.at("total") - f.at("read"); };
+  fmt::print("time without read, 1/2 : 1/4 = {:.2f}, full : 1/2 = {:.2f};  n log n ratios "
+             "{:.2f}, {:.2f}\n",
+             compute(half) / compute(quarter), compute(vb2) / compute(half),
+             n_log_n(half.at("points")) / n_log_n(quarter.at("points")),
+             n_log_n(vb2.at("points")) / n_log_n(half.at("points")));
+  return 0;
+}
