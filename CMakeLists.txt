@@ -56,7 +56,6 @@ add_executable(vbnoise_cli
   src/cli/command_fit.cpp
   src/cli/command_estimate.cpp
   src/cli/command_generate.cpp
-  src/cli/output_files.cpp
   src/cli/progress_bar.cpp
   src/cli/noise_levels.cpp
   src/cli/command_perturb.cpp

@@ -2,13 +2,11 @@
 
 #include <fmt/format.h>
 #include <png.h>
-#include <unistd.h>
 
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <cstring>
-#include <fstream>
 #include <limits>
 #include <stdexcept>
 
@@ -273,33 +271,6 @@ std::vector<std::uint8_t> encode_png(const std::filesystem::path& path, const Rg
   return bytes;
 }
 
-void write_bytes_atomically(const std::filesystem::path& path,
-                            const std::vector<std::uint8_t>& bytes) {
-  const std::filesystem::path folder = path.has_parent_path() ? path.parent_path() : ".";
-  std::string name = path.filename().string();
-  name.insert(0, 1, '.');
-  name.append(".tmp-").append(std::to_string(::getpid()));
-  const std::filesystem::path temporary = folder / name;
-  {
-    std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
-    if (!out) throw io::IoError(path.string() + ": cannot create the file");
-    out.write(reinterpret_cast<const char*>(bytes.data()),
-              static_cast<std::streamsize>(bytes.size()));
-    out.flush();
-    if (!out) {
-      std::error_code ignored;
-      std::filesystem::remove(temporary, ignored);
-      throw io::IoError(path.string() + ": write failed");
-    }
-  }
-  std::error_code error;
-  std::filesystem::rename(temporary, path, error);
-  if (error) {
-    std::filesystem::remove(temporary, error);
-    throw io::IoError(path.string() + ": cannot replace the file");
-  }
-}
-
 }  // namespace
 
 RgbImage::RgbImage(int w, int h, Rgb fill) : width(w), height(h) {
@@ -423,7 +394,9 @@ void write_png(const std::filesystem::path& path, const RgbImage& image) {
       image.pixels.size() != static_cast<std::size_t>(image.width) * image.height * 3) {
     throw io::IoError(path.string() + ": cannot write an empty or malformed image");
   }
-  write_bytes_atomically(path, encode_png(path, image));
+  const std::vector<std::uint8_t> png = encode_png(path, image);
+  io::write_file_atomically(
+      path, {std::string_view(reinterpret_cast<const char*>(png.data()), png.size())});
 }
 
 }  // namespace vbnoise

@@ -8,7 +8,6 @@
 #include <string>
 
 #include "commands.hpp"
-#include "output_files.hpp"
 #include "vbnoise/compare.hpp"
 #include "vbnoise/io/point_io.hpp"
 #include "vbnoise/point_index.hpp"
@@ -144,7 +143,7 @@ int run_compare(const CompareArgs& args) {
                        displacement != nullptr ? std::span<const double>(displacement->values)
                                                : std::span<const double>());
   if (!args.json.empty())
-    write_file_atomically(args.json, metrics_json(args, metrics).dump(2) + "\n");
+    io::write_file_atomically(args.json, {metrics_json(args, metrics).dump(2), "\n"});
   fmt::print("{}", metrics_text(args, metrics));
   return kExitOk;
 }

@@ -10,7 +10,6 @@
 #include <string>
 
 #include "commands.hpp"
-#include "output_files.hpp"
 #include "progress_bar.hpp"
 #include "vbnoise/estimate.hpp"
 #include "vbnoise/io/point_io.hpp"
@@ -199,11 +198,11 @@ int run_estimate(const EstimateArgs& args) {
 
   start = Clock::now();
   io::write_ply(args.output, output_cloud(cloud, estimate));
-  if (!args.fits_csv.empty()) write_file_atomically(args.fits_csv, fits_csv(cloud, estimate));
+  if (!args.fits_csv.empty()) io::write_file_atomically(args.fits_csv, {fits_csv(cloud, estimate)});
   const double write_s = seconds_since(start);
 
   const Summary summary = summarise(args, cloud, estimate, read_s, write_s);
-  if (!args.json.empty()) write_file_atomically(args.json, summary.json.dump(2) + "\n");
+  if (!args.json.empty()) io::write_file_atomically(args.json, {summary.json.dump(2), "\n"});
   if (!args.quiet) fmt::print("{}", summary.text);
   return kExitOk;
 }

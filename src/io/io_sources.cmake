@@ -1,6 +1,7 @@
 # Sources of the I/O stage (readers and writers), added to the vbnoise library.
 set(VBNOISE_IO_SOURCES
   src/io/point_io.cpp
+  src/io/atomic_file.cpp
   src/io/io_common.cpp
   src/io/ply.cpp
   src/io/ply_writer.cpp

@@ -97,65 +97,12 @@ std::string make_body(const PointCloud& cloud) {
   return body;
 }
 
-/// Removes the temporary file unless release() was called (after the rename).
-class TempFileGuard {
- public:
-  explicit TempFileGuard(std::filesystem::path path) : path_(std::move(path)) {}
-  ~TempFileGuard() {
-    if (active_) {
-      std::error_code ignored;
-      std::filesystem::remove(path_, ignored);
-    }
-  }
-  TempFileGuard(const TempFileGuard&) = delete;
-  TempFileGuard& operator=(const TempFileGuard&) = delete;
-  void release() { active_ = false; }
-
- private:
-  std::filesystem::path path_;
-  bool active_ = true;
-};
-
-/// Creates a fresh ".NAME.tmp-XXXXXXXX" beside `target`; "x" (exclusive create) makes sure we
-/// never write into someone else's file, and unlike mkstemp the mode follows the umask.
-std::FILE* create_temp_file(const std::filesystem::path& target, std::filesystem::path& temp) {
-  std::random_device entropy;
-  const std::filesystem::path folder =
-      target.has_parent_path() ? target.parent_path() : std::filesystem::path(".");
-  for (int attempt = 0; attempt < 64; ++attempt) {
-    temp = folder / fmt::format(".{}.tmp-{:08x}", target.filename().string(), entropy());
-    if (std::FILE* file = std::fopen(temp.c_str(), "wbx")) return file;
-    if (errno != EEXIST) break;
-  }
-  fail(target, fmt::format("cannot create a temporary file in {}: {}", folder.string(),
-                           std::strerror(errno)));
-}
-
-void write_atomically(const std::filesystem::path& target, const std::string& header,
-                      const std::string& body) {
-  std::filesystem::path temp;
-  std::FILE* file = create_temp_file(target, temp);
-  TempFileGuard guard(temp);
-  const bool written = std::fwrite(header.data(), 1, header.size(), file) == header.size() &&
-                       std::fwrite(body.data(), 1, body.size(), file) == body.size() &&
-                       std::fflush(file) == 0;
-  const int write_errno = errno;
-  const bool closed = std::fclose(file) == 0;
-  if (!written || !closed) {
-    fail(target, fmt::format("write error: {}", std::strerror(written ? errno : write_errno)));
-  }
-  std::error_code error;
-  std::filesystem::rename(temp, target, error);
-  if (error) fail(target, fmt::format("cannot replace the file: {}", error.message()));
-  guard.release();
-}
-
 }  // namespace
 
 void write_ply_binary(const std::filesystem::path& path, const PointCloud& cloud) {
   if (!path.has_filename()) fail(path, "cannot write: not a file name");
   validate(path, cloud);
-  write_atomically(path, make_header(cloud), make_body(cloud));
+  write_file_atomically(path, {make_header(cloud), make_body(cloud)});
 }
 
 }  // namespace vbnoise::io::detail

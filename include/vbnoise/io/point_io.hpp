@@ -3,8 +3,10 @@
 #pragma once
 
 #include <filesystem>
+#include <initializer_list>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 #include "vbnoise/point_cloud.hpp"
 
@@ -56,5 +58,11 @@ TriangleMesh read_mesh(const std::filesystem::path& path);
 /// written): normals or a scalar field whose size differs from the point count, a non-finite
 /// coordinate, a scalar name that is empty, has blanks, repeats or is one of x y z nx ny nz.
 void write_ply(const std::filesystem::path& path, const PointCloud& cloud);
+
+/// Writes `parts` one after the other to a fresh temporary file beside `path` (created
+/// exclusively, mode from the umask) and renames it over `path`: readers never see half a file,
+/// and on any failure the temporary is removed and IoError names `path` and the reason.
+void write_file_atomically(const std::filesystem::path& path,
+                           std::initializer_list<std::string_view> parts);
 
 }  // namespace vbnoise::io

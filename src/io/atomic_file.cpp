@@ -1,0 +1,77 @@
+// Atomic file output: write a temporary beside the target, then rename it over the target.
+#include <fmt/format.h>
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <random>
+#include <system_error>
+
+#include "formats.hpp"
+#include "vbnoise/io/point_io.hpp"
+
+namespace vbnoise::io {
+
+using detail::fail;
+
+namespace {
+
+/// Removes the temporary file unless release() was called (after the rename).
+class TempFileGuard {
+ public:
+  explicit TempFileGuard(std::filesystem::path path) : path_(std::move(path)) {}
+  ~TempFileGuard() {
+    if (active_) {
+      std::error_code ignored;
+      std::filesystem::remove(path_, ignored);
+    }
+  }
+  TempFileGuard(const TempFileGuard&) = delete;
+  TempFileGuard& operator=(const TempFileGuard&) = delete;
+  void release() { active_ = false; }
+
+ private:
+  std::filesystem::path path_;
+  bool active_ = true;
+};
+
+/// Creates a fresh ".NAME.tmp-XXXXXXXX" beside `target`; "x" (exclusive create) makes sure we
+/// never write into someone else's file, and unlike mkstemp the mode follows the umask.
+std::FILE* create_temp_file(const std::filesystem::path& target, std::filesystem::path& temp) {
+  std::random_device entropy;
+  const std::filesystem::path folder =
+      target.has_parent_path() ? target.parent_path() : std::filesystem::path(".");
+  for (int attempt = 0; attempt < 64; ++attempt) {
+    temp = folder / fmt::format(".{}.tmp-{:08x}", target.filename().string(), entropy());
+    if (std::FILE* file = std::fopen(temp.c_str(), "wbx")) return file;
+    if (errno != EEXIST) break;
+  }
+  fail(target, fmt::format("cannot create a temporary file in {}: {}", folder.string(),
+                           std::strerror(errno)));
+}
+
+}  // namespace
+
+void write_file_atomically(const std::filesystem::path& target,
+                           std::initializer_list<std::string_view> parts) {
+  if (!target.has_filename()) fail(target, "cannot write: not a file name");
+  std::filesystem::path temp;
+  std::FILE* file = create_temp_file(target, temp);
+  TempFileGuard guard(temp);
+  bool written = true;
+  for (std::string_view part : parts) {
+    written = written && std::fwrite(part.data(), 1, part.size(), file) == part.size();
+  }
+  written = written && std::fflush(file) == 0;
+  const int write_errno = errno;
+  const bool closed = std::fclose(file) == 0;
+  if (!written || !closed) {
+    fail(target, fmt::format("write error: {}", std::strerror(written ? errno : write_errno)));
+  }
+  std::error_code error;
+  std::filesystem::rename(temp, target, error);
+  if (error) fail(target, fmt::format("cannot replace the file: {}", error.message()));
+  guard.release();
+}
+
+}  // namespace vbnoise::io
