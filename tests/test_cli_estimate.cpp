@@ -17,13 +17,6 @@ namespace {
 
 using ::testing::HasSubstr;
 
-std::string slurp(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  return buffer.str();
-}
-
 /// A noisy sphere written by `vbnoise generate`.
 std::filesystem::path generated_sphere(const TempDir& dir, int points = 4000) {
   const auto path = dir / "sphere.ply";
@@ -71,11 +64,11 @@ TEST(CliEstimate, WritesSigmaAndLatticeAndASummary) {
   }
   EXPECT_NEAR(mean_sigma / std::sqrt(truth_squares), 1.0, 0.05);
 
-  const auto report = nlohmann::json::parse(slurp(dir / "report.json"));
+  const auto report = nlohmann::json::parse(read_file(dir / "report.json"));
   EXPECT_EQ(report["points"], 4000);
   EXPECT_GT(report["sigma_over_d"]["points"]["mean"].get<double>(), 0.0);
   EXPECT_TRUE(report["times_s"].contains("fits"));
-  const std::string csv = slurp(dir / "fits.csv");
+  const std::string csv = read_file(dir / "fits.csv");
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), report["fits"].get<int>() + 1);
 }
 
@@ -89,7 +82,7 @@ TEST(CliEstimate, OutputBytesIdenticalForOneTwoAndEightThreads) {
         {"estimate", input.string(), "-o", output.string(), "--threads", threads, "--quiet"});
     ASSERT_EQ(result.exit_code, 0) << result.err;
     EXPECT_TRUE(result.out.empty());
-    const std::string bytes = slurp(output);
+    const std::string bytes = read_file(output);
     if (reference.empty()) reference = bytes;
     EXPECT_EQ(bytes, reference) << threads << " threads";
   }
@@ -239,7 +232,7 @@ TEST(CliEstimateSharedData, CubePwnWithNormals) {
   ASSERT_EQ(result.exit_code, 0) << result.err;
   EXPECT_THAT(result.out, HasSubstr("points:             50000"));
   EXPECT_THAT(result.out, HasSubstr("normals:            given"));
-  const auto report = nlohmann::json::parse(slurp(dir / "cube.json"));
+  const auto report = nlohmann::json::parse(read_file(dir / "cube.json"));
   EXPECT_EQ(report["points_without_estimate"], 0);
   const double mean = report["sigma_over_d"]["points"]["mean"].get<double>();
   EXPECT_GT(mean, 0.05);  // a real estimate: neither the prior's floor

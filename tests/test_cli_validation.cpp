@@ -21,13 +21,6 @@ namespace {
 
 using ::testing::HasSubstr;
 
-std::string slurp(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  return buffer.str();
-}
-
 /// The unit icosphere: the icosahedron with every triangle split in four `levels` times and the
 /// vertices pushed onto the sphere; triangles wound counter-clockwise from outside.
 TriangleMesh icosphere(int levels) {
@@ -96,7 +89,7 @@ double mean(const std::vector<double>& values) {
 
 /// Width and height from the IHDR chunk of a PNG file; fails the test when not a PNG.
 std::pair<std::uint32_t, std::uint32_t> png_size(const std::filesystem::path& path) {
-  const std::string bytes = slurp(path);
+  const std::string bytes = read_file(path);
   EXPECT_GE(bytes.size(), 33u);
   if (bytes.size() < 33) return {0, 0};
   EXPECT_EQ(bytes.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
@@ -256,7 +249,7 @@ TEST(CliValidation, CompareEstimateWithTheTruth) {
         "spearman:", "median rel. error:", "RMSE/d:", "profile (10 equal bins"}) {
     EXPECT_THAT(result.out, HasSubstr(line));
   }
-  const auto json = nlohmann::json::parse(slurp(json_path));
+  const auto json = nlohmann::json::parse(read_file(json_path));
   EXPECT_EQ(json["points"], 6000);
   EXPECT_EQ(json["profile"].size(), 10u);
   int total = 0;
@@ -276,7 +269,7 @@ TEST(CliValidation, CompareConstantTruthHasNoCorrelation) {
       run_cli({"compare", estimate.string(), truth.string(), "--json", json_path.string()});
   ASSERT_EQ(result.exit_code, 0) << result.err;
   EXPECT_THAT(result.out, HasSubstr("pearson:            n/a"));
-  const auto json = nlohmann::json::parse(slurp(json_path));
+  const auto json = nlohmann::json::parse(read_file(json_path));
   EXPECT_TRUE(json["pearson"].is_null());
   EXPECT_TRUE(json["spearman"].is_null());
   EXPECT_TRUE(json["bias"].is_number());

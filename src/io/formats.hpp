@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "vbnoise/io/point_io.hpp"
 #include "vbnoise/point_cloud.hpp"
@@ -36,6 +37,9 @@ std::string to_lower(std::string_view text);
 inline bool is_blank(char c) {
   return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f';
 }
+
+/// The blank-separated tokens of `line` (see is_blank), replacing the contents of `tokens`.
+void split_blanks(std::string_view line, std::vector<std::string_view>& tokens);
 
 /// Splits `bytes` into lines ('\n' terminated; a trailing '\r' stays in the line and is
 /// treated as a blank by the tokenizers). Line numbers are 1-based.

@@ -94,4 +94,15 @@ void check_positions(const std::filesystem::path& path, const PointCloud& cloud,
   }
 }
 
+void split_blanks(std::string_view line, std::vector<std::string_view>& tokens) {
+  tokens.clear();
+  std::size_t i = 0;
+  while (i < line.size()) {
+    while (i < line.size() && is_blank(line[i])) ++i;
+    const std::size_t start = i;
+    while (i < line.size() && !is_blank(line[i])) ++i;
+    if (i > start) tokens.push_back(line.substr(start, i - start));
+  }
+}
+
 }  // namespace vbnoise::io::detail

@@ -21,16 +21,7 @@ struct OffKeyword {
 
 /// Splits on blanks, dropping a trailing '#' comment.
 void split_tokens(std::string_view line, std::vector<std::string_view>& tokens) {
-  tokens.clear();
-  const std::size_t hash = line.find('#');
-  if (hash != std::string_view::npos) line = line.substr(0, hash);
-  std::size_t i = 0;
-  while (i < line.size()) {
-    while (i < line.size() && is_blank(line[i])) ++i;
-    const std::size_t start = i;
-    while (i < line.size() && !is_blank(line[i])) ++i;
-    if (i > start) tokens.push_back(line.substr(start, i - start));
-  }
+  split_blanks(line.substr(0, line.find('#')), tokens);
 }
 
 class OffReader {

@@ -106,13 +106,7 @@ struct PlyHeader {
 
 std::vector<std::string_view> split_blanks(std::string_view line) {
   std::vector<std::string_view> tokens;
-  std::size_t i = 0;
-  while (i < line.size()) {
-    while (i < line.size() && is_blank(line[i])) ++i;
-    const std::size_t start = i;
-    while (i < line.size() && !is_blank(line[i])) ++i;
-    if (i > start) tokens.push_back(line.substr(start, i - start));
-  }
+  detail::split_blanks(line, tokens);
   return tokens;
 }
 

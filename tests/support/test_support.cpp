@@ -45,14 +45,14 @@ std::string shell_quote(const std::string& arg) {
   return quoted;
 }
 
-std::string slurp(const std::filesystem::path& path) {
+}  // namespace
+
+std::string read_file(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   std::stringstream buffer;
   buffer << in.rdbuf();
   return buffer.str();
 }
-
-}  // namespace
 
 CliResult run_cli(const std::vector<std::string>& args) {
   const char* configured = std::getenv("VBNOISE_CLI");
@@ -64,7 +64,7 @@ CliResult run_cli(const std::vector<std::string>& args) {
   command.append(" 2>").append(shell_quote((capture / "err").string()));
   const int status = std::system(command.c_str());
   const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  return {code, slurp(capture / "out"), slurp(capture / "err")};
+  return {code, read_file(capture / "out"), read_file(capture / "err")};
 }
 
 std::filesystem::path shared_data_dir() {

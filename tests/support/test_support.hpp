@@ -23,6 +23,9 @@ class TempDir {
   std::filesystem::path path_;
 };
 
+/// The bytes of `path` (empty when it cannot be read).
+std::string read_file(const std::filesystem::path& path);
+
 /// Writes `text` to `path` verbatim.
 void write_text(const std::filesystem::path& path, const std::string& text);
 
