@@ -1,5 +1,6 @@
-// One VB height-field fit of 130 points for m = 4..8: the exact eigenbasis fixed point
-// (production) against the paper's dense iteration (oracle). Run: build/bench/bench_vb_fit
+// One VB height-field fit of 130 points for m = 4..8: the exact eigenbasis fixed point with
+// eigenvectors (FitEigenbasis), without them as model selection runs it (FitProjected), and
+// the paper's dense iteration (FitDense, the test oracle). Run: build/bench/bench_vb_fit
 #include <benchmark/benchmark.h>
 
 #include "dense_vb_fit.hpp"
@@ -23,6 +24,17 @@ void BM_FitEigenbasis(benchmark::State& state) {
   }
 }
 
+// The path model selection takes: eigenvalues and U^T F z only, no eigenvectors.
+void BM_FitProjected(benchmark::State& state) {
+  const int m = static_cast<int>(state.range(0));
+  const vbnoise::VbOptions options;
+  const vbnoise::VbPriors priors = vbnoise::priors_for_radius(1.0, options);
+  for (auto _ : state) {
+    const auto equations = vbnoise::assemble_normal_equations(sample(), 1.0, m);
+    benchmark::DoNotOptimize(vbnoise::fit_vb(equations, priors, options, false));
+  }
+}
+
 void BM_FitDense(benchmark::State& state) {
   const int m = static_cast<int>(state.range(0));
   const vbnoise::VbOptions options;
@@ -35,4 +47,5 @@ void BM_FitDense(benchmark::State& state) {
 }  // namespace
 
 BENCHMARK(BM_FitEigenbasis)->DenseRange(4, 8)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_FitProjected)->DenseRange(4, 8)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_FitDense)->DenseRange(4, 8)->Unit(benchmark::kMicrosecond);

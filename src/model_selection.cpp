@@ -98,7 +98,8 @@ HeightFieldFit fit_height_field(std::span<const Eigen::Vector3d> points, double 
   const VbPriors priors = priors_for_radius(r, options.vb);
   HeightFieldFit best = failed(FitStatus::ok);
   for (int m = options.min_lattice; m <= largest; ++m) {
-    const VbFit fit = fit_vb(assemble_normal_equations(points, r, m), priors, options.vb);
+    const VbFit fit = fit_vb(assemble_normal_equations(points, r, m), priors, options.vb,
+                             /*with_coefficients=*/false);
     best.trials.push_back({m, fit.sigma, fit.c_kl, fit.iterations, fit.converged});
     const bool first = best.m == 0;
     if (first || fit.c_kl < best.c_kl) {

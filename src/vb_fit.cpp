@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 #include "vbnoise/bspline_basis.hpp"
@@ -68,43 +69,136 @@ double initial_precision(const NormalEquations& equations, const VbPriors& prior
 
 namespace {
 
-/// Everything the fixed point needs at one value of g, in the eigenbasis.
-struct EigenbasisState {
-  double e_res;           // RSS + tr(S F F^T), Eq. 22
-  double trace_s;         // tr(S)
-  double norm_w2;         // |wbar|^2
-  double log_det_lambda;  // log det Lambda
-};
-
-EigenbasisState eigenbasis_state(const Eigen::VectorXd& lambda, const Eigen::VectorXd& c, double zz,
-                                 double alpha, double g, Eigen::VectorXd& v) {
-  EigenbasisState s{0.0, 0.0, 0.0, 0.0};
+/// E_res = RSS + tr(S F F^T) (Eq. 22) at one value of g, in the eigenbasis; v receives wbar
+/// in the eigenbasis (Eq. 19). This is all that one fixed-point update needs.
+double residual_energy(const Eigen::VectorXd& lambda, const Eigen::VectorXd& c, double zz,
+                       double alpha, double g, Eigen::VectorXd& v) {
   double cross = 0.0;  // v^T c
   double quad = 0.0;   // sum lambda v^2
   double trace_sfft = 0.0;
   for (Eigen::Index j = 0; j < lambda.size(); ++j) {
     const double d = alpha + g * lambda[j];  // eigenvalue of Lambda (Eq. 18)
-    v[j] = g * c[j] / d;                     // wbar in the eigenbasis (Eq. 19)
+    v[j] = g * c[j] / d;
     cross += v[j] * c[j];
     quad += lambda[j] * v[j] * v[j];
     trace_sfft += lambda[j] / d;
-    s.trace_s += 1.0 / d;
-    s.norm_w2 += v[j] * v[j];
-    s.log_det_lambda += std::log(d);
   }
   // RSS = |z - F^T wbar|^2; round-off can take it just below zero when z is exactly fitted.
   const double rss = std::max(0.0, zz - 2.0 * cross + quad);
-  s.e_res = rss + trace_sfft;
-  return s;
+  return rss + trace_sfft;
+}
+
+/// The posterior terms of C_KL beyond E_res, at the converged g (Eq. 36).
+struct PosteriorTerms {
+  double trace_s;         // tr(S)
+  double norm_w2;         // |wbar|^2
+  double log_det_lambda;  // log det Lambda
+};
+
+PosteriorTerms posterior_terms(const Eigen::VectorXd& lambda, const Eigen::VectorXd& v,
+                               double alpha, double g) {
+  PosteriorTerms t{0.0, v.squaredNorm(), 0.0};
+  for (Eigen::Index j = 0; j < lambda.size(); ++j) {
+    const double d = alpha + g * lambda[j];
+    t.trace_s += 1.0 / d;
+    t.log_det_lambda += std::log(d);
+  }
+  return t;
 }
 
 }  // namespace
 
-VbFit fit_vb(const NormalEquations& eq, const VbPriors& priors, const VbOptions& options) {
+/// Implicit QL with Wilkinson-type shifts on the symmetric tridiagonal matrix (diag, sub),
+/// sub[i] coupling diag[i] and diag[i + 1], applying every rotation to y as well: on return
+/// diag holds the eigenvalues and y = V^T y, V the eigenvectors. This is the textbook
+/// algorithm (Golub and Van Loan, Section 8.3) with the rotations applied to one vector
+/// instead of accumulated into V: O(N^2) instead of O(N^3). Returns false if an eigenvalue
+/// needs more than 60 sweeps.
+bool tridiagonal_eigen_projection(Eigen::VectorXd& diag, Eigen::VectorXd sub, Eigen::VectorXd& y) {
+  const Eigen::Index n = diag.size();
+  if (n == 0) return true;
+  sub.conservativeResize(n);
+  sub[n - 1] = 0.0;
+  constexpr int kMaxSweeps = 60;
+  const double eps = std::numeric_limits<double>::epsilon();
+  for (Eigen::Index l = 0; l < n; ++l) {
+    for (int sweep = 0;; ++sweep) {
+      Eigen::Index m = l;  // end of the unreduced block that starts at l
+      while (m + 1 < n && std::abs(sub[m]) > eps * (std::abs(diag[m]) + std::abs(diag[m + 1]))) ++m;
+      if (m == l) break;
+      if (sweep == kMaxSweeps) return false;
+      // Shift from the leading 2 x 2 block, then chase the bulge from m - 1 up to l.
+      double g = (diag[l + 1] - diag[l]) / (2.0 * sub[l]);
+      double r = std::sqrt(g * g + 1.0);
+      g = diag[m] - diag[l] + sub[l] / (g + std::copysign(r, g));
+      double s = 1.0, c = 1.0, p = 0.0;
+      Eigen::Index i = m - 1;
+      bool underflow = false;
+      for (; i >= l; --i) {
+        const double f = s * sub[i];
+        const double b = c * sub[i];
+        r = std::sqrt(f * f + g * g);  // no hypot: F F^T is O(1) in scale, far from overflow
+        sub[i + 1] = r;
+        if (r == 0.0) {  // the rotation vanished: deflate and sweep again
+          diag[i + 1] -= p;
+          sub[m] = 0.0;
+          underflow = true;
+          break;
+        }
+        s = f / r;
+        c = g / r;
+        g = diag[i + 1] - p;
+        r = (diag[i] - g) * s + 2.0 * c * b;
+        p = s * r;
+        diag[i + 1] = g + p;
+        g = c * r - b;
+        const double y_next = y[i + 1];  // y <- G^T y for the rotation of columns i, i + 1
+        y[i + 1] = s * y[i] + c * y_next;
+        y[i] = c * y[i] - s * y_next;
+      }
+      if (underflow) continue;
+      diag[l] -= p;
+      sub[l] = g;
+      sub[m] = 0.0;
+    }
+  }
+  return true;
+}
+
+namespace {
+
+/// The spectrum of F F^T and the projection c = U^T F z; U itself only when asked for.
+struct Spectrum {
+  Eigen::VectorXd lambda;        // eigenvalues, clamped at 0 (F F^T is semi-definite)
+  Eigen::VectorXd c;             // U^T F z
+  Eigen::MatrixXd eigenvectors;  // U, or empty
+};
+
+Spectrum spectrum(const NormalEquations& eq, bool with_eigenvectors) {
+  Spectrum result;
+  if (!with_eigenvectors) {
+    const Eigen::Tridiagonalization<Eigen::MatrixXd> tridiagonal(eq.FFt);
+    result.lambda = tridiagonal.diagonal();
+    result.c = tridiagonal.matrixQ().adjoint() * eq.Fz;
+    if (tridiagonal_eigen_projection(result.lambda, tridiagonal.subDiagonal(), result.c)) {
+      result.lambda = result.lambda.cwiseMax(0.0);
+      return result;
+    }
+  }
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> solver(eq.FFt);
-  // F F^T is positive semi-definite; clamp the round-off below zero.
-  const Eigen::VectorXd lambda = solver.eigenvalues().cwiseMax(0.0);
-  const Eigen::VectorXd c = solver.eigenvectors().transpose() * eq.Fz;  // U^T F z
+  result.lambda = solver.eigenvalues().cwiseMax(0.0);
+  result.c = solver.eigenvectors().transpose() * eq.Fz;
+  result.eigenvectors = solver.eigenvectors();
+  return result;
+}
+
+}  // namespace
+
+VbFit fit_vb(const NormalEquations& eq, const VbPriors& priors, const VbOptions& options,
+             bool with_coefficients) {
+  const Spectrum spec = spectrum(eq, with_coefficients);
+  const Eigen::VectorXd& lambda = spec.lambda;
+  const Eigen::VectorXd& c = spec.c;
   const double alpha = priors.alpha_w;
   const double a = priors.a0 + 0.5 * eq.point_count;  // Eq. 20
 
@@ -113,10 +207,12 @@ VbFit fit_vb(const NormalEquations& eq, const VbPriors& priors, const VbOptions&
   fit.a = a;
   Eigen::VectorXd v(lambda.size());
   double g = initial_precision(eq, priors);
-  EigenbasisState state{};
+  double e_res = 0.0;
+  double g_evaluated = g;  // the g that v and e_res belong to
   for (fit.iterations = 1; fit.iterations <= options.max_iterations; ++fit.iterations) {
-    state = eigenbasis_state(lambda, c, eq.zz, alpha, g, v);
-    const double b = priors.b0 + 0.5 * state.e_res;  // Eq. 21
+    g_evaluated = g;
+    e_res = residual_energy(lambda, c, eq.zz, alpha, g, v);
+    const double b = priors.b0 + 0.5 * e_res;  // Eq. 21
     const double g_new = a / b;
     fit.b = b;
     if (std::abs(g_new - g) <= options.tolerance * g) {
@@ -128,10 +224,12 @@ VbFit fit_vb(const NormalEquations& eq, const VbPriors& priors, const VbOptions&
   fit.iterations = std::min(fit.iterations, options.max_iterations);
   fit.gamma = a / fit.b;
   fit.sigma = std::sqrt(fit.b / a);
-  fit.wbar = solver.eigenvectors() * v;
+  if (spec.eigenvectors.size() > 0) fit.wbar = spec.eigenvectors * v;
+  // v, e_res and fit.b all belong to the last g evaluated, as in the dense oracle.
+  const PosteriorTerms posterior = posterior_terms(lambda, v, alpha, g_evaluated);
   const CklTerms terms =
       kl_cost(priors, static_cast<int>(lambda.size()), eq.point_count, a, fit.b,
-              alpha * (state.trace_s + state.norm_w2), state.log_det_lambda, state.e_res);
+              alpha * (posterior.trace_s + posterior.norm_w2), posterior.log_det_lambda, e_res);
   fit.kl_w = terms.kl_w;
   fit.kl_gamma = terms.kl_gamma;
   fit.expected_log_likelihood = terms.expected_log_likelihood;

@@ -68,7 +68,15 @@ CklTerms kl_cost(const VbPriors& priors, int coefficient_count, int point_count,
 double initial_precision(const NormalEquations& equations, const VbPriors& priors);
 
 /// The production fit: F F^T = U diag(lambda) U^T once, then the scalar fixed point in g
-/// (method.md §2, "exact reformulation"); O(N) per iteration.
-VbFit fit_vb(const NormalEquations& equations, const VbPriors& priors, const VbOptions& options);
+/// (method.md §2, "exact reformulation"); O(N) per iteration. Only lambda and c = U^T F z
+/// enter sigma and C_KL, so without `with_coefficients` U is never formed (the rotations of
+/// the tridiagonal QL are applied to c alone) and wbar is left empty.
+VbFit fit_vb(const NormalEquations& equations, const VbPriors& priors, const VbOptions& options,
+             bool with_coefficients = true);
+
+/// Eigenvalues of the symmetric tridiagonal matrix with diagonal `diag` and sub-diagonal `sub`
+/// (written into diag) and y <- V^T y for its eigenvectors V, without forming V. False when
+/// the QL iteration does not converge (the caller then uses a full eigensolver).
+bool tridiagonal_eigen_projection(Eigen::VectorXd& diag, Eigen::VectorXd sub, Eigen::VectorXd& y);
 
 }  // namespace vbnoise
