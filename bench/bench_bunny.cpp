@@ -76,8 +76,8 @@ int run_child(const std::filesystem::path& conf, const Config& config) {
   fmt::print(
       "points {} fits {} read {:.4f} index {:.4f} spacing {:.4f} schedule {:.4f} fit {:.4f} "
       "merge {:.4f} write {:.4f} total {:.4f} rss_mb {:.1f}\n",
-      cloud.size(), e.fits.size(), read_s, t.index, t.spacing, t.schedule, t.fits, t.merge,
-      write_s, total, usage.ru_maxrss / 1024.0);
+      cloud.size(), e.fits.size(), read_s, t.index, t.spacing, t.schedule, t.fits, t.merge, write_s,
+      total, usage.ru_maxrss / 1024.0);
   return 0;
 }
 
@@ -103,8 +103,8 @@ Figures run_config(const std::string& self, const std::filesystem::path& conf,
 }
 
 /// Median of each figure over `repeat` runs.
-Figures median_run(const std::string& self, const std::filesystem::path& conf,
-                   const Config& config, int repeat) {
+Figures median_run(const std::string& self, const std::filesystem::path& conf, const Config& config,
+                   int repeat) {
   std::map<std::string, std::vector<double>> runs;
   for (int r = 0; r < repeat; ++r) {
     for (const auto& [key, value] : run_config(self, conf, config)) runs[key].push_back(value);
@@ -127,11 +127,12 @@ std::string cpu_model() {
 }
 
 void print_row(const std::string& label, const Figures& f) {
-  fmt::print("{:<22} {:>7.0f} {:>6.0f} {:>6.3f} {:>6.3f} {:>7.3f} {:>8.3f} {:>6.3f} {:>6.3f} "
-             "{:>6.3f} {:>6.3f} {:>8.0f} {:>7.1f}\n",
-             label, f.at("points"), f.at("fits"), f.at("read"), f.at("index"), f.at("spacing"),
-             f.at("schedule"), f.at("fit"), f.at("merge"), f.at("write"), f.at("total"),
-             f.at("fits") > 0 ? f.at("fits") / f.at("fit") : 0.0, f.at("rss_mb"));
+  fmt::print(
+      "{:<22} {:>7.0f} {:>6.0f} {:>6.3f} {:>6.3f} {:>7.3f} {:>8.3f} {:>6.3f} {:>6.3f} "
+      "{:>6.3f} {:>6.3f} {:>8.0f} {:>7.1f}\n",
+      label, f.at("points"), f.at("fits"), f.at("read"), f.at("index"), f.at("spacing"),
+      f.at("schedule"), f.at("fit"), f.at("merge"), f.at("write"), f.at("total"),
+      f.at("fits") > 0 ? f.at("fits") / f.at("fit") : 0.0, f.at("rss_mb"));
 }
 
 }  // namespace
@@ -185,10 +186,11 @@ int main(int argc, char** argv) {
              vb2.at("rss_mb"));
   // The subsamples are cut after reading the full scans, so the scaling leaves the read out.
   const auto compute = [](const Figures& f) { return f.at("total") - f.at("read"); };
-  fmt::print("time without read, 1/2 : 1/4 = {:.2f}, full : 1/2 = {:.2f};  n log n ratios "
-             "{:.2f}, {:.2f}\n",
-             compute(half) / compute(quarter), compute(vb2) / compute(half),
-             n_log_n(half.at("points")) / n_log_n(quarter.at("points")),
-             n_log_n(vb2.at("points")) / n_log_n(half.at("points")));
+  fmt::print(
+      "time without read, 1/2 : 1/4 = {:.2f}, full : 1/2 = {:.2f};  n log n ratios "
+      "{:.2f}, {:.2f}\n",
+      compute(half) / compute(quarter), compute(vb2) / compute(half),
+      n_log_n(half.at("points")) / n_log_n(quarter.at("points")),
+      n_log_n(vb2.at("points")) / n_log_n(half.at("points")));
   return 0;
 }
