@@ -6,7 +6,7 @@
 #include <tbb/task_arena.h>
 
 #include <cmath>
-#include <unordered_map>
+#include <optional>
 
 namespace vbnoise {
 
@@ -28,8 +28,8 @@ constexpr std::size_t kWindow = 256;
 /// with coverage < lmax becomes a centre. To use the threads, the fit inputs of the points
 /// likely to become centres (by their coverage plus the bells of the likely centres before
 /// them) are computed ahead, in parallel, a window at a time; the decisions
-/// are still taken in order against the current coverage, and at a point whose prediction was
-/// wrong the next window starts. The predictions change the speed, never the result, since a
+/// are still taken in order against the current coverage, and a point whose prediction was
+/// wrong is computed on the spot. The predictions change the speed, never the result, since a
 /// fit input depends on geometry only.
 class Sweep {
  public:
@@ -46,36 +46,28 @@ class Sweep {
   double typical_radius = 0.0;  // r of the latest centre, for the predictions
 
  private:
-  /// Collects up to kWindow candidates from `next`, precomputes the likely centres that are not
-  /// cached yet, then decides the candidates in order. Returns where the next window starts:
-  /// after this one, or at the first candidate that was predicted covered but is not, so that
-  /// it is computed in parallel with the next window instead of alone.
+  /// Collects up to kWindow candidates from `next`, precomputes the likely centres, then
+  /// decides them in order. Returns the first point after the window.
   std::size_t window(std::size_t next, std::size_t end, double lmax) {
     const auto points = index_.points();
     candidates_.clear();
     predicted_centres_.clear();
-    to_compute_.clear();
     for (; next < end && candidates_.size() < kWindow; ++next) {
       if (schedule_.coverage[next] >= lmax) continue;  // covered now, so covered then
-      const auto point = static_cast<std::uint32_t>(next);
-      if (predicted_coverage(next) < lmax) {
-        predicted_centres_.push_back(point);
-        if (!cache_.contains(point)) to_compute_.push_back(point);
-      }
-      candidates_.push_back(point);
+      const bool likely = predicted_coverage(next) < lmax;
+      if (likely) predicted_centres_.push_back(next);
+      candidates_.push_back({static_cast<std::uint32_t>(next), likely});
     }
     precompute();
-    for (std::uint32_t point : candidates_) {
-      const auto cached = cache_.find(point);
-      if (schedule_.coverage[point] >= lmax) {
-        if (cached != cache_.end()) cache_.erase(cached);
-        continue;
-      }
-      if (cached == cache_.end()) return point;  // mispredicted: restart the window here
-      cover(points, cached->second, schedule_.coverage);
-      typical_radius = cached->second.radius;
-      schedule_.fits.push_back(std::move(cached->second));
-      cache_.erase(cached);
+    std::size_t slot = 0;
+    for (const Candidate& candidate : candidates_) {
+      std::optional<FitInput> input;
+      if (candidate.precomputed) input = std::move(precomputed_[slot++]);
+      if (schedule_.coverage[candidate.point] >= lmax) continue;
+      if (!input) input = fit_input(index_, normals_, candidate.point, options_, scratch_.local());
+      cover(points, *input, schedule_.coverage);
+      typical_radius = input->radius;
+      schedule_.fits.push_back(std::move(*input));
     }
     return next;
   }
@@ -93,34 +85,33 @@ class Sweep {
     return coverage;
   }
 
-  /// Computes the fit inputs of to_compute_ in parallel into the cache.
   void precompute() {
-    computed_.resize(to_compute_.size());
+    precomputed_.resize(predicted_centres_.size());
     arena_.execute([&] {
-      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, to_compute_.size(), 4),
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, predicted_centres_.size(), 4),
                         [&](const tbb::blocked_range<std::size_t>& range) {
                           FitInputScratch& scratch = scratch_.local();
                           for (std::size_t j = range.begin(); j != range.end(); ++j) {
-                            computed_[j] =
-                                fit_input(index_, normals_, to_compute_[j], options_, scratch);
+                            precomputed_[j] = fit_input(index_, normals_, predicted_centres_[j],
+                                                        options_, scratch);
                           }
                         });
     });
-    for (std::size_t j = 0; j < to_compute_.size(); ++j) {
-      cache_.emplace(to_compute_[j], std::move(computed_[j]));
-    }
   }
+
+  struct Candidate {
+    std::uint32_t point;
+    bool precomputed;
+  };
 
   const PointIndex& index_;
   std::span<const Eigen::Vector3d> normals_;
   const FitInputOptions& options_;
   tbb::task_arena& arena_;
   Schedule& schedule_;
-  std::vector<std::uint32_t> candidates_;         // points with coverage < lmax, in order
-  std::vector<std::uint32_t> predicted_centres_;  // the candidates likely to become centres
-  std::vector<std::uint32_t> to_compute_;         // likely centres not in the cache
-  std::vector<FitInput> computed_;
-  std::unordered_map<std::uint32_t, FitInput> cache_;  // precomputed, not yet decided
+  std::vector<Candidate> candidates_;
+  std::vector<std::uint32_t> predicted_centres_;
+  std::vector<FitInput> precomputed_;
   tbb::enumerable_thread_specific<FitInputScratch> scratch_;
 };
 
