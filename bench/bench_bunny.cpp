@@ -75,9 +75,11 @@ int run_child(const std::filesystem::path& conf, const Config& config) {
   const double total = read_s + t.index + t.spacing + t.schedule + t.fits + t.merge + write_s;
   fmt::print(
       "points {} fits {} read {:.4f} index {:.4f} spacing {:.4f} schedule {:.4f} fit {:.4f} "
-      "merge {:.4f} write {:.4f} total {:.4f} rss_mb {:.1f}\n",
+      "merge {:.4f} write {:.4f} total {:.4f} rss_mb {:.1f} precomputed {} wasted {} "
+      "in_order {}\n",
       cloud.size(), e.fits.size(), read_s, t.index, t.spacing, t.schedule, t.fits, t.merge, write_s,
-      total, usage.ru_maxrss / 1024.0);
+      total, usage.ru_maxrss / 1024.0, e.schedule_precomputed, e.schedule_wasted,
+      e.schedule_in_order);
   return 0;
 }
 
@@ -182,6 +184,10 @@ int main(int argc, char** argv) {
              vb2.at("total") / plane2.at("total"));
   fmt::print("vb total, 2 threads:                {:.2f} s  (target <= 3 s; paper 299 s)\n",
              vb2.at("total"));
+  fmt::print(
+      "schedule, vb 2 threads: {:.0f} neighbourhoods computed ahead, {:.0f} of them "
+      "wasted, {:.0f} centres computed in order\n",
+      vb2.at("precomputed"), vb2.at("wasted"), vb2.at("in_order"));
   fmt::print("peak RSS, vb 2 threads:             {:.0f} MB (target <= 200 MB)\n",
              vb2.at("rss_mb"));
   // The subsamples are cut after reading the full scans, so the scaling leaves the read out.

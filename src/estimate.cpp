@@ -142,6 +142,9 @@ NoiseEstimate estimate_noise(std::span<const Eigen::Vector3d> positions,
   Schedule schedule = schedule_fits(index, frame_normals, schedule_options, schedule_progress,
                                     result.cancelled, options.threads);
   result.times.schedule = seconds_since(start);
+  result.schedule_precomputed = schedule.precomputed;
+  result.schedule_wasted = schedule.wasted;
+  result.schedule_in_order = schedule.in_order;
   if (result.cancelled) return result;
 
   start = Clock::now();

@@ -63,8 +63,14 @@ class Sweep {
     for (const Candidate& candidate : candidates_) {
       std::optional<FitInput> input;
       if (candidate.precomputed) input = std::move(precomputed_[slot++]);
-      if (schedule_.coverage[candidate.point] >= lmax) continue;
-      if (!input) input = fit_input(index_, normals_, candidate.point, options_, scratch_.local());
+      if (schedule_.coverage[candidate.point] >= lmax) {
+        if (input) ++schedule_.wasted;
+        continue;
+      }
+      if (!input) {
+        ++schedule_.in_order;
+        input = fit_input(index_, normals_, candidate.point, options_, scratch_.local());
+      }
       cover(points, *input, schedule_.coverage);
       typical_radius = input->radius;
       schedule_.fits.push_back(std::move(*input));
@@ -87,6 +93,7 @@ class Sweep {
 
   void precompute() {
     precomputed_.resize(predicted_centres_.size());
+    schedule_.precomputed += predicted_centres_.size();
     arena_.execute([&] {
       tbb::parallel_for(tbb::blocked_range<std::size_t>(0, predicted_centres_.size(), 4),
                         [&](const tbb::blocked_range<std::size_t>& range) {

@@ -60,6 +60,9 @@ struct NoiseEstimate {
   std::size_t without_estimate = 0;  // points with NaN sigma
   bool normals_given = false;        // the frames used the input's normals
   bool cancelled = false;            // the progress callback stopped the run
+  std::size_t schedule_precomputed = 0;  // neighbourhoods the schedule computed ahead (vb)
+  std::size_t schedule_wasted = 0;       // of those, points that did not become centres
+  std::size_t schedule_in_order = 0;     // centres computed serially, at their turn
   StageTimes times;
 };
 

@@ -19,6 +19,9 @@ struct ScheduleOptions {
 struct Schedule {
   std::vector<FitInput> fits;    // schedule order: the merge runs in this order
   std::vector<double> coverage;  // L per point (Eq. 28), from every scheduled fit
+  std::size_t precomputed = 0;   // neighbourhoods computed ahead, in parallel
+  std::size_t wasted = 0;        // of those, points covered before their turn (not centres)
+  std::size_t in_order = 0;      // centres predicted covered, computed at their turn (serially)
 };
 
 /// Called with the fraction done in [0, 1]; returning false cancels.
