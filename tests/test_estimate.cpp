@@ -8,7 +8,9 @@
 #include <random>
 #include <stdexcept>
 
+#include "test_support.hpp"
 #include "vbnoise/estimate.hpp"
+#include "vbnoise/io/point_io.hpp"
 #include "vbnoise/point_index.hpp"
 #include "vbnoise/synthetic.hpp"
 
@@ -114,7 +116,10 @@ double max_relative_difference(const std::vector<double>& a, const std::vector<d
                                double scale_b = 1.0) {
   double worst = 0.0;
   for (std::size_t i = 0; i < a.size(); ++i) {
-    worst = std::max(worst, std::abs(a[i] * scale_b - b[i]) / std::abs(b[i]));
+    if (std::isnan(a[i]) && std::isnan(b[i])) continue;  // no estimate in both: the same answer
+    const double difference = std::abs(a[i] * scale_b - b[i]) / std::abs(b[i]);
+    if (!std::isfinite(difference)) return INFINITY;  // a lone NaN or a zero must not hide
+    worst = std::max(worst, difference);
   }
   return worst;
 }
@@ -127,6 +132,21 @@ TEST(Estimate, TranslationByAMillionKeepsSigma) {
   const NoiseEstimate estimate = estimate_noise(moved, {});
   ASSERT_EQ(estimate.fits.size(), reference.fits.size());
   EXPECT_LT(max_relative_difference(estimate.sigma, reference.sigma), 1e-6);
+}
+
+TEST(Estimate, GeoreferencedLidarMatchesTheCloudMovedToTheOrigin) {
+  // urban.las: airborne LiDAR with offsets near 5.5e5 and 4.2e6 and a much smaller spacing.
+  const auto data = test::shared_data_dir();
+  if (data.empty()) GTEST_SKIP() << "../shared/data is absent: skipping the urban.las check";
+  const PointCloud cloud = io::read_point_cloud(data / "points/urban.las");
+  ASSERT_GT(cloud.positions.front().x(), 1e5);
+  const NoiseEstimate georeferenced = estimate_noise(cloud.positions, {});
+  Points moved = cloud.positions;
+  const Eigen::Vector3d origin = cloud.positions.front();
+  for (Eigen::Vector3d& p : moved) p -= origin;
+  const NoiseEstimate local = estimate_noise(moved, {});
+  ASSERT_EQ(georeferenced.fits.size(), local.fits.size());
+  EXPECT_LT(max_relative_difference(georeferenced.sigma, local.sigma), 1e-6);
 }
 
 TEST(Estimate, ScalingByAThousandScalesSigma) {
