@@ -110,7 +110,9 @@ NoiseEstimate estimate_noise(std::span<const Eigen::Vector3d> positions,
                              const EstimateOptions& options) {
   validate(positions, normals, options);
   NoiseEstimate result;
-  result.normals_given = !normals.empty() && options.normals != NormalSource::pca;
+  // The peers always take PCA planes; only the VB fits use given normals.
+  result.normals_given =
+      options.method == NoiseMethod::vb && !normals.empty() && options.normals != NormalSource::pca;
   const std::span<const Eigen::Vector3d> frame_normals =
       result.normals_given ? normals : std::span<const Eigen::Vector3d>{};
   tbb::task_arena arena(options.threads > 0 ? options.threads : tbb::task_arena::automatic);

@@ -113,23 +113,26 @@ Summary summarise(const EstimateArgs& args, const PointCloud& cloud, const Noise
   for (const auto& [m, count] : lattice_counts) {
     lattice_text += fmt::format(" m={}: {:.1f}%", m, 100.0 * count / fit_sigma.size());
   }
-  s.text = fmt::format(
-      "input:              {}\n"
-      "method:             {}\n"
-      "points:             {}\n"
-      "normals:            {}\n"
-      "d:                  {:.6g} (mean nearest-neighbour distance)\n"
-      "fits:               {} ({} ok)\n"
-      "sigma per point:    mean {:.6g} (input units)\n"
-      "sigma/d per point:  mean {:.4f}  variance {:.4f}\n"
-      "sigma/d per fit:    mean {:.4f}  variance {:.4f}\n"
-      "lattice per fit:   {}\n"
+  const bool vb = args.method == "vb";
+  s.text = fmt::format("input:              {}\nmethod:             {}\npoints:             {}\n",
+                       args.input, args.method, cloud.size());
+  s.text += fmt::format("normals:            {}\n",
+                        e.normals_given ? "given" : "pca (k nearest neighbours)");
+  s.text += fmt::format("d:                  {:.6g} (mean nearest-neighbour distance)\n", d);
+  if (vb)
+    s.text += fmt::format("fits:               {} ({} ok)\n", e.fits.size(), fit_sigma.size());
+  s.text += fmt::format("sigma per point:    mean {:.6g} (input units)\n", per_point.mean * d);
+  s.text += fmt::format("sigma/d per point:  mean {:.4f}  variance {:.4f}\n", per_point.mean,
+                        per_point.variance);
+  if (vb) {
+    s.text += fmt::format("sigma/d per fit:    mean {:.4f}  variance {:.4f}\n", per_fit.mean,
+                          per_fit.variance);
+    s.text += fmt::format("lattice per fit:   {}\n", lattice_text);
+  }
+  s.text += fmt::format(
       "time (s):           read {:.3f}  index {:.3f}  spacing {:.3f}  schedule {:.3f}  "
       "fits {:.3f}  merge {:.3f}  write {:.3f}  total {:.3f}\n",
-      args.input, args.method, cloud.size(),
-      e.normals_given ? "given" : "pca (k nearest neighbours)", d, e.fits.size(), fit_sigma.size(),
-      per_point.mean * d, per_point.mean, per_point.variance, per_fit.mean, per_fit.variance,
-      lattice_text, read_s, t.index, t.spacing, t.schedule, t.fits, t.merge, write_s, total);
+      read_s, t.index, t.spacing, t.schedule, t.fits, t.merge, write_s, total);
   if (e.without_estimate > 0) {
     s.text +=
         fmt::format("warning:            {} points have no estimate (NaN)\n", e.without_estimate);
