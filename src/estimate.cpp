@@ -39,6 +39,9 @@ void validate(std::span<const Eigen::Vector3d> positions, std::span<const Eigen:
   if (options.method == NoiseMethod::jet2 && options.k < 6) {
     throw std::invalid_argument("jet2 needs k >= 6 (six coefficients per neighbourhood)");
   }
+  if (options.method == NoiseMethod::plane && options.k < 3) {
+    throw std::invalid_argument("plane needs k >= 3 (three coefficients per neighbourhood)");
+  }
   if (positions.size() < static_cast<std::size_t>(options.k) + 1) {
     throw std::invalid_argument(
         fmt::format("{} points: at least k + 1 = {} are needed", positions.size(), options.k + 1));

@@ -23,6 +23,8 @@ void keep_centre_sheet(std::vector<std::pair<double, std::uint32_t>>& heights, d
                        std::vector<std::uint32_t>& members) {
   std::sort(heights.begin(), heights.end());
   const std::size_t n = heights.size();
+  members.clear();
+  if (n == 0) return;
   const auto gap_above = [&](std::size_t i) { return heights[i + 1].first - heights[i].first; };
   // [lo, hi] positions; the centre is the first height >= 0 (its own height is exactly 0).
   std::size_t lo = static_cast<std::size_t>(
@@ -39,7 +41,6 @@ void keep_centre_sheet(std::vector<std::pair<double, std::uint32_t>>& heights, d
     down ? --lo : ++hi;
     extend();
   }
-  members.clear();
   for (std::size_t i = lo; i <= hi; ++i) members.push_back(heights[i].second);
 }
 
@@ -48,7 +49,8 @@ void neighbours_on_sheet(std::span<const Eigen::Vector3d> points,
                          std::span<const std::uint32_t> neighbours, const Eigen::Vector3d& centre,
                          const Eigen::Vector3d& normal, double max_gap, FitInputScratch& scratch) {
   scratch.heights.clear();
-  for (std::uint32_t i : neighbours) scratch.heights.emplace_back(normal.dot(points[i] - centre), i);
+  for (std::uint32_t i : neighbours)
+    scratch.heights.emplace_back(normal.dot(points[i] - centre), i);
   keep_centre_sheet(scratch.heights, max_gap, scratch.sheet);
 }
 
@@ -88,6 +90,13 @@ FitInput fit_input(const PointIndex& index, std::span<const Eigen::Vector3d> nor
   index.k_nearest(p, options.k + 1, scratch.knn_indices, scratch.knn_squared_distances);
   input.radius = std::sqrt(scratch.knn_squared_distances.back());
   const double r = input.radius;
+  if (!(r > 0.0)) {
+    // k + 1 or more points at one position: no surface to fit (the fit reports
+    // invalid_radius), but all of them are the fit's members, so that the schedule covers them.
+    index.within_radius(p, 0.0, scratch.ball);
+    for (const auto& match : scratch.ball) input.members.push_back(match.first);
+    return input;
+  }
   input.frame = sheet_frame(points, normals.empty() ? nullptr : &normals[centre], centre,
                             options.sheet_gap * r, scratch);
 
@@ -105,6 +114,7 @@ FitInput fit_input(const PointIndex& index, std::span<const Eigen::Vector3d> nor
 }
 
 double bell_weight(double distance, double radius) {
+  if (distance <= 0.0) return 1.0;  // also when r = 0 (k + 1 coincident points): no NaN
   const double s = 2.0 * distance / radius;
   if (s < 1.0) return (4.0 - 6.0 * s * s + 3.0 * s * s * s) / 4.0;
   if (s < 2.0) return (2.0 - s) * (2.0 - s) * (2.0 - s) / 4.0;

@@ -3,6 +3,8 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 
+#include <cmath>
+
 namespace vbnoise {
 
 namespace {
@@ -48,7 +50,8 @@ Eigen::Vector3d least_variance_direction(const Eigen::Matrix3d& covariance) {
 }  // namespace
 
 Eigen::Vector3d pca_normal(std::span<const Eigen::Vector3d> points,
-                           std::span<const std::uint32_t> neighbours, const Eigen::Vector3d& centre) {
+                           std::span<const std::uint32_t> neighbours,
+                           const Eigen::Vector3d& centre) {
   return least_variance_direction(neighbour_covariance(points, neighbours, centre));
 }
 
@@ -58,8 +61,9 @@ LocalFrame local_frame(std::span<const Eigen::Vector3d> points,
   const Eigen::Matrix3d covariance = neighbour_covariance(points, neighbours, centre);
   Eigen::Vector3d normal;
   Eigen::Vector3d tangent;
-  if (given_normal != nullptr && given_normal->squaredNorm() > 0.0) {
-    normal = given_normal->normalized();
+  const double given_length = given_normal != nullptr ? given_normal->stableNorm() : 0.0;
+  if (std::isfinite(given_length) && given_length > 0.0) {
+    normal = *given_normal / given_length;
     tangent = major_tangent(covariance, normal);
   } else {
     const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(covariance);

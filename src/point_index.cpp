@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <functional>
+#include <limits>
 
 namespace vbnoise {
 
@@ -54,8 +55,10 @@ void PointIndex::k_nearest(const Eigen::Vector3d& query, int k, std::vector<std:
 void PointIndex::within_radius(const Eigen::Vector3d& query, double radius,
                                std::vector<std::pair<std::uint32_t, double>>& matches) const {
   matches.clear();
-  // nanoflann's L2 metric works on squared distances, so the radius is squared too.
-  tree_->tree.radiusSearch(query.data(), radius * radius, matches,
+  // nanoflann's L2 metric works on squared distances, so the radius is squared too; it keeps
+  // distances strictly below it, so the next double up makes the ball closed.
+  const double squared = std::nextafter(radius * radius, std::numeric_limits<double>::infinity());
+  tree_->tree.radiusSearch(query.data(), squared, matches,
                            nanoflann::SearchParams(32, 0.0f, false));
 }
 

@@ -137,7 +137,8 @@ bool tridiagonal_eigen_projection(Eigen::VectorXd& diag, Eigen::VectorXd sub, Ei
       for (; i >= l; --i) {
         const double f = s * sub[i];
         const double b = c * sub[i];
-        r = std::sqrt(f * f + g * g);  // no hypot: F F^T is O(1) in scale, far from overflow
+        r = std::sqrt(f * f +
+                      g * g);  // no hypot: entries of F F^T are at most I, far from overflow
         sub[i + 1] = r;
         if (r == 0.0) {  // the rotation vanished: deflate and sweep again
           diag[i + 1] -= p;

@@ -227,7 +227,7 @@ TEST(Estimate, TwoParallelPlanesEachReportTheirOwnNoise) {
   EXPECT_NEAR(low / low_count / kNoiseLow, 1.0, 0.1);
   EXPECT_NEAR(high / high_count / kNoiseHigh, 1.0, 0.1);
 
-  // The paper's whole prism mixes the sheets: the check above is not vacuous.
+  // Without the sheet rule the sheets mix: the check above is not vacuous.
   EstimateOptions prism;
   prism.sheet_gap = INFINITY;
   const NoiseEstimate mixed = estimate_noise(points, {}, prism);
@@ -263,6 +263,31 @@ TEST(Estimate, DuplicatedPointsStillGetAnEstimate) {
   for (double sigma : estimate.sigma) ASSERT_TRUE(std::isfinite(sigma));
 }
 
+TEST(Estimate, ABlockOfMoreThanKCoincidentPointsGetsNaNNotACrash) {
+  NoisySphere sphere = noisy_sphere(3000, 1.0, 1.0, 16);
+  const std::size_t clean = sphere.positions.size();
+  sphere.positions.insert(sphere.positions.end(), 150, sphere.positions[10]);  // r = 0 there
+  const NoiseEstimate estimate = estimate_noise(sphere.positions, {});
+  EXPECT_GE(estimate.without_estimate, 150u);
+  EXPECT_LT(estimate.without_estimate, 200u);
+  std::size_t finite = 0;
+  for (std::size_t i = 0; i < clean; ++i) finite += std::isfinite(estimate.sigma[i]);
+  EXPECT_GE(finite, clean - 50);
+  for (double coverage : estimate.coverage) ASSERT_GE(coverage, 1.0);
+}
+
+TEST(Estimate, NonFiniteOrZeroGivenNormalsFallBackToPca) {
+  NoisySphere sphere = noisy_sphere(3000, 1.0, 1.0, 17);
+  Points normals = sphere.normals;
+  normals[0] = Eigen::Vector3d(std::nan(""), 0.0, 1.0);
+  normals[1] = Eigen::Vector3d(INFINITY, 0.0, 0.0);
+  normals[2] = Eigen::Vector3d::Zero();
+  normals[3] = Eigen::Vector3d(1e200, 1e200, 0.0);  // overflows a plain squared norm
+  const NoiseEstimate estimate = estimate_noise(sphere.positions, normals);
+  EXPECT_EQ(estimate.without_estimate, 0u);
+  for (double sigma : estimate.sigma) ASSERT_TRUE(std::isfinite(sigma));
+}
+
 TEST(Estimate, BadInputThrowsInvalidArgument) {
   const NoisySphere sphere = noisy_sphere(100, 1.0, 1.0, 14);
   EXPECT_THROW(estimate_noise(sphere.positions, {}), std::invalid_argument);  // < k + 1
@@ -275,6 +300,10 @@ TEST(Estimate, BadInputThrowsInvalidArgument) {
   Points bad = bigger.positions;
   bad[3].y() = std::nan("");
   EXPECT_THROW(estimate_noise(bad, {}), std::invalid_argument);
+  EstimateOptions plane;
+  plane.method = NoiseMethod::plane;
+  plane.k = 2;  // three coefficients need at least three neighbours
+  EXPECT_THROW(estimate_noise(bigger.positions, {}, plane), std::invalid_argument);
 }
 
 }  // namespace

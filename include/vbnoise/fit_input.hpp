@@ -44,7 +44,7 @@ struct FitInputScratch {
 ///   height is reachable from the centre's (z = 0) through the sorted heights of the square's
 ///   points in steps no larger than sheet_gap * r. A second sheet of the surface (the far
 ///   side of a thin part) is separated from the centre's by a gap and is left out; the
-///   paper's whole prism is sheet_gap = infinity.
+///   paper's prism, cut at |z| <= r, is sheet_gap = infinity.
 /// Requires index.points().size() > k.
 FitInput fit_input(const PointIndex& index, std::span<const Eigen::Vector3d> normals,
                    std::uint32_t centre, const FitInputOptions& options, FitInputScratch& scratch);

@@ -19,7 +19,8 @@ struct LocalFrame {
 
 /// The frame at `centre` from its neighbours `points[neighbours]`.
 ///
-/// Normal: `given_normal` when non-null (normalised here), else the direction of least
+/// Normal: `given_normal` when non-null, finite and non-zero (normalised here), else the
+/// direction of least
 /// variance of the neighbours (PCA of their covariance about their mean).
 /// In-plane axes: x is the direction of largest variance of the neighbours projected onto the
 /// tangent plane, y = normal x x. Deriving them from the data makes the estimate follow a
@@ -29,7 +30,8 @@ struct LocalFrame {
 /// The unit normal alone: the direction of least variance of `points[neighbours]`, sign
 /// arbitrary. Cheaper than local_frame when the tangent axes are not needed.
 Eigen::Vector3d pca_normal(std::span<const Eigen::Vector3d> points,
-                           std::span<const std::uint32_t> neighbours, const Eigen::Vector3d& centre);
+                           std::span<const std::uint32_t> neighbours,
+                           const Eigen::Vector3d& centre);
 
 LocalFrame local_frame(std::span<const Eigen::Vector3d> points,
                        std::span<const std::uint32_t> neighbours, const Eigen::Vector3d& centre,

@@ -11,8 +11,9 @@ namespace vbnoise {
 
 /// Options of the schedule.
 struct ScheduleOptions {
-  FitInputOptions input;   // how each centre's neighbourhood is chosen
-  double lmax_step = 0.1;  // coverage thresholds Lmax = step, 2 step, ..., 1
+  FitInputOptions input;  // how each centre's neighbourhood is chosen
+  double lmax_step =
+      0.1;  // thresholds Lmax = step, 2 step, ..., 1 (round(1/step) levels, the last 1)
 };
 
 /// The centres in the order they were chosen, with their fit inputs, and the coverage.
