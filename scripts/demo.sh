@@ -7,5 +7,8 @@ bash scripts/build.sh
 mkdir -p out
 ./build/vbnoise generate sphere -o out/sphere_noisy.ply --points 20000 --sigma 1.0 --seed 1
 ./build/vbnoise estimate out/sphere_noisy.ply -o out/sphere_sigma.ply --json out/sphere_summary.json
-echo "The noise added was 1.0 d (0.957 d after cancelling the largest 1%); compare with"
-echo "'sigma/d per point' above. Per-point sigma: out/sphere_sigma.ply (scalar_sigma)."
+echo
+echo "== the estimate against the noise actually added (bias = mean estimate / displacement RMS - 1) =="
+./build/vbnoise compare out/sphere_sigma.ply out/sphere_noisy.ply | sed -n '1,7p'
+echo
+echo "Per-point sigma: out/sphere_sigma.ply (scalar_sigma, open it in CloudCompare)."
