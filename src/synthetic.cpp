@@ -87,4 +87,29 @@ NormalNoise displace_along_normals(std::vector<Eigen::Vector3d>& positions,
   return noise;
 }
 
+std::vector<double> replace_with_outliers(std::vector<Eigen::Vector3d>& positions, double fraction,
+                                          std::uint64_t seed) {
+  std::vector<double> mask(positions.size(), 0.0);
+  if (positions.empty() || !(fraction > 0.0)) return mask;
+  Eigen::Vector3d lo = positions.front(), hi = positions.front();
+  for (const Eigen::Vector3d& p : positions) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  std::vector<std::size_t> order(positions.size());
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::mt19937_64 rng(seed);
+  std::shuffle(order.begin(), order.end(), rng);
+  const auto count = static_cast<std::size_t>(
+      std::llround(std::min(1.0, fraction) * static_cast<double>(positions.size())));
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  for (std::size_t j = 0; j < count; ++j) {
+    const std::size_t i = order[j];
+    for (int axis = 0; axis < 3; ++axis)
+      positions[i][axis] = lo[axis] + unit(rng) * (hi - lo)[axis];
+    mask[i] = 1.0;
+  }
+  return mask;
+}
+
 }  // namespace vbnoise

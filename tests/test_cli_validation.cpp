@@ -223,6 +223,37 @@ TEST(CliValidation, GenerateStillWritesTheTruth) {
   EXPECT_NEAR(*hi / *lo, 3.0, 1e-5);
 }
 
+TEST(CliValidation, PerturbOutliersAreMarkedAndLeftOutOfTheScore) {
+  TempDir dir;
+  const auto output = dir / "noisy.ply";
+  const CliResult result = run_cli({"perturb", icosphere_off(dir).string(), "-o", output.string(),
+                                    "--sample", "5000", "--sigma", "1", "--outliers", "0.02"});
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  const PointCloud noisy = io::read_point_cloud(output);
+  const std::vector<double>& outlier = field(noisy, "scalar_outlier");
+  const std::vector<double>& truth = field(noisy, "scalar_true_sigma");
+  int marked = 0;
+  for (std::size_t i = 0; i < noisy.size(); ++i) {
+    if (outlier[i] == 0.0) continue;
+    ++marked;
+    EXPECT_TRUE(std::isnan(truth[i]));
+  }
+  EXPECT_EQ(marked, 100);
+  const auto estimate = dir / "estimate.ply";
+  ASSERT_EQ(run_cli({"estimate", output.string(), "-o", estimate.string(), "--quiet"}).exit_code,
+            0);
+  const CliResult scored = run_cli({"compare", estimate.string(), output.string()});
+  ASSERT_EQ(scored.exit_code, 0) << scored.err;
+  EXPECT_THAT(scored.out, HasSubstr("points:             4900 (100 skipped"));
+  // Deterministic in the seed.
+  const auto again = dir / "again.ply";
+  ASSERT_EQ(run_cli({"perturb", icosphere_off(dir).string(), "-o", again.string(), "--sample",
+                     "5000", "--sigma", "1", "--outliers", "0.02"})
+                .exit_code,
+            0);
+  EXPECT_EQ(read_file(again), read_file(output));
+}
+
 /// perturb + estimate on the icosphere; returns the truth and estimate paths.
 std::pair<std::filesystem::path, std::filesystem::path> estimated_icosphere(
     const TempDir& dir, const std::vector<std::string>& noise) {

@@ -39,4 +39,11 @@ NormalNoise displace_along_normals(std::vector<Eigen::Vector3d>& positions,
                                    std::span<const double> sigma, double cancel_fraction,
                                    std::uint64_t seed);
 
+/// Replaces round(fraction * n) points, drawn at random without replacement, by points
+/// uniform in the bounding box of `positions` (the paper's stated limitation: outliers).
+/// Returns a mask, 1 for a replaced point and 0 otherwise. fraction must lie in [0, 1].
+/// Deterministic in seed.
+std::vector<double> replace_with_outliers(std::vector<Eigen::Vector3d>& positions, double fraction,
+                                          std::uint64_t seed);
+
 }  // namespace vbnoise

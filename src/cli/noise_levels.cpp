@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 
 #include "vbnoise/synthetic.hpp"
 
@@ -45,6 +46,11 @@ void add_noise_options(CLI::App& command, NoiseOptions& options) {
       ->check(CLI::Range(0.0, 1.0));
   command.add_option("--seed", options.seed, "Random seed (default 1)");
   command.add_flag("--normals", options.normals, "Also write the clean surface normals");
+  command
+      .add_option("--outliers", options.outliers,
+                  "Fraction of the points replaced by outliers uniform in the bounding box, "
+                  "marked by scalar_outlier = 1 (default 0)")
+      ->check(CLI::Range(0.0, 1.0));
 }
 
 NoiseLevels noise_levels(const NoiseOptions& options) {
@@ -89,6 +95,16 @@ PointCloud add_normal_noise(std::span<const Eigen::Vector3d> positions,
   if (options.normals) cloud.normals.assign(normals.begin(), normals.end());
   cloud.scalars.push_back({"scalar_true_sigma", true_sigma});
   cloud.scalars.push_back({"scalar_displacement", noise.displacement});
+  if (options.outliers > 0.0) {
+    const std::vector<double> outlier =
+        replace_with_outliers(cloud.positions, options.outliers, options.seed + 2);
+    for (ScalarField& field : cloud.scalars) {
+      for (std::size_t i = 0; i < outlier.size(); ++i) {
+        if (outlier[i] != 0.0) field.values[i] = std::numeric_limits<double>::quiet_NaN();
+      }
+    }
+    cloud.scalars.push_back({"scalar_outlier", outlier});
+  }
   return cloud;
 }
 
@@ -96,8 +112,13 @@ double realised_displacement_rms(const PointCloud& noisy) {
   const ScalarField* displacement = noisy.find_scalar("scalar_displacement");
   if (displacement == nullptr || displacement->values.empty()) return 0.0;
   double squares = 0.0;
-  for (double offset : displacement->values) squares += offset * offset;
-  return std::sqrt(squares / displacement->values.size());
+  std::size_t count = 0;
+  for (double offset : displacement->values) {
+    if (!std::isfinite(offset)) continue;  // outliers have no displacement
+    squares += offset * offset;
+    ++count;
+  }
+  return count > 0 ? std::sqrt(squares / count) : 0.0;
 }
 
 }  // namespace vbnoise::cli

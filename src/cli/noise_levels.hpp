@@ -21,10 +21,11 @@ struct NoiseOptions {
   double cancel = 0.01;    // fraction of the largest |displacements| set to zero
   std::uint64_t seed = 1;  // random seed
   bool normals = false;    // also write the clean normals
+  double outliers = 0.0;   // fraction of the points replaced by points uniform in the box
 };
 
-/// Registers --sigma, --ramp, --axis, --cancel, --seed and --normals on `command`. A --ramp
-/// that is not "LO:HI" with 0 <= LO, HI is a usage error of the parser (exit 2).
+/// Registers --sigma, --ramp, --axis, --cancel, --seed, --normals and --outliers on `command`. A
+/// --ramp that is not "LO:HI" with 0 <= LO, HI is a usage error of the parser (exit 2).
 void add_noise_options(CLI::App& command, NoiseOptions& options);
 
 /// The nominal noise in units of d: `lo` at the axis minimum of the bounding box, `hi` at its
@@ -51,11 +52,15 @@ std::vector<double> nominal_sigma(std::span<const Eigen::Vector3d> positions,
 /// along its normal by N(0, sigma^2) with the nominal sigma of `levels` and `d`, the largest
 /// `options.cancel` of the displacements cancelled; seeded with `options.seed` + 1. Scalars:
 /// scalar_true_sigma and scalar_displacement (input units); normals when `options.normals`.
+/// With `options.outliers` > 0, that fraction of the points is then replaced by points uniform
+/// in the bounding box (seed + 2): their true sigma and displacement are NaN, so that
+/// `compare` scores the inliers only, and the field scalar_outlier marks them with 1.
 PointCloud add_normal_noise(std::span<const Eigen::Vector3d> positions,
                             std::span<const Eigen::Vector3d> normals, const NoiseOptions& options,
                             double d);
 
-/// The root mean square of the scalar_displacement field of `noisy`, input units.
+/// The root mean square of the finite values of the scalar_displacement field of `noisy`,
+/// input units.
 double realised_displacement_rms(const PointCloud& noisy);
 
 }  // namespace vbnoise::cli
