@@ -32,6 +32,7 @@ add_library(vbnoise
   src/io/scan_configuration.cpp
   src/bspline_basis.cpp
   src/vb_fit.cpp
+  src/diff_fit.cpp
   src/model_selection.cpp
   src/synthetic.cpp
   src/point_index.cpp

@@ -1,7 +1,8 @@
 // The end-to-end benchmark of the paper's real data set: vbnoise estimate on the ten Stanford
 // bunny scans merged per bun.conf (362,272 points). Prints wall time per stage, fits per second
-// and peak RSS for 1 and 2 threads, the plane peer over every point in the same run, the ratios
-// between them, and the time at 1/4, 1/2 and the full size against n log n.
+// and peak RSS of the default diff method and the paper's vb for 1 and 2 threads, the plane and
+// jet4 peers over every point in the same run, the ratios between them, and the time of diff at
+// 1/4, 1/2 and the full size against n log n.
 //
 //   build/bench/bench_bunny [PATH/TO/bun.conf] [--repeat N]
 //
@@ -164,39 +165,42 @@ int main(int argc, char** argv) {
   fmt::print("{:<22} {:>7} {:>6} {:>6} {:>6} {:>7} {:>8} {:>6} {:>6} {:>6} {:>6} {:>8} {:>7}\n",
              "config (wall s)", "points", "fits", "read", "index", "spacing", "schedule", "fits",
              "merge", "write", "total", "fits/s", "RSS MB");
-  const Figures vb1 = median_run(self, conf, {"vb", 1, 1}, repeat);
-  print_row("vb, 1 thread", vb1);
-  const Figures vb2 = median_run(self, conf, {"vb", 2, 1}, repeat);
-  print_row("vb, 2 threads", vb2);
-  const Figures plane1 = median_run(self, conf, {"plane", 1, 1}, repeat);
-  print_row("plane peer, 1 thread", plane1);
-  const Figures plane2 = median_run(self, conf, {"plane", 2, 1}, repeat);
-  print_row("plane peer, 2 threads", plane2);
-  const Figures quarter = median_run(self, conf, {"vb", 2, 4}, repeat);
-  print_row("vb 1/4, 2 threads", quarter);
-  const Figures half = median_run(self, conf, {"vb", 2, 2}, repeat);
-  print_row("vb 1/2, 2 threads", half);
+  const auto row = [&](const std::string& label, const Config& config) {
+    const Figures f = median_run(self, conf, config, repeat);
+    print_row(label, f);
+    return f;
+  };
+  const Figures diff1 = row("diff, 1 thread", {"diff", 1, 1});
+  const Figures diff2 = row("diff, 2 threads", {"diff", 2, 1});
+  const Figures vb1 = row("vb, 1 thread", {"vb", 1, 1});
+  const Figures vb2 = row("vb, 2 threads", {"vb", 2, 1});
+  row("plane peer, 1 thread", {"plane", 1, 1});
+  const Figures plane2 = row("plane peer, 2 threads", {"plane", 2, 1});
+  const Figures jet4 = row("jet4 peer, 2 threads", {"jet4", 2, 1});
+  const Figures quarter = row("diff 1/4, 2 threads", {"diff", 2, 4});
+  const Figures half = row("diff 1/2, 2 threads", {"diff", 2, 2});
 
   const auto n_log_n = [](double n) { return n * std::log(n); };
-  fmt::print("\nspeedup 1 -> 2 threads (vb):        {:.2f}x   (target >= 1.7x)\n",
-             vb1.at("total") / vb2.at("total"));
-  fmt::print("vb time / plane time (2 threads):   {:.2f}    (target < 1)\n",
-             vb2.at("total") / plane2.at("total"));
-  fmt::print("vb total, 2 threads:                {:.2f} s  (target <= 3 s; paper 299 s)\n",
-             vb2.at("total"));
+  fmt::print("\nspeedup 1 -> 2 threads: diff {:.2f}x, vb {:.2f}x\n",
+             diff1.at("total") / diff2.at("total"), vb1.at("total") / vb2.at("total"));
+  fmt::print("diff time / plane time (2 threads): {:.2f}  (target <= 1); vb {:.2f}, jet4 {:.2f}\n",
+             diff2.at("total") / plane2.at("total"), vb2.at("total") / plane2.at("total"),
+             jet4.at("total") / plane2.at("total"));
+  fmt::print("total, 2 threads: diff {:.2f} s, vb {:.2f} s, plane {:.2f} s (paper 299 s)\n",
+             diff2.at("total"), vb2.at("total"), plane2.at("total"));
   fmt::print(
-      "schedule, vb 2 threads: {:.0f} neighbourhoods computed ahead, {:.0f} of them "
+      "schedule, diff 2 threads: {:.0f} neighbourhoods computed ahead, {:.0f} of them "
       "wasted, {:.0f} centres computed in order\n",
-      vb2.at("precomputed"), vb2.at("wasted"), vb2.at("in_order"));
-  fmt::print("peak RSS, vb 2 threads:             {:.0f} MB (target <= 200 MB)\n",
+      diff2.at("precomputed"), diff2.at("wasted"), diff2.at("in_order"));
+  fmt::print("peak RSS, 2 threads: diff {:.0f} MB, vb {:.0f} MB\n", diff2.at("rss_mb"),
              vb2.at("rss_mb"));
   // The subsamples are cut after reading the full scans, so the scaling leaves the read out.
   const auto compute = [](const Figures& f) { return f.at("total") - f.at("read"); };
   fmt::print(
-      "time without read, 1/2 : 1/4 = {:.2f}, full : 1/2 = {:.2f};  n log n ratios "
+      "diff time without read, 1/2 : 1/4 = {:.2f}, full : 1/2 = {:.2f};  n log n ratios "
       "{:.2f}, {:.2f}\n",
-      compute(half) / compute(quarter), compute(vb2) / compute(half),
+      compute(half) / compute(quarter), compute(diff2) / compute(half),
       n_log_n(half.at("points")) / n_log_n(quarter.at("points")),
-      n_log_n(vb2.at("points")) / n_log_n(half.at("points")));
+      n_log_n(diff2.at("points")) / n_log_n(half.at("points")));
   return 0;
 }

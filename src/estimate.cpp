@@ -39,6 +39,9 @@ void validate(std::span<const Eigen::Vector3d> positions, std::span<const Eigen:
   if (options.method == NoiseMethod::jet2 && options.k < 6) {
     throw std::invalid_argument("jet2 needs k >= 6 (six coefficients per neighbourhood)");
   }
+  if (options.method == NoiseMethod::jet4 && options.k < 15) {
+    throw std::invalid_argument("jet4 needs k >= 15 (15 coefficients per neighbourhood)");
+  }
   if (options.method == NoiseMethod::plane && options.k < 3) {
     throw std::invalid_argument("plane needs k >= 3 (three coefficients per neighbourhood)");
   }
@@ -76,11 +79,15 @@ std::vector<Eigen::Vector3d> recentred(std::span<const Eigen::Vector3d> position
 }
 
 FitRecord run_fit(std::span<const Eigen::Vector3d> points, const FitInput& input,
-                  const FitOptions& options, std::vector<Eigen::Vector3d>& local) {
+                  const EstimateOptions& options, std::vector<Eigen::Vector3d>& local) {
   local_coordinates(points, input, local);
-  const HeightFieldFit fit = fit_height_field(local, input.radius, options);
-  return {input.centre, input.radius, static_cast<int>(local.size()), fit.sigma, fit.m,
-          fit.c_kl,     fit.status};
+  const int count = static_cast<int>(local.size());
+  if (options.method == NoiseMethod::diff) {
+    const DiffFit fit = fit_differences(local, input.radius, options.diff);
+    return {input.centre, input.radius, count, fit.sigma, 0, 0.0, fit.status};
+  }
+  const HeightFieldFit fit = fit_height_field(local, input.radius, options.fit);
+  return {input.centre, input.radius, count, fit.sigma, fit.m, fit.c_kl, fit.status};
 }
 
 /// Runs every scheduled fit in parallel, in batches so that progress and cancel are
@@ -97,7 +104,7 @@ bool run_fits(std::span<const Eigen::Vector3d> points, std::span<const FitInput>
                         [&](const tbb::blocked_range<std::size_t>& range) {
                           std::vector<Eigen::Vector3d> local;
                           for (std::size_t j = range.begin(); j != range.end(); ++j) {
-                            records[j] = run_fit(points, inputs[j], options.fit, local);
+                            records[j] = run_fit(points, inputs[j], options, local);
                           }
                         });
     });
@@ -113,9 +120,9 @@ NoiseEstimate estimate_noise(std::span<const Eigen::Vector3d> positions,
                              const EstimateOptions& options) {
   validate(positions, normals, options);
   NoiseEstimate result;
-  // The peers always take PCA planes; only the VB fits use given normals.
+  // The peers always take PCA planes; only the scheduled fits (diff, vb) use given normals.
   result.normals_given =
-      options.method == NoiseMethod::vb && !normals.empty() && options.normals != NormalSource::pca;
+      is_scheduled(options.method) && !normals.empty() && options.normals != NormalSource::pca;
   const std::span<const Eigen::Vector3d> frame_normals =
       result.normals_given ? normals : std::span<const Eigen::Vector3d>{};
   tbb::task_arena arena(options.threads > 0 ? options.threads : tbb::task_arena::automatic);
@@ -129,7 +136,7 @@ NoiseEstimate estimate_noise(std::span<const Eigen::Vector3d> positions,
   result.mean_spacing = mean_nearest_neighbour_distance(index, options.threads);
   result.times.spacing = seconds_since(start);
 
-  if (options.method != NoiseMethod::vb) {
+  if (!is_scheduled(options.method)) {
     start = Clock::now();
     result.sigma = peer_noise_sigma(index, options.k, options.method, options.threads);
     result.times.fits = seconds_since(start);
@@ -160,7 +167,7 @@ NoiseEstimate estimate_noise(std::span<const Eigen::Vector3d> positions,
   start = Clock::now();
   MergedEstimates merged = merge_fits(points, schedule.fits, result.fits);
   result.sigma = std::move(merged.sigma);
-  result.lattice = std::move(merged.lattice);
+  if (options.method == NoiseMethod::vb) result.lattice = std::move(merged.lattice);
   result.without_estimate = merged.without_estimate;
   result.coverage = std::move(schedule.coverage);
   result.times.merge = seconds_since(start);

@@ -14,12 +14,16 @@
 namespace vbnoise {
 
 bool parse_noise_method(std::string_view text, NoiseMethod& method) {
-  if (text == "vb") {
+  if (text == "diff") {
+    method = NoiseMethod::diff;
+  } else if (text == "vb") {
     method = NoiseMethod::vb;
   } else if (text == "plane") {
     method = NoiseMethod::plane;
   } else if (text == "jet2") {
     method = NoiseMethod::jet2;
+  } else if (text == "jet4") {
+    method = NoiseMethod::jet4;
   } else {
     return false;
   }
@@ -28,14 +32,22 @@ bool parse_noise_method(std::string_view text, NoiseMethod& method) {
 
 std::string_view to_string(NoiseMethod method) {
   switch (method) {
+    case NoiseMethod::diff:
+      return "diff";
     case NoiseMethod::vb:
       return "vb";
     case NoiseMethod::plane:
       return "plane";
     case NoiseMethod::jet2:
       return "jet2";
+    case NoiseMethod::jet4:
+      return "jet4";
   }
   return "unknown";
+}
+
+bool is_scheduled(NoiseMethod method) {
+  return method == NoiseMethod::diff || method == NoiseMethod::vb;
 }
 
 namespace {
@@ -60,35 +72,57 @@ double plane_sigma(const std::vector<Eigen::Vector3d>& local) {
   return std::sqrt(std::max(0.0, rss) / (static_cast<double>(local.size()) - 3.0));
 }
 
-/// Residual standard deviation to z = a + b x + c y + d x^2 + e xy + f y^2 in the PCA frame.
-double jet2_sigma(const std::vector<Eigen::Vector3d>& local) {
-  double scale = 0.0;  // x, y scaled to about [-1, 1] for a well-conditioned 6 x 6 system
+/// The monomials x^i y^j with i + j <= Degree, in a fixed order.
+template <int Degree>
+Eigen::Matrix<double, (Degree + 1) * (Degree + 2) / 2, 1> monomials(double x, double y) {
+  Eigen::Matrix<double, (Degree + 1) * (Degree + 2) / 2, 1> basis;
+  int n = 0;
+  double x_power = 1.0;
+  for (int i = 0; i <= Degree; ++i, x_power *= x) {
+    double term = x_power;
+    for (int j = 0; i + j <= Degree; ++j, term *= y) basis(n++) = term;
+  }
+  return basis;
+}
+
+/// Residual standard deviation sqrt(RSS / (n - p)) to the least-squares height field of total
+/// degree `Degree` (p coefficients) in the PCA frame.
+template <int Degree>
+double jet_sigma(const std::vector<Eigen::Vector3d>& local) {
+  constexpr int kTerms = (Degree + 1) * (Degree + 2) / 2;
+  double scale = 0.0;  // x, y scaled to about [-1, 1] for a well-conditioned system
   for (const Eigen::Vector3d& q : local)
     scale = std::max({scale, std::abs(q.x()), std::abs(q.y())});
   if (!(scale > 0.0)) return 0.0;
-  using Vector6 = Eigen::Matrix<double, 6, 1>;
-  Eigen::Matrix<double, 6, 6> normal = Eigen::Matrix<double, 6, 6>::Zero();
-  Vector6 rhs = Vector6::Zero();
-  double zz = 0.0;
+  using Vector = Eigen::Matrix<double, kTerms, 1>;
+  Eigen::Matrix<double, kTerms, kTerms> normal = Eigen::Matrix<double, kTerms, kTerms>::Zero();
+  Vector rhs = Vector::Zero();
   for (const Eigen::Vector3d& q : local) {
-    const double x = q.x() / scale, y = q.y() / scale;
-    Vector6 basis;
-    basis << 1.0, x, y, x * x, x * y, y * y;
-    normal.selfadjointView<Eigen::Lower>().rankUpdate(basis);
+    const Vector basis = monomials<Degree>(q.x() / scale, q.y() / scale);
+    normal.template selfadjointView<Eigen::Lower>().rankUpdate(basis);
     rhs += basis * q.z();
-    zz += q.z() * q.z();
   }
-  const Eigen::Matrix<double, 6, 6> full = normal.selfadjointView<Eigen::Lower>();
-  const Vector6 coefficients = full.ldlt().solve(rhs);
+  const Eigen::Matrix<double, kTerms, kTerms> full =
+      normal.template selfadjointView<Eigen::Lower>();
+  const Vector coefficients = full.ldlt().solve(rhs);
   double rss = 0.0;
   for (const Eigen::Vector3d& q : local) {
-    const double x = q.x() / scale, y = q.y() / scale;
-    Vector6 basis;
-    basis << 1.0, x, y, x * x, x * y, y * y;
-    const double residual = q.z() - basis.dot(coefficients);
+    const double residual =
+        q.z() - monomials<Degree>(q.x() / scale, q.y() / scale).dot(coefficients);
     rss += residual * residual;
   }
-  return std::sqrt(rss / (static_cast<double>(local.size()) - 6.0));
+  return std::sqrt(rss / (static_cast<double>(local.size()) - kTerms));
+}
+
+double peer_sigma(NoiseMethod method, const std::vector<Eigen::Vector3d>& local) {
+  switch (method) {
+    case NoiseMethod::jet2:
+      return jet_sigma<2>(local);
+    case NoiseMethod::jet4:
+      return jet_sigma<4>(local);
+    default:
+      return plane_sigma(local);
+  }
 }
 
 }  // namespace
@@ -107,8 +141,7 @@ std::vector<double> peer_noise_sigma(const PointIndex& index, int k, NoiseMethod
                         for (std::size_t i = range.begin(); i != range.end(); ++i) {
                           index.k_nearest(points[i], k + 1, neighbours, distances);
                           plane_heights(points, neighbours, points[i], local);
-                          sigma[i] =
-                              method == NoiseMethod::jet2 ? jet2_sigma(local) : plane_sigma(local);
+                          sigma[i] = peer_sigma(method, local);
                         }
                       });
   });

@@ -19,9 +19,11 @@ target_compile_definitions(vbnoise_test_support PRIVATE
 
 vbnoise_add_test(test_bspline_basis test_bspline_basis.cpp)
 vbnoise_add_test(test_vb_fit test_vb_fit.cpp)
+vbnoise_add_test(test_diff_fit test_diff_fit.cpp)
 vbnoise_add_test(test_model_selection test_model_selection.cpp)
 vbnoise_add_test(test_estimate test_estimate.cpp)
 vbnoise_add_test(test_peers test_peers.cpp)
+vbnoise_add_test(test_relief test_relief.cpp)
 vbnoise_add_test(test_cli_fit test_cli_fit.cpp)
 vbnoise_add_test(test_cli_estimate test_cli_estimate.cpp)
 

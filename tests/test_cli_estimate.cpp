@@ -16,6 +16,7 @@ namespace vbnoise::test {
 namespace {
 
 using ::testing::HasSubstr;
+using ::testing::Not;
 
 /// A noisy sphere written by `vbnoise generate`.
 std::filesystem::path generated_sphere(const TempDir& dir, int points = 4000) {
@@ -35,7 +36,23 @@ std::string xyz_text(const std::vector<Eigen::Vector3d>& points) {
   return text;
 }
 
-TEST(CliEstimate, WritesSigmaAndLatticeAndASummary) {
+TEST(CliEstimate, VbWritesTheLatticeTooTheDefaultDoesNot) {
+  TempDir dir;
+  const auto input = generated_sphere(dir);
+  const auto vb = dir / "vb.ply", diff = dir / "diff.ply";
+  CliResult result = run_cli({"estimate", input.string(), "-o", vb.string(), "--method", "vb"});
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  EXPECT_THAT(result.out, HasSubstr("method:             vb"));
+  EXPECT_THAT(result.out, HasSubstr("lattice per fit:"));
+  EXPECT_NE(io::read_point_cloud(vb).find_scalar("scalar_lattice"), nullptr);
+  result = run_cli({"estimate", input.string(), "-o", diff.string()});
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  EXPECT_THAT(result.out, HasSubstr("method:             diff"));
+  EXPECT_THAT(result.out, Not(HasSubstr("lattice per fit:")));
+  EXPECT_EQ(io::read_point_cloud(diff).find_scalar("scalar_lattice"), nullptr);
+}
+
+TEST(CliEstimate, WritesSigmaAndASummary) {
   TempDir dir;
   const auto input = generated_sphere(dir);
   const auto output = dir / "sigma.ply";
@@ -54,7 +71,6 @@ TEST(CliEstimate, WritesSigmaAndLatticeAndASummary) {
   EXPECT_EQ(cloud.positions, truth.positions);  // input order and exact coordinates
   const ScalarField* sigma = cloud.find_scalar("scalar_sigma");
   ASSERT_NE(sigma, nullptr);
-  ASSERT_NE(cloud.find_scalar("scalar_lattice"), nullptr);
   double mean_sigma = 0.0, truth_squares = 0.0;
   const ScalarField* displacement = truth.find_scalar("scalar_displacement");
   ASSERT_NE(displacement, nullptr);

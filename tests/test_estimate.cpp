@@ -7,6 +7,8 @@
 #include <numeric>
 #include <random>
 #include <stdexcept>
+#include <string>
+#include <tuple>
 
 #include "test_support.hpp"
 #include "vbnoise/estimate.hpp"
@@ -73,12 +75,33 @@ NoisySphere noisy_sphere(int count, double lo, double hi, std::uint64_t seed) {
   return sphere;
 }
 
-class SphereNoise : public ::testing::TestWithParam<double> {};
+/// estimate_noise with the method under test.
+NoiseEstimate estimate_with(NoiseMethod method, const Points& positions, const Points& normals = {},
+                            EstimateOptions options = {}) {
+  options.method = method;
+  return estimate_noise(positions, normals, options);
+}
+
+std::string method_name(const ::testing::TestParamInfo<NoiseMethod>& info) {
+  return std::string(to_string(info.param));
+}
+
+/// The invariances and behaviours that every scheduled method (diff, vb) must have.
+class Estimate : public ::testing::TestWithParam<NoiseMethod> {
+ protected:
+  NoiseEstimate run(const Points& positions, const Points& normals = {},
+                    EstimateOptions options = {}) const {
+    return estimate_with(GetParam(), positions, normals, options);
+  }
+};
+
+class SphereNoise : public ::testing::TestWithParam<std::tuple<NoiseMethod, double>> {};
 
 TEST_P(SphereNoise, MeanSigmaWithinThreePercentOfRealisedNoise) {
-  const NoisySphere sphere = noisy_sphere(20000, GetParam(), GetParam(), 42);
+  const auto [method, level] = GetParam();
+  const NoisySphere sphere = noisy_sphere(20000, level, level, 42);
   const double truth = rms(sphere.displacement);
-  const NoiseEstimate estimate = estimate_noise(sphere.positions, {});
+  const NoiseEstimate estimate = estimate_with(method, sphere.positions);
   EXPECT_FALSE(estimate.normals_given);
   EXPECT_EQ(estimate.without_estimate, 0u);
   EXPECT_NEAR(mean(estimate.sigma) / truth, 1.0, 0.03);
@@ -86,26 +109,30 @@ TEST_P(SphereNoise, MeanSigmaWithinThreePercentOfRealisedNoise) {
   for (double coverage : estimate.coverage) ASSERT_GE(coverage, 1.0);
 }
 
-INSTANTIATE_TEST_SUITE_P(PaperSets, SphereNoise, ::testing::Values(0.5, 1.0, 2.0));
+INSTANTIATE_TEST_SUITE_P(PaperSets, SphereNoise,
+                         ::testing::Combine(::testing::Values(NoiseMethod::diff, NoiseMethod::vb),
+                                            ::testing::Values(0.5, 1.0, 2.0)));
 
-TEST(Estimate, RampNoiseCorrelatesWithTruth) {
+TEST_P(Estimate, RampNoiseCorrelatesWithTruth) {
   const NoisySphere sphere = noisy_sphere(20000, 0.25, 2.5, 7);
-  const NoiseEstimate estimate = estimate_noise(sphere.positions, {});
+  const NoiseEstimate estimate = run(sphere.positions);
   EXPECT_GE(pearson(estimate.sigma, sphere.true_sigma), 0.9);
 }
 
-TEST(Estimate, BitIdenticalForAnyThreadCount) {
+TEST_P(Estimate, BitIdenticalForAnyThreadCount) {
   const NoisySphere sphere = noisy_sphere(6000, 1.0, 1.0, 3);
   EstimateOptions options;
   options.threads = 1;
-  const NoiseEstimate one = estimate_noise(sphere.positions, {}, options);
+  const NoiseEstimate one = run(sphere.positions, {}, options);
   for (int threads : {2, 8}) {
     options.threads = threads;
-    const NoiseEstimate many = estimate_noise(sphere.positions, {}, options);
+    const NoiseEstimate many = run(sphere.positions, {}, options);
     ASSERT_EQ(many.sigma.size(), one.sigma.size());
     for (std::size_t i = 0; i < one.sigma.size(); ++i) {
       ASSERT_EQ(std::memcmp(&many.sigma[i], &one.sigma[i], sizeof(double)), 0) << i;
-      ASSERT_EQ(std::memcmp(&many.lattice[i], &one.lattice[i], sizeof(double)), 0) << i;
+      if (GetParam() == NoiseMethod::vb) {
+        ASSERT_EQ(std::memcmp(&many.lattice[i], &one.lattice[i], sizeof(double)), 0) << i;
+      }
     }
     EXPECT_EQ(many.fits.size(), one.fits.size());
     EXPECT_EQ(many.mean_spacing, one.mean_spacing);
@@ -124,78 +151,89 @@ double max_relative_difference(const std::vector<double>& a, const std::vector<d
   return worst;
 }
 
-TEST(Estimate, TranslationByAMillionKeepsSigma) {
+TEST_P(Estimate, TranslationByAMillionKeepsSigma) {
   const NoisySphere sphere = noisy_sphere(6000, 1.0, 1.0, 5);
-  const NoiseEstimate reference = estimate_noise(sphere.positions, {});
+  const NoiseEstimate reference = run(sphere.positions, {});
   Points moved = sphere.positions;
   for (Eigen::Vector3d& p : moved) p += Eigen::Vector3d(1e6, -2e6, 1e6);
-  const NoiseEstimate estimate = estimate_noise(moved, {});
+  const NoiseEstimate estimate = run(moved, {});
   ASSERT_EQ(estimate.fits.size(), reference.fits.size());
   EXPECT_LT(max_relative_difference(estimate.sigma, reference.sigma), 1e-6);
 }
 
-TEST(Estimate, GeoreferencedLidarMatchesTheCloudMovedToTheOrigin) {
+TEST_P(Estimate, GeoreferencedLidarMatchesTheCloudMovedToTheOrigin) {
   // urban.las: airborne LiDAR with offsets near 5.5e5 and 4.2e6 and a much smaller spacing.
   const auto data = test::shared_data_dir();
   if (data.empty()) GTEST_SKIP() << "../shared/data is absent: skipping the urban.las check";
   const PointCloud cloud = io::read_point_cloud(data / "points/urban.las");
   ASSERT_GT(cloud.positions.front().x(), 1e5);
-  const NoiseEstimate georeferenced = estimate_noise(cloud.positions, {});
+  const NoiseEstimate georeferenced = run(cloud.positions, {});
   Points moved = cloud.positions;
   const Eigen::Vector3d origin = cloud.positions.front();
   for (Eigen::Vector3d& p : moved) p -= origin;
-  const NoiseEstimate local = estimate_noise(moved, {});
+  const NoiseEstimate local = run(moved, {});
   ASSERT_EQ(georeferenced.fits.size(), local.fits.size());
   EXPECT_LT(max_relative_difference(georeferenced.sigma, local.sigma), 1e-6);
 }
 
-TEST(Estimate, ScalingByAThousandScalesSigma) {
+TEST_P(Estimate, ScalingByAThousandScalesSigma) {
   const NoisySphere sphere = noisy_sphere(6000, 1.0, 1.0, 6);
-  const NoiseEstimate reference = estimate_noise(sphere.positions, {});
+  const NoiseEstimate reference = run(sphere.positions, {});
   Points scaled = sphere.positions;
   for (Eigen::Vector3d& p : scaled) p *= 1000.0;
-  const NoiseEstimate estimate = estimate_noise(scaled, {});
+  const NoiseEstimate estimate = run(scaled, {});
   ASSERT_EQ(estimate.fits.size(), reference.fits.size());
   EXPECT_LT(max_relative_difference(reference.sigma, estimate.sigma, 1000.0), 1e-6);
   EXPECT_NEAR(estimate.mean_spacing / reference.mean_spacing, 1000.0, 1e-6);
 }
 
-TEST(Estimate, RotatingTheCloudKeepsSigma) {
+TEST_P(Estimate, RotatingTheCloudKeepsSigma) {
   // The in-plane axes follow the data, so a rigid rotation changes nothing but round-off.
   const NoisySphere sphere = noisy_sphere(6000, 1.0, 1.0, 8);
-  const NoiseEstimate reference = estimate_noise(sphere.positions, {});
+  const NoiseEstimate reference = run(sphere.positions, {});
   const Eigen::Matrix3d rotation =
       Eigen::AngleAxisd(0.7, Eigen::Vector3d(1.0, 2.0, -0.5).normalized()).toRotationMatrix();
   Points rotated = sphere.positions;
   for (Eigen::Vector3d& p : rotated) p = rotation * p;
-  const NoiseEstimate estimate = estimate_noise(rotated, {});
+  const NoiseEstimate estimate = run(rotated, {});
   ASSERT_EQ(estimate.fits.size(), reference.fits.size());
   EXPECT_LT(max_relative_difference(estimate.sigma, reference.sigma), 1e-6);
 }
 
-TEST(Estimate, FlippingGivenNormalsChangesNothing) {
+TEST_P(Estimate, FlippingGivenNormalsChangesNothing) {
   // The sign of the normal (and with it of the second tangent axis) is a symmetry of the
   // square and of the zero-mean prior: the frame choice must not show in the result.
   const NoisySphere sphere = noisy_sphere(6000, 1.0, 1.0, 9);
-  const NoiseEstimate outward = estimate_noise(sphere.positions, sphere.normals);
+  const NoiseEstimate outward = run(sphere.positions, sphere.normals);
   EXPECT_TRUE(outward.normals_given);
   Points flipped = sphere.normals;
   for (std::size_t i = 0; i < flipped.size(); i += 2) flipped[i] = -flipped[i];
-  const NoiseEstimate mixed = estimate_noise(sphere.positions, flipped);
+  const NoiseEstimate mixed = run(sphere.positions, flipped);
   EXPECT_LT(max_relative_difference(mixed.sigma, outward.sigma), 1e-9);
 }
 
-TEST(Estimate, PcaIgnoresGivenNormals) {
+TEST_P(Estimate, PcaIgnoresGivenNormals) {
   const NoisySphere sphere = noisy_sphere(3000, 1.0, 1.0, 10);
   EstimateOptions options;
   options.normals = NormalSource::pca;
-  const NoiseEstimate with = estimate_noise(sphere.positions, sphere.normals, options);
-  const NoiseEstimate without = estimate_noise(sphere.positions, {});
+  const NoiseEstimate with = run(sphere.positions, sphere.normals, options);
+  const NoiseEstimate without = run(sphere.positions, {});
   EXPECT_FALSE(with.normals_given);
   EXPECT_EQ(with.sigma, without.sigma);
 }
 
-TEST(Estimate, TwoParallelPlanesEachReportTheirOwnNoise) {
+TEST_P(Estimate, LatticeOnlyForVb) {
+  const NoisySphere sphere = noisy_sphere(3000, 1.0, 1.0, 18);
+  const NoiseEstimate estimate = run(sphere.positions);
+  EXPECT_EQ(estimate.lattice.size(), GetParam() == NoiseMethod::vb ? estimate.sigma.size() : 0u);
+  for (const FitRecord& fit : estimate.fits) {
+    if (fit.status == FitStatus::ok) {
+      ASSERT_EQ(fit.m > 0, GetParam() == NoiseMethod::vb);
+    }
+  }
+}
+
+TEST_P(Estimate, TwoParallelPlanesEachReportTheirOwnNoise) {
   // Two noisy unit squares 0.5 r apart: the far sheet must not leak into a fit.
   constexpr int kPerPlane = 10000;
   constexpr double kSeparation = 0.0213;  // about 0.5 r for k = 100 at this density
@@ -209,7 +247,7 @@ TEST(Estimate, TwoParallelPlanesEachReportTheirOwnNoise) {
     const double z = upper ? kSeparation + kNoiseHigh * gauss(rng) : kNoiseLow * gauss(rng);
     points.emplace_back(uniform(rng), uniform(rng), z);
   }
-  const NoiseEstimate estimate = estimate_noise(points, {});
+  const NoiseEstimate estimate = run(points, {});
   double mean_radius = 0.0;
   for (const FitRecord& fit : estimate.fits) mean_radius += fit.radius / estimate.fits.size();
   ASSERT_NEAR(kSeparation / mean_radius, 0.5, 0.1) << "the set-up must put the planes 0.5 r apart";
@@ -230,11 +268,11 @@ TEST(Estimate, TwoParallelPlanesEachReportTheirOwnNoise) {
   // Without the sheet rule the sheets mix: the check above is not vacuous.
   EstimateOptions prism;
   prism.sheet_gap = INFINITY;
-  const NoiseEstimate mixed = estimate_noise(points, {}, prism);
+  const NoiseEstimate mixed = run(points, {}, prism);
   EXPECT_GT(mean(mixed.sigma), 3.0 * kNoiseHigh);
 }
 
-TEST(Estimate, ProgressReachesTheEndAndCanCancel) {
+TEST_P(Estimate, ProgressReachesTheEndAndCanCancel) {
   const NoisySphere sphere = noisy_sphere(3000, 1.0, 1.0, 12);
   double last_fits = 0.0;
   EstimateOptions options;
@@ -244,30 +282,30 @@ TEST(Estimate, ProgressReachesTheEndAndCanCancel) {
     EXPECT_LE(fraction, 1.0);
     return true;
   };
-  const NoiseEstimate done = estimate_noise(sphere.positions, {}, options);
+  const NoiseEstimate done = run(sphere.positions, {}, options);
   EXPECT_FALSE(done.cancelled);
   EXPECT_DOUBLE_EQ(last_fits, 1.0);
 
   options.progress = [](std::string_view, double) { return false; };
-  const NoiseEstimate cancelled = estimate_noise(sphere.positions, {}, options);
+  const NoiseEstimate cancelled = run(sphere.positions, {}, options);
   EXPECT_TRUE(cancelled.cancelled);
   EXPECT_TRUE(cancelled.sigma.empty());
 }
 
-TEST(Estimate, DuplicatedPointsStillGetAnEstimate) {
+TEST_P(Estimate, DuplicatedPointsStillGetAnEstimate) {
   NoisySphere sphere = noisy_sphere(3000, 1.0, 1.0, 13);
   const Points copy = sphere.positions;
   sphere.positions.insert(sphere.positions.end(), copy.begin(), copy.begin() + 1000);
-  const NoiseEstimate estimate = estimate_noise(sphere.positions, {});
+  const NoiseEstimate estimate = run(sphere.positions);
   EXPECT_EQ(estimate.without_estimate, 0u);
   for (double sigma : estimate.sigma) ASSERT_TRUE(std::isfinite(sigma));
 }
 
-TEST(Estimate, ABlockOfMoreThanKCoincidentPointsGetsNaNNotACrash) {
+TEST_P(Estimate, ABlockOfMoreThanKCoincidentPointsGetsNaNNotACrash) {
   NoisySphere sphere = noisy_sphere(3000, 1.0, 1.0, 16);
   const std::size_t clean = sphere.positions.size();
   sphere.positions.insert(sphere.positions.end(), 150, sphere.positions[10]);  // r = 0 there
-  const NoiseEstimate estimate = estimate_noise(sphere.positions, {});
+  const NoiseEstimate estimate = run(sphere.positions);
   EXPECT_GE(estimate.without_estimate, 150u);
   EXPECT_LT(estimate.without_estimate, 200u);
   std::size_t finite = 0;
@@ -276,19 +314,22 @@ TEST(Estimate, ABlockOfMoreThanKCoincidentPointsGetsNaNNotACrash) {
   for (double coverage : estimate.coverage) ASSERT_GE(coverage, 1.0);
 }
 
-TEST(Estimate, NonFiniteOrZeroGivenNormalsFallBackToPca) {
+TEST_P(Estimate, NonFiniteOrZeroGivenNormalsFallBackToPca) {
   NoisySphere sphere = noisy_sphere(3000, 1.0, 1.0, 17);
   Points normals = sphere.normals;
   normals[0] = Eigen::Vector3d(std::nan(""), 0.0, 1.0);
   normals[1] = Eigen::Vector3d(INFINITY, 0.0, 0.0);
   normals[2] = Eigen::Vector3d::Zero();
   normals[3] = Eigen::Vector3d(1e200, 1e200, 0.0);  // overflows a plain squared norm
-  const NoiseEstimate estimate = estimate_noise(sphere.positions, normals);
+  const NoiseEstimate estimate = run(sphere.positions, normals);
   EXPECT_EQ(estimate.without_estimate, 0u);
   for (double sigma : estimate.sigma) ASSERT_TRUE(std::isfinite(sigma));
 }
 
-TEST(Estimate, BadInputThrowsInvalidArgument) {
+INSTANTIATE_TEST_SUITE_P(Scheduled, Estimate, ::testing::Values(NoiseMethod::diff, NoiseMethod::vb),
+                         method_name);
+
+TEST(EstimateInput, BadInputThrowsInvalidArgument) {
   const NoisySphere sphere = noisy_sphere(100, 1.0, 1.0, 14);
   EXPECT_THROW(estimate_noise(sphere.positions, {}), std::invalid_argument);  // < k + 1
   const Points same(500, Eigen::Vector3d(1.0, 2.0, 3.0));

@@ -7,6 +7,7 @@
 #include <string_view>
 #include <vector>
 
+#include "vbnoise/diff_fit.hpp"
 #include "vbnoise/merge.hpp"
 #include "vbnoise/model_selection.hpp"
 #include "vbnoise/peers.hpp"
@@ -27,14 +28,17 @@ bool parse_normal_source(std::string_view text, NormalSource& source);
 /// `cancelled` set and no per-point output.
 using ProgressCallback = std::function<bool(std::string_view stage, double fraction)>;
 
-/// Options of estimate_noise. The defaults are the paper's.
+/// Options of estimate_noise. The defaults are the paper's, except the method (diff, see
+/// docs/method-notes.md; NoiseMethod::vb is the paper's).
 struct EstimateOptions {
-  NoiseMethod method = NoiseMethod::vb;            // vb, or a simple peer (plane, jet2)
+  NoiseMethod method = NoiseMethod::diff;          // diff, vb, or a simple peer (plane, jet2,
+                                                   // jet4)
   int k = 100;                                     // neighbours that set each fit's radius r
   double lmax_step = 0.1;                          // schedule thresholds Lmax = 0.1, 0.2, ..., 1
   double sheet_gap = 0.15;                         // height gap (units of r) that ends a sheet
   NormalSource normals = NormalSource::automatic;  // tangent planes: given or PCA
   FitOptions fit;                                  // VB priors and lattice selection per fit
+  DiffOptions diff;                                // predictions of the diff method per fit
   int threads = 0;                                 // worker threads, 0 = all cores; never changes
                                                    // the result
   ProgressCallback progress;                       // optional progress and cancel
@@ -45,17 +49,18 @@ struct StageTimes {
   double index = 0.0;     // recentring and k-d tree
   double spacing = 0.0;   // mean nearest-neighbour distance d
   double schedule = 0.0;  // choosing centres and their neighbourhoods (sequential)
-  double fits = 0.0;      // the VB fits (parallel)
+  double fits = 0.0;      // the local fits (parallel), or the peer's whole computation
   double merge = 0.0;     // Eq. 27-29 in schedule order
 };
 
 /// Everything estimate_noise produces.
-/// With a peer method only sigma, mean_spacing and times (fits: the peer's time) are filled.
+/// With a peer method only sigma, mean_spacing and times (fits: the peer's time) are filled;
+/// lattice only with vb.
 struct NoiseEstimate {
   std::vector<double> sigma;         // per point, input units; NaN where no fit gave an estimate
   std::vector<double> lattice;       // per point, bell-weighted mean lattice side m (vb only)
-  std::vector<double> coverage;      // per point, L of Eq. 28, >= 1 once every sweep is done (vb)
-  std::vector<FitRecord> fits;       // per fit, in schedule order (vb only)
+  std::vector<double> coverage;      // per point, L of Eq. 28, >= 1 after every sweep (diff, vb)
+  std::vector<FitRecord> fits;       // per fit, in schedule order (diff, vb)
   double mean_spacing = 0.0;         // d: mean nearest-neighbour distance, input units
   std::size_t without_estimate = 0;  // points with NaN sigma
   bool normals_given = false;        // the frames used the input's normals

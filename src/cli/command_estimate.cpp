@@ -18,17 +18,19 @@ namespace vbnoise::cli {
 namespace {
 
 struct EstimateArgs {
-  std::string input;                         // point cloud file
-  std::string output;                        // PLY with scalar_sigma and scalar_lattice
-  std::string method = "vb";                 // vb | plane | jet2
-  int k = 100;                               // neighbours per fit radius
-  int threads = 0;                           // 0 = all cores
-  std::string normals = "auto";              // auto | given | pca
-  std::string selection = "first-increase";  // lattice selection rule
-  std::string fits_csv;                      // optional per-fit table
-  std::string json;                          // optional machine-readable summary
-  bool quiet = false;                        // no progress, no summary
-  bool progress = false;                     // progress bar even when stderr is not a terminal
+  std::string input;                               // point cloud file
+  std::string output;                              // PLY with scalar_sigma and scalar_lattice
+  std::string method = "diff";                     // diff | vb | plane | jet2 | jet4
+  int k = 100;                                     // neighbours per fit radius
+  int threads = 0;                                 // 0 = all cores
+  std::string normals = "auto";                    // auto | given | pca
+  std::string selection = "first-increase";        // lattice selection rule
+  int diff_neighbours = DiffOptions{}.neighbours;  // diff: members predicting each member
+  int diff_degree = DiffOptions{}.degree;          // diff: 1 plane, 2 quadric
+  std::string fits_csv;                            // optional per-fit table
+  std::string json;                                // optional machine-readable summary
+  bool quiet = false;                              // no progress, no summary
+  bool progress = false;  // progress bar even when stderr is not a terminal
 };
 
 using Clock = std::chrono::steady_clock;
@@ -76,7 +78,7 @@ Summary summarise(const EstimateArgs& args, const PointCloud& cloud, const Noise
     ++status_counts[std::string(to_string(fit.status))];
     if (fit.status != FitStatus::ok) continue;
     fit_sigma.push_back(fit.sigma);
-    ++lattice_counts[fit.m];
+    if (fit.m > 0) ++lattice_counts[fit.m];  // vb only: diff fits have no lattice
   }
   const Moments per_fit = moments(fit_sigma, d);
   const StageTimes& t = e.times;
@@ -114,21 +116,22 @@ Summary summarise(const EstimateArgs& args, const PointCloud& cloud, const Noise
     lattice_text += fmt::format(" m={}: {:.1f}%", m, 100.0 * count / fit_sigma.size());
   }
   const bool vb = args.method == "vb";
+  const bool scheduled = vb || args.method == "diff";
   s.text = fmt::format("input:              {}\nmethod:             {}\npoints:             {}\n",
                        args.input, args.method, cloud.size());
   s.text += fmt::format("normals:            {}\n",
                         e.normals_given ? "given" : "pca (k nearest neighbours)");
   s.text += fmt::format("d:                  {:.6g} (mean nearest-neighbour distance)\n", d);
-  if (vb)
+  if (scheduled)
     s.text += fmt::format("fits:               {} ({} ok)\n", e.fits.size(), fit_sigma.size());
   s.text += fmt::format("sigma per point:    mean {:.6g} (input units)\n", per_point.mean * d);
   s.text += fmt::format("sigma/d per point:  mean {:.4f}  variance {:.4f}\n", per_point.mean,
                         per_point.variance);
-  if (vb) {
+  if (scheduled) {
     s.text += fmt::format("sigma/d per fit:    mean {:.4f}  variance {:.4f}\n", per_fit.mean,
                           per_fit.variance);
-    s.text += fmt::format("lattice per fit:   {}\n", lattice_text);
   }
+  if (vb) s.text += fmt::format("lattice per fit:   {}\n", lattice_text);
   s.text += fmt::format(
       "time (s):           read {:.3f}  index {:.3f}  spacing {:.3f}  schedule {:.3f}  "
       "fits {:.3f}  merge {:.3f}  write {:.3f}  total {:.3f}\n",
@@ -172,6 +175,8 @@ int run_estimate(const EstimateArgs& args) {
   }
   options.k = args.k;
   options.threads = args.threads;
+  options.diff.neighbours = args.diff_neighbours;
+  options.diff.degree = args.diff_degree;
   if (!parse_normal_source(args.normals, options.normals)) {
     return usage_error("unknown --normals '" + args.normals + "'");
   }
@@ -221,13 +226,15 @@ Command add_estimate_command(CLI::App& app) {
       ->required();
   cmd->add_option("-o,--output", args->output,
                   "Output PLY: input x y z (normals) + "
-                  "scalar_sigma, scalar_lattice")
+                  "scalar_sigma (+ scalar_lattice for vb)")
       ->required();
   cmd->add_option("--method", args->method,
-                  "vb (default), or a simple peer for comparison: plane (residual deviation to a "
-                  "least-squares plane, like CloudCompare's Roughness) | jet2 (to a quadric "
-                  "height field, like CGAL's jet fitting), over the same k neighbours")
-      ->check(CLI::IsMember({"vb", "plane", "jet2"}));
+                  "diff (default: leave-one-out local plane differences, docs/method-notes.md) | "
+                  "vb (the paper's VB B-spline fits) | a simple peer for comparison: plane "
+                  "(residual deviation to a least-squares plane, like CloudCompare's Roughness), "
+                  "jet2 | jet4 (to a degree-2 | degree-4 height field, like CGAL's jet "
+                  "fitting), over the same k neighbours")
+      ->check(CLI::IsMember({"diff", "vb", "plane", "jet2", "jet4"}));
   cmd->add_option("--k", args->k, "Neighbours that set each fit's radius (default 100)")
       ->check(CLI::Range(1, 100000));
   cmd->add_option("--threads", args->threads,
@@ -239,6 +246,12 @@ Command add_estimate_command(CLI::App& app) {
   cmd->add_option("--selection", args->selection,
                   "Lattice selection: first-increase | exhaustive (default first-increase)")
       ->check(CLI::IsMember({"first-increase", "exhaustive"}));
+  cmd->add_option("--diff-neighbours", args->diff_neighbours,
+                  "diff: tangentially nearest neighbours that predict each point (default 10)")
+      ->check(CLI::Range(3, 1000));
+  cmd->add_option("--diff-degree", args->diff_degree,
+                  "diff: degree of the predicting polynomial, 1 plane | 2 quadric (default 1)")
+      ->check(CLI::Range(1, 2));
   cmd->add_option("--fits", args->fits_csv, "Write one CSV row per local fit");
   cmd->add_option("--json", args->json, "Write the summary as JSON");
   cmd->add_flag("--quiet", args->quiet, "No progress bar and no summary");

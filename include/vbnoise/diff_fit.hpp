@@ -1,0 +1,51 @@
+// The difference-based local noise estimate (`--method diff`, docs/method-notes.md): every
+// member of a fit's neighbourhood is predicted by a small polynomial through its tangentially
+// nearest fellow members, leaving itself out, and the noise is the root mean pseudo-residual.
+#pragma once
+
+#include <Eigen/Core>
+#include <span>
+
+#include "vbnoise/model_selection.hpp"
+
+namespace vbnoise {
+
+/// Options of fit_differences.
+struct DiffOptions {
+  int neighbours = 10;         // s: tangentially nearest members that predict each member
+  int degree = 1;              // polynomial of the prediction: 1 plane (3 terms), 2 quadric (6)
+  double weight_radius = 2.0;  // support of the bell that weighs members, units of r
+  double trim = 3.0;           // pseudo-residuals above trim^2 sigma^2 are left out (0: none)
+  bool detrend = true;         // also try the heights minus the fit's quadric; keep the lower
+  double exclude = 4.0;        // points above exclude^2 sigma^2 no longer predict (0: never)
+};
+
+/// Result of fit_differences. sigma is NaN exactly when status is not ok.
+struct DiffFit {
+  FitStatus status = FitStatus::ok;
+  double sigma = 0.0;  // noise standard deviation, units of z
+  int residuals = 0;   // members that got a pseudo-residual (a well-posed prediction)
+};
+
+/// `points` are a neighbourhood in its centre's frame (x, y tangent, z height along the
+/// normal, the centre at x = y = 0), `r` its radius. For each point q: the `neighbours`
+/// others nearest to q in (x, y) (ties by index) fit z = poly(x - x_q, y - y_q) by least
+/// squares; its value at q, a, predicts z_q with variance sigma^2 h (h = leverage of q, the
+/// (0, 0) entry of (X^T X)^-1), so the pseudo-residual e = (z_q - a)^2 / (1 + h) has
+/// expectation sigma^2 when the polynomial follows the surface over the spacing. sigma^2 is
+/// the mean of e weighted by bell(|(x_q, y_q)|, weight_radius r) (the bell of Eq. 27, wider),
+/// so that the estimate belongs to the centre as the VB fit's does, while the edge members,
+/// predicted by extrapolation, count less. Then, for trim > 0, the mean is taken again over
+/// the e <= trim^2 sigma^2 only and divided by E[chi2_1 | chi2_1 <= trim^2], until it settles:
+/// unbiased for Gaussian noise, while a sharp edge or an outlier, whose pseudo-residuals are
+/// far above the noise, no longer drags sigma up; and when some point's pseudo-residual is
+/// above exclude^2 sigma^2, every prediction is made again without it (a wild point spoils the
+/// predictions it takes part in too). Differences measure the shape at the scale
+/// of the point spacing, not of r: curvature that a polynomial over r would read as noise
+/// cancels.
+/// Never throws: too_few_points below neighbours + 1 points, invalid_radius for r <= 0 or
+/// not finite, non_finite_input, degenerate_footprint when no prediction is well posed.
+DiffFit fit_differences(std::span<const Eigen::Vector3d> points, double r,
+                        const DiffOptions& options = {});
+
+}  // namespace vbnoise

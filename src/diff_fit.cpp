@@ -1,0 +1,353 @@
+#include "vbnoise/diff_fit.hpp"
+
+#include <Eigen/Cholesky>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <queue>
+#include <utility>
+#include <vector>
+
+#include "vbnoise/fit_input.hpp"
+
+namespace vbnoise {
+
+namespace {
+
+/// Pivots of X^T X below this fraction of the largest mean a footprint too thin to fit.
+constexpr double kMinPivot = 1e-9;
+/// Fixed-point updates of the trimmed mean at most; it settles in a handful.
+constexpr int kMaxTrimIterations = 50;
+
+using Candidate = std::pair<double, int>;  // (squared tangential distance, index)
+
+/// Member indices sorted by x, to search tangential neighbours by a sweep.
+struct XOrder {
+  std::vector<int> order;  // member indices by increasing x (ties by index)
+  std::vector<int> rank;   // position of each member in `order`
+};
+
+XOrder x_order(std::span<const Eigen::Vector3d> points) {
+  XOrder x;
+  x.order.resize(points.size());
+  for (int i = 0; i < static_cast<int>(points.size()); ++i) x.order[i] = i;
+  std::sort(x.order.begin(), x.order.end(), [&](int a, int b) {
+    return points[a].x() < points[b].x() || (points[a].x() == points[b].x() && a < b);
+  });
+  x.rank.resize(points.size());
+  for (int i = 0; i < static_cast<int>(x.order.size()); ++i) x.rank[x.order[i]] = i;
+  return x;
+}
+
+/// The `count` points nearest to points[self] in (x, y), itself and the points marked in
+/// `excluded` left out, ties by index: a sweep outwards in x order that stops once dx^2 alone
+/// exceeds the count-th best. Fewer when fewer are left.
+void tangential_nearest(std::span<const Eigen::Vector3d> points, const XOrder& x,
+                        std::span<const char> excluded, int self, int count,
+                        std::vector<Candidate>& best) {
+  std::priority_queue<Candidate> heap;  // the worst of the best on top
+  const Eigen::Vector3d& q = points[self];
+  const int n = static_cast<int>(points.size());
+  const auto offer = [&](int i) {
+    if (excluded[i]) return;
+    const double dx = points[i].x() - q.x(), dy = points[i].y() - q.y();
+    const Candidate c{dx * dx + dy * dy, i};
+    if (static_cast<int>(heap.size()) < count) {
+      heap.push(c);
+    } else if (c < heap.top()) {
+      heap.pop();
+      heap.push(c);
+    }
+  };
+  const auto beyond = [&](int i) {
+    const double dx = points[i].x() - q.x();
+    return static_cast<int>(heap.size()) == count && dx * dx > heap.top().first;
+  };
+  int left = x.rank[self] - 1, right = x.rank[self] + 1;
+  while (left >= 0 || right < n) {
+    if (left >= 0) {
+      if (beyond(x.order[left])) {
+        left = -1;
+      } else {
+        offer(x.order[left--]);
+      }
+    }
+    if (right < n) {
+      if (beyond(x.order[right])) {
+        right = n;
+      } else {
+        offer(x.order[right++]);
+      }
+    }
+  }
+  best.clear();
+  while (!heap.empty()) {
+    best.push_back(heap.top());
+    heap.pop();
+  }
+}
+
+/// The polynomial terms in (u, v), constant first: degree 1 (3 terms) or 2 (6 terms).
+template <int Terms>
+Eigen::Matrix<double, Terms, 1> terms(double u, double v) {
+  Eigen::Matrix<double, Terms, 1> t;
+  if constexpr (Terms == 3) {
+    t << 1.0, u, v;
+  } else {
+    t << 1.0, u, v, u * u, u * v, v * v;
+  }
+  return t;
+}
+
+/// The two pseudo-residuals of one point: of the heights as they are, and of the heights
+/// minus the fit's quadric trend.
+struct PseudoResiduals {
+  double raw = std::numeric_limits<double>::quiet_NaN();
+  double detrended = std::numeric_limits<double>::quiet_NaN();
+};
+
+/// The pseudo-residuals of point `self` predicted from `candidates`: (z_q - a)^2 / (1 + h) /
+/// (1 + |grad|^2), where a is the polynomial's value at q, h its leverage there and grad the
+/// slope of the surface at q. Noise along the normal of a surface tilted by theta in the frame
+/// reads 1 / cos theta larger in z; dividing by 1 + |grad|^2 = 1 / cos^2 theta measures it
+/// along the normal again. NaN when the candidates' footprint cannot carry the polynomial.
+/// `trend` holds the fit's quadric trend and `slope_squared` its |grad|^2 at every point (the
+/// slope of a few noisy neighbours would be mostly noise), or both are empty.
+template <int Terms>
+PseudoResiduals pseudo_residuals(std::span<const Eigen::Vector3d> points,
+                                 std::span<const double> trend,
+                                 std::span<const double> slope_squared, int self,
+                                 std::span<const Candidate> candidates) {
+  PseudoResiduals result;
+  const Eigen::Vector3d& q = points[self];
+  double spread = 0.0;
+  for (const Candidate& c : candidates) spread = std::max(spread, c.first);
+  if (!(spread > 0.0)) return result;
+  // Offsets scaled to about [-1, 1] keep X^T X well conditioned; the leverage of the constant
+  // term and the prediction do not depend on this scale.
+  const double scale = 1.0 / std::sqrt(spread);
+  using Matrix = Eigen::Matrix<double, Terms, Terms>;
+  using Vector = Eigen::Matrix<double, Terms, 1>;
+  Matrix normal = Matrix::Zero();
+  Vector rhs = Vector::Zero(), rhs_detrended = Vector::Zero();
+  for (const Candidate& c : candidates) {
+    const Eigen::Vector3d& p = points[c.second];
+    const Vector t = terms<Terms>((p.x() - q.x()) * scale, (p.y() - q.y()) * scale);
+    normal.template selfadjointView<Eigen::Lower>().rankUpdate(t);
+    rhs += t * (p.z() - q.z());  // heights relative to z_q: the prediction is then the error
+    if (!trend.empty()) rhs_detrended += t * (p.z() - trend[c.second] - q.z() + trend[self]);
+  }
+  const Eigen::LDLT<Matrix> solver(normal.template selfadjointView<Eigen::Lower>());
+  const auto pivots = solver.vectorD().cwiseAbs();
+  if (solver.info() != Eigen::Success || !(pivots.minCoeff() > kMinPivot * pivots.maxCoeff())) {
+    return result;
+  }
+  const double leverage = solver.solve(Vector::Unit(0))(0);
+  const double tilt = slope_squared.empty() ? 0.0 : slope_squared[self];
+  const double denominator = (1.0 + leverage) * (1.0 + tilt);
+  const double error = solver.solve(rhs)(0);
+  result.raw = error * error / denominator;
+  if (!trend.empty()) {
+    const double detrended_error = solver.solve(rhs_detrended)(0);
+    result.detrended = detrended_error * detrended_error / denominator;
+  }
+  return result;
+}
+
+struct Weighted {
+  double value;   // pseudo-residual
+  double weight;  // bell weight of its member
+};
+
+/// E[Z^2 | |Z| <= c] for a standard normal Z: what a mean trimmed at c^2 sigma^2 reads.
+double trimmed_chi2_mean(double c) {
+  const double density = std::exp(-0.5 * c * c) / std::sqrt(2.0 * std::numbers::pi);
+  return 1.0 - 2.0 * c * density / std::erf(c / std::numbers::sqrt2);
+}
+
+/// The median of chi2_1: a weighted median of pseudo-residuals divided by it estimates sigma^2.
+constexpr double kChi2Median = 0.454936423119572;
+
+/// The weighted median of the values.
+double weighted_median(std::vector<Weighted> residuals) {
+  std::sort(residuals.begin(), residuals.end(),
+            [](const Weighted& a, const Weighted& b) { return a.value < b.value; });
+  double total = 0.0;
+  for (const Weighted& r : residuals) total += r.weight;
+  double below = 0.0;
+  for (const Weighted& r : residuals) {
+    below += r.weight;
+    if (below >= 0.5 * total) return r.value;
+  }
+  return residuals.back().value;
+}
+
+/// The mean of the values <= trim^2 variance, corrected for the trimming, iterated to its fixed
+/// point from the median's estimate. A wild point also spoils the predictions of the points it
+/// helps predict, so the plain mean can start far too high, where trimming would keep
+/// everything; the median cannot be dragged up by less than half the values.
+/// `mean` is the plain mean, kept when the median is 0 (most predictions exact).
+double trimmed_variance(std::span<const Weighted> residuals, double mean, double trim) {
+  double variance = weighted_median({residuals.begin(), residuals.end()}) / kChi2Median;
+  if (!(variance > 0.0)) return mean;
+  const double consistency = trimmed_chi2_mean(trim);
+  for (int iteration = 0; iteration < kMaxTrimIterations; ++iteration) {
+    double kept = 0.0, kept_weight = 0.0;
+    for (const Weighted& r : residuals) {
+      if (r.value <= trim * trim * variance) {
+        kept += r.weight * r.value;
+        kept_weight += r.weight;
+      }
+    }
+    if (!(kept_weight > 0.0)) break;
+    const double next = kept / kept_weight / consistency;
+    const bool settled = std::abs(next - variance) <= 1e-12 * variance;
+    variance = next;
+    if (settled) break;
+  }
+  return variance;
+}
+
+/// The least-squares quadric z = Q(x, y) over all points: its value and its squared slope
+/// |grad Q|^2 at each point. Both empty when the footprint cannot carry a quadric.
+struct Trend {
+  std::vector<double> height;
+  std::vector<double> slope_squared;
+};
+
+Trend quadric_trend(std::span<const Eigen::Vector3d> points, double r) {
+  using Vector6 = Eigen::Matrix<double, 6, 1>;
+  Eigen::Matrix<double, 6, 6> normal = Eigen::Matrix<double, 6, 6>::Zero();
+  Vector6 rhs = Vector6::Zero();
+  for (const Eigen::Vector3d& p : points) {
+    const Vector6 t = terms<6>(p.x() / r, p.y() / r);
+    normal.selfadjointView<Eigen::Lower>().rankUpdate(t);
+    rhs += t * p.z();
+  }
+  const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> solver(normal.selfadjointView<Eigen::Lower>());
+  const auto pivots = solver.vectorD().cwiseAbs();
+  if (solver.info() != Eigen::Success || !(pivots.minCoeff() > kMinPivot * pivots.maxCoeff())) {
+    return {};
+  }
+  // Q = c0 + c1 u + c2 v + c3 u^2 + c4 u v + c5 v^2 with u = x / r, v = y / r.
+  const Vector6 c = solver.solve(rhs);
+  Trend trend;
+  trend.height.reserve(points.size());
+  trend.slope_squared.reserve(points.size());
+  for (const Eigen::Vector3d& p : points) {
+    const double u = p.x() / r, v = p.y() / r;
+    trend.height.push_back(terms<6>(u, v).dot(c));
+    const double du = (c(1) + 2.0 * c(3) * u + c(4) * v) / r;
+    const double dv = (c(2) + c(4) * u + 2.0 * c(5) * v) / r;
+    trend.slope_squared.push_back(du * du + dv * dv);
+  }
+  return trend;
+}
+
+/// The bell-weighted mean of the values, then trimmed when `trim` > 0.
+double pooled_variance(std::span<const Weighted> residuals, double trim) {
+  double weighted = 0.0, weight = 0.0;
+  for (const Weighted& r : residuals) {
+    weighted += r.weight * r.value;
+    weight += r.weight;
+  }
+  const double variance = weighted / weight;
+  if (trim > 0.0 && variance > 0.0) return trimmed_variance(residuals, variance, trim);
+  return variance;
+}
+
+/// What every prediction of one neighbourhood shares.
+struct Predictions {
+  std::span<const Eigen::Vector3d> points;  // local coordinates
+  XOrder x;                                 // the points by x, for the neighbour sweep
+  std::span<const double> trend;            // quadric trend per point, or empty (no detrending)
+  std::span<const double> slope_squared;    // the trend's |grad|^2 per point
+  int neighbours;                           // s
+  int terms;                                // 3 (plane) or 6 (quadric)
+  double weight_radius;                     // support of the pooling bell, input units
+};
+
+/// The pseudo-residuals of every point with a well-posed prediction, with their bell weights.
+struct Residuals {
+  std::vector<Weighted> raw, detrended;  // detrended empty without a trend
+  std::vector<int> owner;                // the point of each residual
+};
+
+Residuals predict_all(const Predictions& c, std::span<const char> excluded) {
+  Residuals out;
+  std::vector<Candidate> candidates;
+  for (int self = 0; self < static_cast<int>(c.points.size()); ++self) {
+    const double tangential = std::hypot(c.points[self].x(), c.points[self].y());
+    const double phi = bell_weight(tangential, c.weight_radius);
+    if (phi <= 0.0) continue;
+    tangential_nearest(c.points, c.x, excluded, self, c.neighbours, candidates);
+    if (static_cast<int>(candidates.size()) < c.neighbours) continue;
+    const PseudoResiduals e =
+        c.terms == 6 ? pseudo_residuals<6>(c.points, c.trend, c.slope_squared, self, candidates)
+                     : pseudo_residuals<3>(c.points, c.trend, c.slope_squared, self, candidates);
+    if (std::isnan(e.raw)) continue;
+    out.raw.push_back({e.raw, phi});
+    if (!c.trend.empty()) out.detrended.push_back({e.detrended, phi});
+    out.owner.push_back(self);
+  }
+  return out;
+}
+
+/// The variance of the raw heights, or of the detrended ones when that is lower.
+double pooled(const Residuals& e, double trim) {
+  const double raw = pooled_variance(e.raw, trim);
+  return e.detrended.empty() ? raw : std::min(raw, pooled_variance(e.detrended, trim));
+}
+
+}  // namespace
+
+DiffFit fit_differences(std::span<const Eigen::Vector3d> points, double r,
+                        const DiffOptions& options) {
+  DiffFit fit;
+  const auto fail = [&fit](FitStatus status) {
+    fit.status = status;
+    fit.sigma = std::numeric_limits<double>::quiet_NaN();
+    return fit;
+  };
+  if (!(r > 0.0) || !std::isfinite(r)) return fail(FitStatus::invalid_radius);
+  const int terms = options.degree >= 2 ? 6 : 3;
+  const int neighbours = std::max(options.neighbours, terms);
+  if (static_cast<int>(points.size()) < neighbours + 1) return fail(FitStatus::too_few_points);
+  for (const Eigen::Vector3d& p : points) {
+    if (!p.allFinite()) return fail(FitStatus::non_finite_input);
+  }
+  const Trend trend = quadric_trend(points, r);
+  const Predictions context{
+      points,
+      x_order(points),
+      options.detrend ? std::span<const double>(trend.height) : std::span<const double>{},
+      trend.slope_squared,
+      neighbours,
+      terms,
+      options.weight_radius * r};
+  std::vector<char> excluded(points.size(), 0);
+  Residuals e = predict_all(context, excluded);
+  fit.residuals = static_cast<int>(e.raw.size());
+  if (e.raw.empty()) return fail(FitStatus::degenerate_footprint);
+  double variance = pooled(e, options.trim);
+  // A wild point (an outlier, a crease) also spoils the predictions of the points it helps
+  // predict: once it stands out, predict again without it.
+  if (options.trim > 0.0 && options.exclude > 0.0 && variance > 0.0) {
+    bool any = false;
+    for (std::size_t j = 0; j < e.raw.size(); ++j) {
+      if (e.raw[j].value > options.exclude * options.exclude * variance) {
+        excluded[e.owner[j]] = 1;
+        any = true;
+      }
+    }
+    if (any) {
+      Residuals again = predict_all(context, excluded);
+      if (!again.raw.empty()) variance = pooled(again, options.trim);
+    }
+  }
+  fit.sigma = std::sqrt(variance);
+  return fit;
+}
+
+}  // namespace vbnoise
