@@ -17,6 +17,13 @@ namespace {
 
 /// Pivots of X^T X below this fraction of the largest mean a footprint too thin to fit.
 constexpr double kMinPivot = 1e-9;
+/// The footprint of a prediction must be an area, not a curve: the spread of its candidates'
+/// (x, y) across their main direction must be at least this fraction of the spread along it.
+/// A mesh sliced into rows (CAD exports, scan lines) otherwise puts all ten nearest points on
+/// one row, whose plane through q is the row's own and predicts q exactly, noise included.
+constexpr double kMinAspect = 0.1;
+/// Candidates are doubled at most this many times to reach an areal footprint.
+constexpr int kMaxDoublings = 3;
 /// Fixed-point updates of the trimmed mean at most; it settles in a handful.
 constexpr int kMaxTrimIterations = 50;
 
@@ -86,6 +93,24 @@ void tangential_nearest(std::span<const Eigen::Vector3d> points, const XOrder& x
     best.push_back(heap.top());
     heap.pop();
   }
+}
+
+/// True when the candidates' (x, y) about q span an area (aspect >= kMinAspect).
+bool areal(std::span<const Eigen::Vector3d> points, int self, std::span<const Candidate> best) {
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  for (const Candidate& c : best) mean += (points[c.second] - points[self]).head<2>();
+  mean /= static_cast<double>(best.size());
+  Eigen::Matrix2d scatter = Eigen::Matrix2d::Zero();
+  for (const Candidate& c : best) {
+    const Eigen::Vector2d offset = (points[c.second] - points[self]).head<2>() - mean;
+    scatter += offset * offset.transpose();
+  }
+  const double trace = scatter.trace();
+  const double det = scatter(0, 0) * scatter(1, 1) - scatter(0, 1) * scatter(1, 0);
+  // Eigenvalues l1 <= l2 of the 2 x 2 scatter; l1 / l2 >= aspect^2.
+  const double root = std::sqrt(std::max(0.0, trace * trace / 4.0 - det));
+  const double l1 = trace / 2.0 - root, l2 = trace / 2.0 + root;
+  return l2 > 0.0 && l1 >= kMinAspect * kMinAspect * l2;
 }
 
 /// The polynomial terms in (u, v), constant first: degree 1 (3 terms) or 2 (6 terms).
@@ -281,8 +306,18 @@ Residuals predict_all(const Predictions& c, std::span<const char> excluded) {
     const double tangential = std::hypot(c.points[self].x(), c.points[self].y());
     const double phi = bell_weight(tangential, c.weight_radius);
     if (phi <= 0.0) continue;
-    tangential_nearest(c.points, c.x, excluded, self, c.neighbours, candidates);
-    if (static_cast<int>(candidates.size()) < c.neighbours) continue;
+    int count = c.neighbours;
+    tangential_nearest(c.points, c.x, excluded, self, count, candidates);
+    for (int doubling = 0;
+         doubling < kMaxDoublings && static_cast<int>(candidates.size()) == count &&
+         !areal(c.points, self, candidates);
+         ++doubling) {
+      count *= 2;
+      tangential_nearest(c.points, c.x, excluded, self, count, candidates);
+    }
+    if (static_cast<int>(candidates.size()) < c.neighbours || !areal(c.points, self, candidates)) {
+      continue;
+    }
     const PseudoResiduals e =
         c.terms == 6 ? pseudo_residuals<6>(c.points, c.trend, c.slope_squared, self, candidates)
                      : pseudo_residuals<3>(c.points, c.trend, c.slope_squared, self, candidates);

@@ -132,5 +132,20 @@ TEST(DiffFit, DegenerateInputGivesAStatusAndNaN) {
   EXPECT_EQ(zero.sigma, 0.0);
 }
 
+TEST(DiffFit, RowsFarApartStillGiveAnArealFootprint) {
+  // Scan-line sampling: rows 0.2 apart, points 0.02 apart along them. The ten nearest points
+  // of a row are collinear; the prediction takes more until they span an area.
+  std::mt19937_64 rng(10);
+  std::normal_distribution<double> gauss(0.0, 0.01);
+  Points rows;
+  for (int row = -5; row <= 5; ++row) {
+    for (int i = -50; i <= 50; ++i) rows.emplace_back(i * 0.02, row * 0.2, gauss(rng));
+  }
+  const DiffFit fit = fit_differences(rows, 1.0);
+  ASSERT_EQ(fit.status, FitStatus::ok);
+  EXPECT_GT(fit.residuals, static_cast<int>(rows.size()) / 2);
+  EXPECT_NEAR(fit.sigma / 0.01, 1.0, 0.1);
+}
+
 }  // namespace
 }  // namespace vbnoise
