@@ -1,11 +1,11 @@
 #include "vbnoise/diff_fit.hpp"
 
 #include <Eigen/Cholesky>
+#include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <numbers>
-#include <queue>
 #include <utility>
 #include <vector>
 
@@ -53,23 +53,23 @@ XOrder x_order(std::span<const Eigen::Vector3d> points) {
 void tangential_nearest(std::span<const Eigen::Vector3d> points, const XOrder& x,
                         std::span<const char> excluded, int self, int count,
                         std::vector<Candidate>& best) {
-  std::priority_queue<Candidate> heap;  // the worst of the best on top
+  best.clear();  // kept sorted, nearest first; its capacity is reused from call to call
   const Eigen::Vector3d& q = points[self];
   const int n = static_cast<int>(points.size());
+  const auto full = [&] { return static_cast<int>(best.size()) == count; };
   const auto offer = [&](int i) {
     if (excluded[i]) return;
     const double dx = points[i].x() - q.x(), dy = points[i].y() - q.y();
     const Candidate c{dx * dx + dy * dy, i};
-    if (static_cast<int>(heap.size()) < count) {
-      heap.push(c);
-    } else if (c < heap.top()) {
-      heap.pop();
-      heap.push(c);
+    if (full()) {
+      if (!(c < best.back())) return;
+      best.pop_back();
     }
+    best.insert(std::upper_bound(best.begin(), best.end(), c), c);
   };
   const auto beyond = [&](int i) {
     const double dx = points[i].x() - q.x();
-    return static_cast<int>(heap.size()) == count && dx * dx > heap.top().first;
+    return full() && dx * dx > best.back().first;
   };
   int left = x.rank[self] - 1, right = x.rank[self] + 1;
   while (left >= 0 || right < n) {
@@ -87,11 +87,6 @@ void tangential_nearest(std::span<const Eigen::Vector3d> points, const XOrder& x
         offer(x.order[right++]);
       }
     }
-  }
-  best.clear();
-  while (!heap.empty()) {
-    best.push_back(heap.top());
-    heap.pop();
   }
 }
 
@@ -163,18 +158,30 @@ PseudoResiduals pseudo_residuals(std::span<const Eigen::Vector3d> points,
     rhs += t * (p.z() - q.z());  // heights relative to z_q: the prediction is then the error
     if (!trend.empty()) rhs_detrended += t * (p.z() - trend[c.second] - q.z() + trend[self]);
   }
-  const Eigen::LDLT<Matrix> solver(normal.template selfadjointView<Eigen::Lower>());
-  const auto pivots = solver.vectorD().cwiseAbs();
-  if (solver.info() != Eigen::Success || !(pivots.minCoeff() > kMinPivot * pivots.maxCoeff())) {
-    return result;
+  // Only the first row of (X^T X)^-1 is needed: w = (X^T X)^-1 e_0 gives the leverage w_0
+  // and the prediction w^T X^T z.
+  const Matrix full = normal.template selfadjointView<Eigen::Lower>();
+  Vector w;
+  if constexpr (Terms == 3) {
+    // The 3 x 3 inverse by cofactors; a footprint too thin shows as a small determinant
+    // against the product of the diagonal (1 for orthogonal terms, 0 for collinear points).
+    const double det = full.determinant();
+    if (!(det > kMinPivot * full(0, 0) * full(1, 1) * full(2, 2))) return result;
+    w = full.inverse().col(0);
+  } else {
+    const Eigen::LDLT<Matrix> solver(full);
+    const auto pivots = solver.vectorD().cwiseAbs();
+    if (solver.info() != Eigen::Success || !(pivots.minCoeff() > kMinPivot * pivots.maxCoeff())) {
+      return result;
+    }
+    w = solver.solve(Vector::Unit(0));
   }
-  const double leverage = solver.solve(Vector::Unit(0))(0);
   const double tilt = slope_squared.empty() ? 0.0 : slope_squared[self];
-  const double denominator = (1.0 + leverage) * (1.0 + tilt);
-  const double error = solver.solve(rhs)(0);
+  const double denominator = (1.0 + w(0)) * (1.0 + tilt);
+  const double error = w.dot(rhs);
   result.raw = error * error / denominator;
   if (!trend.empty()) {
-    const double detrended_error = solver.solve(rhs_detrended)(0);
+    const double detrended_error = w.dot(rhs_detrended);
     result.detrended = detrended_error * detrended_error / denominator;
   }
   return result;
