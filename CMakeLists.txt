@@ -11,10 +11,20 @@ endif()
 option(VBNOISE_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(VBNOISE_BUILD_BENCH "Build the Google Benchmark micro-benchmarks" ON)
 option(VBNOISE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(VBNOISE_BUILD_FUZZERS "Build the libFuzzer harnesses in fuzz/ (needs clang)" OFF)
 
 add_compile_options(-Wall -Wextra)
 if(VBNOISE_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(VBNOISE_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "VBNOISE_BUILD_FUZZERS needs clang: configure with CXX=clang++")
+  endif()
+  # Coverage instrumentation everywhere; fuzz/ links libFuzzer's main into each harness.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -25,6 +35,9 @@ find_package(nlohmann_json REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(PNG REQUIRED)
 find_path(NANOFLANN_INCLUDE_DIR nanoflann.hpp REQUIRED)
+# liblzf (Debian liblzf-dev) decodes PCD binary_compressed bodies.
+find_path(LZF_INCLUDE_DIR lzf.h PATH_SUFFIXES liblzf REQUIRED)
+find_library(LZF_LIBRARY lzf REQUIRED)
 
 include(src/io/io_sources.cmake)
 add_library(vbnoise
@@ -48,7 +61,8 @@ add_library(vbnoise
 target_include_directories(vbnoise PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   ${NANOFLANN_INCLUDE_DIR})
-target_link_libraries(vbnoise PUBLIC Eigen3::Eigen PRIVATE TBB::tbb fmt::fmt PNG::PNG)
+target_include_directories(vbnoise PRIVATE ${LZF_INCLUDE_DIR})
+target_link_libraries(vbnoise PUBLIC Eigen3::Eigen PRIVATE TBB::tbb fmt::fmt PNG::PNG ${LZF_LIBRARY})
 target_compile_definitions(vbnoise PUBLIC VBNOISE_VERSION="${PROJECT_VERSION}")
 
 add_executable(vbnoise_cli
@@ -57,6 +71,7 @@ add_executable(vbnoise_cli
   src/cli/command_estimate.cpp
   src/cli/command_generate.cpp
   src/cli/progress_bar.cpp
+  src/cli/interrupt.cpp
   src/cli/noise_levels.cpp
   src/cli/command_perturb.cpp
   src/cli/command_compare.cpp
@@ -78,4 +93,7 @@ if(VBNOISE_BUILD_TESTS)
 endif()
 if(VBNOISE_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(VBNOISE_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
 endif()

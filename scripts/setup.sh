@@ -8,7 +8,8 @@ packages=(
   libeigen3-dev libnanoflann-dev libtbb-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libfmt-dev nlohmann-json3-dev libpng-dev
-  clang-format
+  clang-format liblzf-dev
+  clang libclang-rt-14-dev  # the fuzz harnesses (scripts/fuzz.sh): clang 14 and its libFuzzer
 )
 
 missing=()

@@ -41,3 +41,19 @@ target_link_libraries(test_render PRIVATE PNG::PNG)
 vbnoise_add_test(test_cli_validation test_cli_validation.cpp)
 add_dependencies(test_cli_validation vbnoise_cli)
 target_link_libraries(test_cli_validation PRIVATE nlohmann_json::nlohmann_json fmt::fmt)
+
+# Faults during a run (output folders, a full disk, signals, concurrent writers, an input
+# truncated under the reader) and memory bounded by the file, through the CLI.
+add_library(vbnoise_truncate_shim SHARED fault/truncate_on_read.cpp)
+target_link_libraries(vbnoise_truncate_shim PRIVATE ${CMAKE_DL_LIBS})
+if(VBNOISE_SANITIZE)
+  # Preloaded ahead of the ASan runtime, it must not need it itself.
+  target_compile_options(vbnoise_truncate_shim PRIVATE -fno-sanitize=all)
+  target_link_options(vbnoise_truncate_shim PRIVATE -fno-sanitize=all)
+endif()
+vbnoise_add_test(test_cli_faults test_cli_faults.cpp)
+add_dependencies(test_cli_faults vbnoise_cli vbnoise_truncate_shim)
+target_compile_definitions(test_cli_faults PRIVATE
+  VBNOISE_TRUNCATE_SHIM="$<TARGET_FILE:vbnoise_truncate_shim>")
+vbnoise_add_test(test_memory_bound test_memory_bound.cpp)
+add_dependencies(test_memory_bound vbnoise_cli)

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "commands.hpp"
+#include "interrupt.hpp"
 #include "progress_bar.hpp"
 #include "vbnoise/estimate.hpp"
 #include "vbnoise/io/point_io.hpp"
@@ -181,15 +182,21 @@ int run_estimate(const EstimateArgs& args) {
   if (std::filesystem::path(args.output).extension() != ".ply") {
     return usage_error("-o must name a .ply file, not '" + args.output + "'");
   }
+  // Every output folder is checked before the input is read: a typo fails now, not after the fits.
+  for (const std::string& output : {args.output, args.fits_csv, args.json}) {
+    if (!output.empty()) io::check_writable(output);
+  }
+  install_interrupt_handlers();
   ProgressBar bar(!args.quiet && (args.progress || stderr_is_terminal()));
   options.progress = [&bar](std::string_view stage, double fraction) {
     bar.update(stage, fraction);
-    return true;
+    return received_signal() == 0;  // false cancels the run at this report
   };
 
   auto start = Clock::now();
   const PointCloud cloud = io::read_point_cloud(args.input);
   const double read_s = seconds_since(start);
+  throw_if_interrupted();
   NoiseEstimate estimate;
   try {
     estimate = estimate_noise(cloud.positions, cloud.normals, options);
@@ -198,6 +205,7 @@ int run_estimate(const EstimateArgs& args) {
     throw io::IoError(args.input + ": " + error.what());
   }
   bar.finish();
+  throw_if_interrupted();
 
   start = Clock::now();
   io::write_ply(args.output, output_cloud(cloud, estimate));

@@ -1,10 +1,12 @@
 // Entry point: parses the command line and runs the chosen sub-command.
 #include <fmt/core.h>
 
+#include <csignal>
 #include <exception>
 #include <vector>
 
 #include "commands.hpp"
+#include "interrupt.hpp"
 #include "vbnoise/io/point_io.hpp"
 
 namespace {
@@ -13,6 +15,9 @@ namespace {
 int run_reporting_errors(const vbnoise::cli::Command& command) {
   try {
     return command.run();
+  } catch (const vbnoise::cli::Interrupted& interrupted) {
+    fmt::print(stderr, "vbnoise {}: {}\n", command.app->get_name(), interrupted.what());
+    return interrupted.exit_code();
   } catch (const std::exception& error) {
     fmt::print(stderr, "vbnoise {}: error: {}\n", command.app->get_name(), error.what());
     return vbnoise::cli::kExitBadInput;
@@ -22,6 +27,9 @@ int run_reporting_errors(const vbnoise::cli::Command& command) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Past a file size limit (ulimit -f), write() then fails with EFBIG and the atomic writer
+  // removes its temporary, instead of SIGXFSZ killing the process and leaving the temporary.
+  std::signal(SIGXFSZ, SIG_IGN);
   CLI::App app{"vbnoise: per-point noise of 3D point sets, by variational Bayesian B-spline fits"};
   app.set_version_flag("--version", std::string("vbnoise ") + VBNOISE_VERSION);
   app.require_subcommand(1);

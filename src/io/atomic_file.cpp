@@ -52,6 +52,25 @@ std::FILE* create_temp_file(const std::filesystem::path& target, std::filesystem
 
 }  // namespace
 
+void check_writable(const std::filesystem::path& target) {
+  if (!target.has_filename()) fail(target, "cannot write: not a file name");
+  const std::filesystem::path folder =
+      target.has_parent_path() ? target.parent_path() : std::filesystem::path(".");
+  std::error_code error;
+  const auto status = std::filesystem::status(folder, error);
+  if (status.type() == std::filesystem::file_type::not_found) {
+    fail(target, fmt::format("the output folder {} does not exist", folder.string()));
+  }
+  if (!std::filesystem::is_directory(status)) {
+    fail(target, fmt::format("the output folder {} is not a folder", folder.string()));
+  }
+  if (std::filesystem::is_directory(target, error)) fail(target, "cannot write: is a folder");
+  // Creating the temporary is the only test that permissions, read-only mounts and root agree on.
+  std::filesystem::path temp;
+  std::fclose(create_temp_file(target, temp));
+  std::filesystem::remove(temp, error);
+}
+
 void write_file_atomically(const std::filesystem::path& target,
                            std::initializer_list<std::string_view> parts) {
   if (!target.has_filename()) fail(target, "cannot write: not a file name");

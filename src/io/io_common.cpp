@@ -9,6 +9,8 @@
 #include <memory>
 #include <system_error>
 
+#include <sys/stat.h>
+
 #include "formats.hpp"
 
 namespace vbnoise::io::detail {
@@ -23,6 +25,26 @@ struct FileCloser {
   void operator()(std::FILE* file) const { std::fclose(file); }
 };
 
+/// The size of an open regular file, 0 for anything else (pipes, devices, /proc files).
+std::uint64_t open_file_size(std::FILE* file) {
+  struct stat info {};
+  if (::fstat(::fileno(file), &info) != 0 || !S_ISREG(info.st_mode)) return 0;
+  return static_cast<std::uint64_t>(info.st_size);
+}
+
+/// A regular file that another process truncates or extends while we read it would be parsed
+/// as a mix of two versions, or as a plausible shorter file: refuse it with a clear message.
+void check_unchanged_size(const std::filesystem::path& path, std::FILE* file,
+                          std::uint64_t size_at_open, std::size_t bytes_read) {
+  if (size_at_open == 0) return;  // not a regular file, or one that had no size to keep
+  const std::uint64_t size_now = open_file_size(file);
+  if (bytes_read != size_at_open || size_now != size_at_open) {
+    fail(path, fmt::format("the file changed size while being read ({} bytes when opened, {} "
+                           "read, {} now)",
+                           size_at_open, bytes_read, size_now));
+  }
+}
+
 }  // namespace
 
 std::string read_file_bytes(const std::filesystem::path& path) {
@@ -32,10 +54,10 @@ std::string read_file_bytes(const std::filesystem::path& path) {
   if (std::filesystem::is_directory(status)) fail(path, "cannot open: is a directory");
   std::unique_ptr<std::FILE, FileCloser> file(std::fopen(path.c_str(), "rb"));
   if (!file) fail(path, fmt::format("cannot open: {}", std::strerror(errno)));
-  // Read in chunks rather than trusting file_size(): pipes and /proc files report 0.
+  // Read in chunks rather than trusting the size: pipes and /proc files report 0.
   std::string bytes;
-  const auto size = std::filesystem::file_size(path, error);
-  if (!error) bytes.reserve(static_cast<std::size_t>(size));
+  const std::uint64_t size = open_file_size(file.get());
+  bytes.reserve(static_cast<std::size_t>(size));
   char chunk[1 << 16];
   while (true) {
     const std::size_t got = std::fread(chunk, 1, sizeof chunk, file.get());
@@ -43,6 +65,7 @@ std::string read_file_bytes(const std::filesystem::path& path) {
     if (got < sizeof chunk) break;
   }
   if (std::ferror(file.get())) fail(path, "read error");
+  check_unchanged_size(path, file.get(), size, bytes.size());
   return bytes;
 }
 

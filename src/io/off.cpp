@@ -117,8 +117,21 @@ class OffReader {
     }
     vertex_count_ = parse_count(tokens_[0], "vertex count");
     face_count_ = parse_count(tokens_[1], "face count");
+    check_counts_fit();
     if (vertex_count_ > static_cast<std::size_t>(std::numeric_limits<int>::max())) {
       fail_line("too many vertices");
+    }
+  }
+
+  /// Refuses counts that the rest of the file cannot hold before anything is allocated: every
+  /// vertex and face is at least a line of one value, 2 bytes (the last may lack its '\n').
+  void check_counts_fit() const {
+    const std::size_t lines = (lines_.remaining() + 1) / 2;
+    if (vertex_count_ > lines || face_count_ > lines - vertex_count_) {
+      fail_line(
+          fmt::format("truncated: the counts declare {} vertices and {} faces, the {} bytes "
+                      "after them hold at most {} lines",
+                      vertex_count_, face_count_, lines_.remaining(), lines));
     }
   }
 

@@ -25,7 +25,7 @@
 //   binary             POINTS records, row-major, little-endian, SIZE * COUNT bytes per field
 //                      (`_` included); bytes after the last record are ignored.
 //   binary_compressed  uint32 compressed size, uint32 uncompressed size, then an LZF stream
-//                      (liblzf's format, decoded here with every bound checked) holding each
+//                      (liblzf's format, decoded by liblzf with the sizes checked) holding each
 //                      field's values for all points in turn (column-major); `_` fields take no
 //                      bytes there, as in PCL's writer and reader. The uncompressed size must be
 //                      POINTS * (sum of SIZE * COUNT over the non-`_` fields).
@@ -38,11 +38,14 @@
 #include <algorithm>
 #include <array>
 #include <bit>
+#include <cerrno>
 #include <charconv>
 #include <cstdint>
 #include <cstring>
 #include <limits>
 #include <vector>
+
+#include <lzf.h>
 
 #include "formats.hpp"
 
@@ -93,51 +96,23 @@ bool is_blank_line(std::string_view line) {
 // bytes; a larger declared ratio is corrupt, and is refused before allocating the output.
 constexpr std::size_t kMaxLzfRatio = 88;
 
-/// Decodes liblzf's format into exactly out.size() bytes. Returns what is wrong with the stream,
-/// or "" when it decoded. Every read stays inside `in`, every write inside `out`.
-std::string lzf_decompress(std::string_view in, std::vector<char>& out) {
-  std::size_t ip = 0;
-  std::size_t op = 0;
-  while (ip < in.size()) {
-    const std::size_t item = ip;
-    const unsigned ctrl = static_cast<unsigned char>(in[ip++]);
-    if (ctrl < 32) {  // literal run of ctrl + 1 bytes
-      const std::size_t run = ctrl + 1;
-      if (run > in.size() - ip) {
-        return fmt::format("literal run of {} bytes at byte {} passes the end of the stream", run,
-                           item);
-      }
-      if (run > out.size() - op) {
-        return fmt::format("literal run at byte {} passes the uncompressed size {}", item,
-                           out.size());
-      }
-      std::memcpy(out.data() + op, in.data() + ip, run);
-      ip += run;
-      op += run;
-      continue;
-    }
-    std::size_t length = ctrl >> 5;
-    if (length == 7) {
-      if (ip >= in.size()) return fmt::format("back-reference at byte {} is cut off", item);
-      length += static_cast<unsigned char>(in[ip++]);
-    }
-    if (ip >= in.size()) return fmt::format("back-reference at byte {} is cut off", item);
-    const std::size_t distance = (((ctrl & 31u) << 8) | static_cast<unsigned char>(in[ip++])) + 1;
-    length += 2;
-    if (distance > op) {
-      return fmt::format(
-          "back-reference at byte {} points {} bytes back, before the start of the output "
-          "(only {} decoded)",
-          item, distance, op);
-    }
-    if (length > out.size() - op) {
-      return fmt::format("back-reference at byte {} passes the uncompressed size {}", item,
-                         out.size());
-    }
-    for (std::size_t k = 0; k < length; ++k, ++op) out[op] = out[op - distance];  // may overlap
+/// Decodes liblzf's format with liblzf itself into exactly out.size() bytes. Returns what is
+/// wrong with the stream, or "" when it decoded. liblzf checks every read against the input's
+/// end and every write against the output's (CHECK_INPUT, Debian's default build); the sizes
+/// around it are checked by the caller.
+std::string lzf_decode(std::string_view in, std::vector<char>& out) {
+  errno = 0;
+  const unsigned decoded = lzf_decompress(in.data(), static_cast<unsigned>(in.size()), out.data(),
+                                          static_cast<unsigned>(out.size()));
+  if (decoded == 0 && errno == E2BIG) {
+    return fmt::format("it expands past the uncompressed size {}", out.size());
   }
-  if (op != out.size()) {
-    return fmt::format("stream ends after {} of {} uncompressed bytes", op, out.size());
+  if (decoded == 0 && errno == EINVAL) {
+    return "corrupt data (a back-reference before the start of the output, or a run past the "
+           "end of the stream)";
+  }
+  if (decoded != out.size()) {
+    return fmt::format("stream ends after {} of {} uncompressed bytes", decoded, out.size());
   }
   return {};
 }
@@ -537,8 +512,15 @@ class PcdReader {
 
   void read_ascii(PointCloud& cloud) const {
     LineCursor lines(bytes_, body_start_, body_lines_before_);
-    // Each value takes at least two bytes (a digit and a separator or line end).
-    reserve(cloud, std::min(points_, lines.remaining() / (2 * values_per_line_) + 1));
+    // Each point is at least a line of one value, 2 bytes (the last may lack its '\n'): a
+    // POINTS the body cannot hold is refused before allocating.
+    const std::size_t room = (lines.remaining() + 1) / 2;
+    if (points_ > room) {
+      fail(path_, fmt::format("truncated ascii body: POINTS is {}, the {} bytes after the header "
+                              "hold at most {} points",
+                              points_, lines.remaining(), room));
+    }
+    reserve(cloud, points_);
     std::vector<std::string_view> tokens;
     std::string_view line;
     std::size_t point = 0;
@@ -627,7 +609,7 @@ class PcdReader {
                               uncompressed));
     }
     std::vector<char> data(uncompressed);
-    const std::string problem = lzf_decompress(body.substr(8, compressed), data);
+    const std::string problem = lzf_decode(body.substr(8, compressed), data);
     if (!problem.empty()) fail(path_, "bad LZF stream: " + problem);
     std::size_t column = 0;
     for (PcdField& field : fields_) {

@@ -506,11 +506,40 @@ int find_face_index_list(const std::filesystem::path& path, const PlyElement& fa
   fail(path, "face element has no vertex_indices list property");
 }
 
+/// Refuses, before anything is allocated, element counts that the bytes after the header cannot
+/// hold, so that a corrupt count costs no memory. A binary instance takes at least its scalars and
+/// list counts (while no list came before, the message names the instance where the data ends, as
+/// the body reader would); an ascii instance at least a line of one value, 2 bytes.
+void check_counts_fit(const std::filesystem::path& path, const PlyHeader& header,
+                      std::size_t body_size) {
+  const bool ascii = header.format == PlyFormat::Ascii;
+  std::uint64_t left = body_size + (ascii ? 1 : 0);  // the last line may lack its '\n'
+  bool exact = !ascii;  // `left` is exact while every element so far had a fixed size
+  for (const PlyElement& element : header.elements) {
+    if (element.properties.empty()) continue;  // nothing is stored, whatever the count says
+    const std::uint64_t each = ascii ? 2 : element.min_binary_size();
+    exact = exact && !element.has_lists();
+    if (element.count <= left / each) {
+      left -= element.count * each;
+      continue;
+    }
+    if (exact) {
+      fail(path, fmt::format("truncated binary body at {} {} (the header declares {})",
+                             element.name, left / each, element.count));
+    }
+    fail(path, fmt::format("truncated {} body: the header declares {} {} elements, the {} bytes "
+                           "after it hold at most {}",
+                           ascii ? "ascii" : "binary", element.count, element.name, body_size,
+                           left / each));
+  }
+}
+
 PlyContent read_content(const std::filesystem::path& path, std::string_view bytes,
                         bool want_faces) {
   PlyContent content;
   content.header = HeaderParser(path, bytes).parse();
   const PlyHeader& header = content.header;
+  check_counts_fit(path, header, bytes.size() - header.body_offset);
   content.vertex_element = find_element(header, "vertex");
   if (content.vertex_element < 0) fail(path, "no vertex element");
   const PlyElement& vertex = header.elements[content.vertex_element];

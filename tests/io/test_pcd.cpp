@@ -491,20 +491,22 @@ TEST(PcdLzf, CorruptStreamsAreErrors) {
     expect_pcd_error(u1_header(2) + compressed_body(stream, uncompressed), phrase);
   };
   using namespace std::string_literals;
+  // liblzf (lzf_decompress) tells two kinds of corruption apart, EINVAL and E2BIG.
+  const std::string corrupt = "bad LZF stream: corrupt data";
   // Back-reference 5 bytes back after one decoded byte.
-  expect_stream_error("\x00\x01\x20\x04"s, 6, "bad LZF stream: back-reference at byte 2 points 5");
-  expect_stream_error("\x00\x01\x20\x04"s, 6, "before the start of the output");
+  expect_stream_error("\x00\x01\x20\x04"s, 6, corrupt);
   // Back-reference at distance 1 without any output at all.
-  expect_stream_error("\x20\x00"s, 6, "before the start");
+  expect_stream_error("\x20\x00"s, 6, corrupt);
   // Length 9 after two bytes: past the 6-byte output.
-  expect_stream_error("\x01\x01\x02\xE0\x00\x00"s, 6, "passes the uncompressed size 6");
+  expect_stream_error("\x01\x01\x02\xE0\x00\x00"s, 6,
+                      "bad LZF stream: it expands past the uncompressed size 6");
   // Literal run longer than the output.
-  expect_stream_error("\x06\x01\x02\x03\x04\x05\x06\x07"s, 6, "passes the uncompressed size");
+  expect_stream_error("\x06\x01\x02\x03\x04\x05\x06\x07"s, 6, "expands past the uncompressed size");
   // Literal run of 6 with only 2 bytes left in the stream.
-  expect_stream_error("\x05\x01\x02"s, 6, "passes the end of the stream");
+  expect_stream_error("\x05\x01\x02"s, 6, corrupt);
   // Back-reference missing its offset byte, or its extra length byte.
-  expect_stream_error("\x01\x01\x02\x40"s, 6, "back-reference at byte 3 is cut off");
-  expect_stream_error("\x01\x01\x02\xE0"s, 6, "is cut off");
+  expect_stream_error("\x01\x01\x02\x40"s, 6, corrupt);
+  expect_stream_error("\x01\x01\x02\xE0"s, 6, corrupt);
   // Stream ends early.
   expect_stream_error("\x01\x01\x02"s, 6, "stream ends after 2 of 6 uncompressed bytes");
   // Sizes in the 8-byte prefix.

@@ -345,8 +345,8 @@ TEST(PlyReaderErrors, TruncatedBinaryBodyNamesTheVertex) {
   expect_ply_error("trunc.ply", text, "truncated binary body at vertex 17");
 
   // Same with a list in the vertex element (no fixed stride to lean on).
-  std::string listed = binary_xyz_header(20, "property list uchar int n\n");
-  for (int v = 0; v < 20; ++v) {
+  std::string listed = binary_xyz_header(8, "property list uchar int n\n");
+  for (int v = 0; v < 8; ++v) {
     for (int i = 0; i < 3; ++i) append_bytes(listed, 1.0f);
     append_bytes(listed, std::uint8_t{2});
     append_bytes(listed, std::int32_t{1});
@@ -372,7 +372,8 @@ TEST(PlyReaderErrors, TruncatedOtherElementsAndHugeCounts) {
   expect_ply_error("huge_ascii.ply",
                    "ply\nformat ascii 1.0\nelement vertex 999999999999999\nproperty float x\n"
                    "property float y\nproperty float z\nend_header\n1 2 3\n",
-                   "expected 3 values at vertex 1, found end of file");
+                   "truncated ascii body: the header declares 999999999999999 vertex elements, "
+                   "the 6 bytes after it hold at most 3");
 }
 
 TEST(PlyReaderErrors, NonFiniteBinaryCoordinate) {

@@ -54,11 +54,14 @@ std::string read_file(const std::filesystem::path& path) {
   return buffer.str();
 }
 
-CliResult run_cli(const std::vector<std::string>& args) {
+std::string cli_path() {
   const char* configured = std::getenv("VBNOISE_CLI");
-  const std::string cli = configured != nullptr ? configured : VBNOISE_CLI_PATH;
+  return configured != nullptr ? configured : VBNOISE_CLI_PATH;
+}
+
+CliResult run_cli(const std::vector<std::string>& args, const std::string& shell_prefix) {
   TempDir capture;
-  std::string command = shell_quote(cli);
+  std::string command = shell_prefix + "exec " + shell_quote(cli_path());
   for (const std::string& arg : args) command.append(" ").append(shell_quote(arg));
   command.append(" </dev/null >").append(shell_quote((capture / "out").string()));
   command.append(" 2>").append(shell_quote((capture / "err").string()));

@@ -36,8 +36,12 @@ struct CliResult {
   std::string err;  // stderr
 };
 
-/// Runs the vbnoise executable (from $VBNOISE_CLI) with `args` (shell-quoted here).
-CliResult run_cli(const std::vector<std::string>& args);
+/// Runs the vbnoise executable (from $VBNOISE_CLI) with `args` (shell-quoted here). A non-empty
+/// `shell_prefix` runs first in the same /bin/sh, e.g. "ulimit -f 16; ".
+CliResult run_cli(const std::vector<std::string>& args, const std::string& shell_prefix = "");
+
+/// The vbnoise executable: $VBNOISE_CLI, else the one built with the tests.
+std::string cli_path();
 
 /// ../shared/data, or empty when absent (tests then GTEST_SKIP with a message).
 std::filesystem::path shared_data_dir();

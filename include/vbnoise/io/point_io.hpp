@@ -65,4 +65,9 @@ void write_ply(const std::filesystem::path& path, const PointCloud& cloud);
 void write_file_atomically(const std::filesystem::path& path,
                            std::initializer_list<std::string_view> parts);
 
+/// Checks, before a long computation, that write_file_atomically(path, ...) can create its
+/// temporary: the folder exists, is a folder, and takes a new file (one is created and removed).
+/// Throws IoError naming `path` and the folder otherwise. A full disk is found only when writing.
+void check_writable(const std::filesystem::path& path);
+
 }  // namespace vbnoise::io

@@ -1,0 +1,43 @@
+#include "interrupt.hpp"
+
+#include <signal.h>
+
+#include <csignal>
+#include <string>
+
+namespace vbnoise::cli {
+namespace {
+
+volatile std::sig_atomic_t g_signal = 0;
+
+extern "C" void record_signal(int signal) {
+  g_signal = signal;
+}
+
+std::string describe(int signal) {
+  return signal == SIGINT ? "interrupted (SIGINT), nothing written"
+                          : "terminated (SIGTERM), nothing written";
+}
+
+}  // namespace
+
+Interrupted::Interrupted(int signal) : std::runtime_error(describe(signal)), signal_(signal) {}
+
+void install_interrupt_handlers() {
+  struct sigaction action {};
+  action.sa_handler = record_signal;
+  sigemptyset(&action.sa_mask);
+  action.sa_flags = SA_RESTART;  // reads and writes in progress go on, and finish whole
+  sigaction(SIGINT, &action, nullptr);
+  sigaction(SIGTERM, &action, nullptr);
+}
+
+int received_signal() {
+  return g_signal;
+}
+
+void throw_if_interrupted() {
+  if (g_signal != 0) throw Interrupted(g_signal);
+}
+
+}  // namespace vbnoise::cli

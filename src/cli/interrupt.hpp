@@ -1,0 +1,30 @@
+// SIGINT and SIGTERM during a long command: the handler only records the signal; the command
+// notices it at its next progress report (estimate_noise's callback returns false), removes
+// nothing it has not finished, and exits 128 + the signal number (130, 143). Outputs are written
+// by rename, so a signal arriving during a write lets the write finish or fail whole.
+#pragma once
+
+#include <stdexcept>
+
+namespace vbnoise::cli {
+
+/// Thrown by throw_if_interrupted(); main turns it into one line on stderr and exit_code().
+class Interrupted : public std::runtime_error {
+ public:
+  explicit Interrupted(int signal);
+  int exit_code() const { return 128 + signal_; }
+
+ private:
+  int signal_;
+};
+
+/// Routes SIGINT and SIGTERM to the recording handler for this process's lifetime.
+void install_interrupt_handlers();
+
+/// The signal received since install_interrupt_handlers(), or 0.
+int received_signal();
+
+/// Throws Interrupted when a signal has been received.
+void throw_if_interrupted();
+
+}  // namespace vbnoise::cli

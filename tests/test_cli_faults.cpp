@@ -1,0 +1,231 @@
+// Faults during `vbnoise estimate`, through the CLI: an output folder that is missing or not
+// writable, a disk that fills while writing, SIGINT / SIGTERM during the fits, two runs writing
+// the same output at once, and an input truncated while it is read.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <fcntl.h>
+#include <algorithm>
+#include <chrono>
+#include <memory>
+#include <thread>
+
+#include "test_support.hpp"
+
+namespace vbnoise::test {
+namespace {
+
+using ::testing::HasSubstr;
+using Clock = std::chrono::steady_clock;
+
+/// A noisy sphere written by `vbnoise generate`.
+std::filesystem::path sphere(const TempDir& dir, const std::string& name, int points,
+                             const std::string& kind = "sphere") {
+  const auto path = dir / name;
+  const CliResult result = run_cli(
+      {"generate", kind, "-o", path.string(), "--points", std::to_string(points), "--seed", "3"});
+  EXPECT_EQ(result.exit_code, 0) << result.err;
+  return path;
+}
+
+/// The names in `folder`, sorted.
+std::vector<std::string> entries(const std::filesystem::path& folder) {
+  std::vector<std::string> names;
+  for (const auto& entry : std::filesystem::directory_iterator(folder)) {
+    names.push_back(entry.path().filename().string());
+  }
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+/// A vbnoise process started in the background, stdout and stderr to files in `dir`.
+class Background {
+ public:
+  Background(const std::vector<std::string>& args, const std::filesystem::path& dir,
+             const std::string& tag)
+      : err_(dir / (tag + ".err")) {
+    std::vector<std::string> argv = {cli_path()};
+    argv.insert(argv.end(), args.begin(), args.end());
+    const std::string out = (dir / (tag + ".out")).string();
+    pid_ = fork();
+    if (pid_ == 0) {
+      const int in = open("/dev/null", O_RDONLY);
+      const int o = open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      const int e = open(err_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      dup2(in, 0);
+      dup2(o, 1);
+      dup2(e, 2);
+      std::vector<char*> raw;
+      for (std::string& arg : argv) raw.push_back(arg.data());
+      raw.push_back(nullptr);
+      execv(raw[0], raw.data());
+      _exit(127);
+    }
+  }
+  pid_t pid() const { return pid_; }
+  std::string err() const { return read_file(err_); }
+  /// Waits for the exit; the exit code, or 128 + the signal that killed it.
+  int wait() {
+    int status = 0;
+    waitpid(pid_, &status, 0);
+    return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  }
+
+ private:
+  std::filesystem::path err_;
+  pid_t pid_;
+};
+
+// ---------------------------------------------------------------- output folders
+
+TEST(CliFaults, MissingOutputFolderFailsBeforeReadingTheInput) {
+  TempDir dir;
+  // The input does not exist either: the output folder is checked first, before any work.
+  const auto output = dir / "no" / "such" / "out.ply";
+  const CliResult result =
+      run_cli({"estimate", (dir / "absent.xyz").string(), "-o", output.string(), "--progress"});
+  EXPECT_EQ(result.exit_code, 1);
+  EXPECT_THAT(result.err, HasSubstr("out.ply: the output folder " + (dir / "no/such").string() +
+                                    " does not exist"));
+  EXPECT_EQ(std::count(result.err.begin(), result.err.end(), '\n'), 1) << result.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "no"));
+}
+
+TEST(CliFaults, UnwritableOutputFolderFailsBeforeAnyCompute) {
+  TempDir dir;
+  const auto input = sphere(dir, "in.ply", 3000);
+  // Root ignores permission bits, so as root take a folder no one can create files in.
+  std::filesystem::path folder = "/proc";
+  if (geteuid() != 0) {
+    folder = dir / "locked";
+    std::filesystem::create_directory(folder);
+    std::filesystem::permissions(
+        folder, std::filesystem::perms::owner_read | std::filesystem::perms::owner_exec);
+  }
+  const CliResult result =
+      run_cli({"estimate", input.string(), "-o", (folder / "out.ply").string(), "--progress"});
+  EXPECT_EQ(result.exit_code, 1);
+  EXPECT_THAT(result.err,
+              HasSubstr("out.ply: cannot create a temporary file in " + folder.string()));
+  EXPECT_EQ(std::count(result.err.begin(), result.err.end(), '\n'), 1)
+      << "no progress: " << result.err;
+  for (const char* flag : {"--fits", "--json"}) {  // the side outputs are checked first too
+    const CliResult side = run_cli({"estimate", input.string(), "-o", (dir / "o.ply").string(),
+                                    flag, (dir / "missing/side.txt").string(), "--progress"});
+    EXPECT_EQ(side.exit_code, 1);
+    EXPECT_THAT(side.err, HasSubstr("side.txt: the output folder"));
+    EXPECT_FALSE(std::filesystem::exists(dir / "o.ply"));
+  }
+  if (folder != "/proc") std::filesystem::permissions(folder, std::filesystem::perms::owner_all);
+}
+
+// ---------------------------------------------------------------- a full disk
+
+TEST(CliFaults, DiskFullKeepsTheEarlierFileAndLeavesNoTemporary) {
+  TempDir dir;
+  const auto input = sphere(dir, "in.ply", 4000);
+  const auto output = dir / "out.ply";
+  write_text(output, "the earlier output\n");
+  // A file size limit of 16 blocks (8 or 16 KiB, as the shell counts them): the 4000-point
+  // output (about 130 KB) cannot be written whole.
+  const CliResult result =
+      run_cli({"estimate", input.string(), "-o", output.string(), "--method", "plane", "--quiet"},
+              "ulimit -f 16; ");
+  EXPECT_EQ(result.exit_code, 1) << result.err;
+  EXPECT_THAT(result.err, HasSubstr("out.ply: write error"));
+  EXPECT_EQ(std::count(result.err.begin(), result.err.end(), '\n'), 1) << result.err;
+  EXPECT_EQ(read_file(output), "the earlier output\n");
+  EXPECT_EQ(entries(dir.path()), (std::vector<std::string>{"in.ply", "out.ply"}));
+}
+
+// ---------------------------------------------------------------- signals
+
+/// Starts an estimate, waits until its fits have begun, sends `signal`, and checks that it
+/// exits with `expected_code` within a second, leaving only its input behind.
+void expect_stops_on(int signal, int expected_code) {
+  TempDir dir;
+  const auto input = sphere(dir, "in.ply", 60000);
+  const auto output = dir / "out.ply";
+  Background run({"estimate", input.string(), "-o", output.string(), "--progress", "--fits",
+                  (dir / "fits.csv").string(), "--threads", "2"},
+                 dir.path(), "run");
+  const auto give_up = Clock::now() + std::chrono::seconds(120);
+  while (run.err().find("fits") == std::string::npos && Clock::now() < give_up) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ASSERT_THAT(run.err(), HasSubstr("fits")) << "the fits never started";
+  const auto sent = Clock::now();
+  kill(run.pid(), signal);
+  const int code = run.wait();
+  const double seconds = std::chrono::duration<double>(Clock::now() - sent).count();
+  EXPECT_EQ(code, expected_code) << run.err();
+  EXPECT_LT(seconds, 1.0) << "the run took this long to stop";
+  EXPECT_THAT(run.err(), HasSubstr("nothing written"));
+  EXPECT_EQ(entries(dir.path()), (std::vector<std::string>{"in.ply", "run.err", "run.out"}));
+}
+
+TEST(CliFaults, SigintDuringTheFitsStopsWithin1sExit130) {
+  expect_stops_on(SIGINT, 130);
+}
+
+TEST(CliFaults, SigtermDuringTheFitsStopsWithin1sExit143) {
+  expect_stops_on(SIGTERM, 143);
+}
+
+// ---------------------------------------------------------------- concurrent writers
+
+TEST(CliFaults, TwoRunsWritingOneOutputLeaveOneWholeOutput) {
+  TempDir dir;
+  const std::vector<std::filesystem::path> inputs = {sphere(dir, "a.ply", 20000),
+                                                     sphere(dir, "b.ply", 20000, "torus")};
+  std::vector<std::string> whole;
+  for (const auto& input : inputs) {
+    const auto alone = dir / ("alone-" + input.filename().string());
+    ASSERT_EQ(
+        run_cli({"estimate", input.string(), "-o", alone.string(), "--method", "plane", "--quiet"})
+            .exit_code,
+        0);
+    whole.push_back(read_file(alone));
+  }
+  ASSERT_NE(whole[0], whole[1]);
+  const auto shared = dir / "shared.ply";
+  for (int round = 0; round < 3; ++round) {
+    std::vector<std::unique_ptr<Background>> runs;
+    for (std::size_t r = 0; r < inputs.size(); ++r) {
+      runs.push_back(std::make_unique<Background>(
+          std::vector<std::string>{"estimate", inputs[r].string(), "-o", shared.string(),
+                                   "--method", "plane", "--quiet"},
+          dir.path(), "run" + std::to_string(r)));
+    }
+    for (auto& run : runs) EXPECT_EQ(run->wait(), 0) << run->err();
+    const std::string result = read_file(shared);
+    EXPECT_TRUE(result == whole[0] || result == whole[1])
+        << "a mix of " << result.size() << " bytes";
+  }
+  for (const std::string& name : entries(dir.path())) EXPECT_NE(name.front(), '.') << name;
+}
+
+// ---------------------------------------------------------------- an input that changes
+
+TEST(CliFaults, InputTruncatedWhileBeingReadIsAClearError) {
+  TempDir dir;
+  const auto input = sphere(dir, "in.ply", 20000);  // about 600 KB: several read chunks
+  // The shim truncates the file to half its size on the process's first fread, i.e. after the
+  // reader has opened it and taken its size, as another process would.
+  const std::string prefix =
+      "ASAN_OPTIONS=\"$ASAN_OPTIONS:verify_asan_link_order=0\" "
+      "LD_PRELOAD='" VBNOISE_TRUNCATE_SHIM "' VBNOISE_TRUNCATE_ON_READ='" +
+      input.string() + "' ";
+  const CliResult result =
+      run_cli({"estimate", input.string(), "-o", (dir / "out.ply").string()}, prefix);
+  EXPECT_EQ(result.exit_code, 1) << result.err;
+  EXPECT_THAT(result.err, HasSubstr("in.ply: the file changed size while being read"));
+  EXPECT_EQ(std::count(result.err.begin(), result.err.end(), '\n'), 1) << result.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "out.ply"));
+}
+
+}  // namespace
+}  // namespace vbnoise::test

@@ -1,0 +1,157 @@
+// Memory bounded by the file: a header count that the file's size cannot hold is refused before
+// anything is allocated. Each case is a file of a few hundred bytes claiming 10^12 points (or
+// 5 * 10^6, which an unchecked reader could allocate and survive), run through the CLI under an
+// address-space limit (RLIMIT_AS, as `ulimit -v` sets it) far below what the claim would take:
+// it must exit 1 with a one-line error that names the file, within a few MB of RSS. Under
+// AddressSanitizer, which reserves terabytes of address space, the limit is ASan's own
+// malloc_limit_mb instead.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <fcntl.h>
+
+#include "test_support.hpp"
+
+namespace vbnoise::test {
+namespace {
+
+using ::testing::HasSubstr;
+
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool kAddressSanitizer = true;
+#else
+constexpr bool kAddressSanitizer = false;
+#endif
+
+constexpr rlim_t kAddressSpaceLimit = 64ull << 20;  // a whole small estimate runs in 20 MB
+constexpr long kMaxRssKib = 16 * 1024;
+
+struct Outcome {
+  int exit_code;
+  std::string err;
+  long max_rss_kib;
+};
+
+/// Runs `vbnoise estimate input -o out.ply` under the limit; its exit code, stderr, peak RSS.
+Outcome run_limited(const std::filesystem::path& input, const TempDir& dir) {
+  std::string cli = cli_path(), in = input.string(), out = (dir / "out.ply").string();
+  std::string estimate = "estimate", flag = "-o";
+  const std::string err = (dir / "err").string();
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const rlimit limit = {kAddressSpaceLimit, kAddressSpaceLimit};
+    if (!kAddressSanitizer) setrlimit(RLIMIT_AS, &limit);
+    if (kAddressSanitizer) {
+      const char* options = std::getenv("ASAN_OPTIONS");
+      const std::string asan = std::string(options ? options : "") + ":malloc_limit_mb=64";
+      setenv("ASAN_OPTIONS", asan.c_str(), 1);
+    }
+    const int e = open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(e, 2);
+    char* argv[] = {cli.data(), estimate.data(), in.data(), flag.data(), out.data(), nullptr};
+    execv(argv[0], argv);
+    _exit(127);
+  }
+  int status = 0;
+  rusage usage{};
+  wait4(pid, &status, 0, &usage);
+  const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  return {code, read_file(err), usage.ru_maxrss};
+}
+
+struct HugeCount {
+  std::string name;     // test label
+  std::string file;     // its extension picks the reader
+  std::string content;  // a few hundred bytes
+};
+
+void PrintTo(const HugeCount& huge, std::ostream* os) {
+  *os << huge.name;
+}
+
+template <typename T>
+void append(std::string& out, T value) {
+  out.append(reinterpret_cast<const char*>(&value), sizeof(T));  // little-endian hosts
+}
+
+std::string ply(const std::string& format, const std::string& count) {
+  std::string text = "ply\nformat " + format + " 1.0\nelement vertex " + count +
+                     "\nproperty float x\nproperty float y\nproperty float z\nend_header\n";
+  if (format == "ascii") return text + "1 2 3\n4 5 6\n";
+  for (int i = 0; i < 6; ++i) append(text, 1.0f);
+  return text;
+}
+
+std::string pcd(const std::string& data, const std::string& count) {
+  std::string text = "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH " +
+                     count + "\nHEIGHT 1\nPOINTS " + count + "\nDATA " + data + "\n";
+  if (data == "ascii") return text + "1 2 3\n4 5 6\n";
+  for (int i = 0; i < 6; ++i) append(text, 1.0f);
+  return text;
+}
+
+/// A LAS 1.4 header (375 bytes) with point format 6 and a 64-bit point count, then one record.
+std::string las(std::uint64_t count) {
+  std::string bytes(375, '\0');
+  bytes.replace(0, 4, "LASF");
+  bytes[24] = 1;
+  bytes[25] = 4;
+  const auto put = [&](std::size_t at, auto value) {
+    std::memcpy(bytes.data() + at, &value, sizeof value);
+  };
+  put(94, std::uint16_t{375});
+  put(96, std::uint32_t{375});
+  bytes[104] = 6;
+  put(105, std::uint16_t{30});
+  for (int axis = 0; axis < 3; ++axis) put(131 + 8 * axis, 0.01);
+  put(247, count);
+  return bytes + std::string(30, '\1');
+}
+
+std::string off(const std::string& count) {
+  return "OFF\n" + count + " 0 0\n0 0 0\n1 0 0\n0 1 0\n";
+}
+
+class MemoryBound : public ::testing::TestWithParam<HugeCount> {};
+
+TEST_P(MemoryBound, HugeCountExitsOneWithinTheLimit) {
+  const HugeCount& huge = GetParam();
+  TempDir dir;
+  const auto input = dir / huge.file;
+  write_text(input, huge.content);
+  ASSERT_LT(huge.content.size(), 600u);
+  const Outcome outcome = run_limited(input, dir);
+  EXPECT_EQ(outcome.exit_code, 1) << outcome.err;
+  EXPECT_THAT(outcome.err, HasSubstr(input.string() + ": "));
+  EXPECT_THAT(outcome.err, HasSubstr("truncated"));
+  EXPECT_THAT(outcome.err, ::testing::Not(HasSubstr("bad_alloc")));
+  EXPECT_EQ(std::count(outcome.err.begin(), outcome.err.end(), '\n'), 1) << outcome.err;
+  if (!kAddressSanitizer) {
+    EXPECT_LT(outcome.max_rss_kib, kMaxRssKib);
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir / "out.ply"));
+}
+
+constexpr const char* kTera = "1000000000000";
+constexpr const char* kMillions = "5000000";
+
+INSTANTIATE_TEST_SUITE_P(
+    Files, MemoryBound,
+    ::testing::Values(HugeCount{"PlyBinaryTera", "tera.ply", ply("binary_little_endian", kTera)},
+                      HugeCount{"PlyBinaryMillions", "m.ply", ply("binary_big_endian", kMillions)},
+                      HugeCount{"PlyAsciiTera", "tera.ply", ply("ascii", kTera)},
+                      HugeCount{"PlyAsciiMillions", "m.ply", ply("ascii", kMillions)},
+                      HugeCount{"PcdBinaryTera", "tera.pcd", pcd("binary", kTera)},
+                      HugeCount{"PcdAsciiTera", "tera.pcd", pcd("ascii", kTera)},
+                      HugeCount{"PcdAsciiMillions", "m.pcd", pcd("ascii", kMillions)},
+                      HugeCount{"LasTera", "tera.las", las(1000000000000ull)},
+                      HugeCount{"LasMillions", "m.las", las(5000000)},
+                      HugeCount{"OffTera", "tera.off", off(kTera)},
+                      HugeCount{"OffMillions", "m.off", off(kMillions)}),
+    [](const ::testing::TestParamInfo<HugeCount>& info) { return info.param.name; });
+
+}  // namespace
+}  // namespace vbnoise::test
