@@ -1,0 +1,15 @@
+// libFuzzer harness: the PLY reader (ascii, binary little and big endian), as a point set and
+// as a mesh, on the input's bytes as they would come from a file.
+#include "formats.hpp"
+#include "fuzz_checks.hpp"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  using namespace vbnoise;
+  const std::filesystem::path path = "fuzz.ply";
+  const std::string_view bytes = fuzz::as_bytes(data, size);
+  fuzz::expect_cloud_or_error(
+      path, [&] { return io::detail::read_ply_point_cloud(path, bytes); }, fuzz::check_cloud);
+  fuzz::expect_cloud_or_error(
+      path, [&] { return io::detail::read_ply_mesh(path, bytes); }, fuzz::check_mesh);
+  return 0;
+}
