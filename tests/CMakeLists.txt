@@ -57,3 +57,10 @@ target_compile_definitions(test_cli_faults PRIVATE
   VBNOISE_TRUNCATE_SHIM="$<TARGET_FILE:vbnoise_truncate_shim>")
 vbnoise_add_test(test_memory_bound test_memory_bound.cpp)
 add_dependencies(test_memory_bound vbnoise_cli)
+vbnoise_add_test(test_geometry_extremes test_geometry_extremes.cpp)
+vbnoise_add_test(test_bad_input_catalogue test_bad_input_catalogue.cpp)
+add_dependencies(test_bad_input_catalogue vbnoise_cli)
+target_link_libraries(test_bad_input_catalogue PRIVATE fmt::fmt)
+vbnoise_add_test(test_fuzz_regressions test_fuzz_regressions.cpp)
+target_compile_definitions(test_fuzz_regressions PRIVATE
+  VBNOISE_REGRESSIONS_DIR="${CMAKE_SOURCE_DIR}/tests/data/regressions")

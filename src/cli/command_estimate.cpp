@@ -161,6 +161,25 @@ PointCloud output_cloud(const PointCloud& input, const NoiseEstimate& e) {
   return out;
 }
 
+/// Distances between points farther apart than this overflow when squared (1e150^2 = 1e300 of
+/// the double range's 1.8e308), and the k-d tree and the fits would see infinities.
+constexpr double kMaxExtent = 1e150;
+
+void check_extent(const std::string& input, const PointCloud& cloud) {
+  Eigen::Vector3d lo = cloud.positions.front(), hi = lo;
+  for (const Eigen::Vector3d& p : cloud.positions) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  const double extent = (hi - lo).maxCoeff();  // inf when hi - lo overflows
+  if (!(extent <= kMaxExtent)) {
+    throw io::IoError(
+        fmt::format("{}: the points span {:.3g} units, more than the {:.0e} whose "
+                    "squared distances fit in a double",
+                    input, extent, kMaxExtent));
+  }
+}
+
 int usage_error(const std::string& message) {
   fmt::print(stderr, "vbnoise estimate: error: {}\n", message);
   return kExitUsage;
@@ -197,6 +216,7 @@ int run_estimate(const EstimateArgs& args) {
   const PointCloud cloud = io::read_point_cloud(args.input);
   const double read_s = seconds_since(start);
   throw_if_interrupted();
+  check_extent(args.input, cloud);
   NoiseEstimate estimate;
   try {
     estimate = estimate_noise(cloud.positions, cloud.normals, options);

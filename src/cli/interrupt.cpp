@@ -27,7 +27,10 @@ void install_interrupt_handlers() {
   struct sigaction action {};
   action.sa_handler = record_signal;
   sigemptyset(&action.sa_mask);
-  action.sa_flags = SA_RESTART;  // reads and writes in progress go on, and finish whole
+  // Reads and writes in progress go on and finish whole. The handler is reset after the first
+  // signal: stages without progress reports (reading, the k-d tree) notice the signal only when
+  // they end, and a second Ctrl-C must still stop the process at once.
+  action.sa_flags = SA_RESTART | SA_RESETHAND;
   sigaction(SIGINT, &action, nullptr);
   sigaction(SIGTERM, &action, nullptr);
 }

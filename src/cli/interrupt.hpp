@@ -1,7 +1,8 @@
 // SIGINT and SIGTERM during a long command: the handler only records the signal; the command
 // notices it at its next progress report (estimate_noise's callback returns false), removes
 // nothing it has not finished, and exits 128 + the signal number (130, 143). Outputs are written
-// by rename, so a signal arriving during a write lets the write finish or fail whole.
+// by rename, so a signal arriving during a write lets the write finish or fail whole. A second
+// signal gets the default action (immediate termination).
 #pragma once
 
 #include <stdexcept>

@@ -32,6 +32,15 @@ ScanPlacement parse_bmesh_line(const std::filesystem::path& conf, std::string_vi
           q.normalized()};
 }
 
+/// One listed scan; its errors name the scan set first, since that is the file the user gave.
+PointCloud read_scan(const std::filesystem::path& conf, const std::filesystem::path& scan) {
+  try {
+    return read_point_cloud(scan);
+  } catch (const IoError& error) {
+    detail::fail(conf, fmt::format("scan {}", error.what()));
+  }
+}
+
 }  // namespace
 
 std::vector<ScanPlacement> read_scan_placements(const std::filesystem::path& conf) {
@@ -71,7 +80,7 @@ PointCloud read_scan_configuration(const std::filesystem::path& conf) {
       detail::fail(conf, "a scan set cannot list another scan set (" +
                              placements[s].file.filename().string() + ")");
     }
-    const PointCloud scan = read_point_cloud(placements[s].file);
+    const PointCloud scan = read_scan(conf, placements[s].file);
     const Eigen::Matrix3d rotation = scan_rotation(placements[s]);
     all_have_normals = all_have_normals && scan.has_normals();
     for (std::size_t i = 0; i < scan.size(); ++i) {

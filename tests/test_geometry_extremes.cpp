@@ -1,0 +1,106 @@
+// Geometry a surface-noise estimator can meet in the field, through estimate_noise (k = 100,
+// the defaults): all points on a line, two clusters far apart, a single dense blob, densities
+// that differ by 1,000x, a block of duplicates. Each test states what vbnoise does; none may
+// crash, hang or return a negative or infinite sigma.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "vbnoise/estimate.hpp"
+
+namespace vbnoise::test {
+namespace {
+
+/// `count` points on the square [x0, x0 + side]^2 at z = 0, moved in z by Gaussian noise.
+void add_noisy_square(std::vector<Eigen::Vector3d>& points, int count, double x0, double side,
+                      double sigma, std::mt19937& random) {
+  std::uniform_real_distribution<double> u(0.0, side);
+  std::normal_distribution<double> noise(0.0, sigma);
+  for (int i = 0; i < count; ++i) points.emplace_back(x0 + u(random), u(random), noise(random));
+}
+
+/// The median of sigma over points [begin, end).
+double median_sigma(const NoiseEstimate& e, std::size_t begin, std::size_t end) {
+  std::vector<double> values(e.sigma.begin() + begin, e.sigma.begin() + end);
+  std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
+  return values[values.size() / 2];
+}
+
+void expect_sane(const NoiseEstimate& e, std::size_t points) {
+  ASSERT_EQ(e.sigma.size(), points);
+  for (double sigma : e.sigma)
+    EXPECT_TRUE(std::isnan(sigma) || (sigma >= 0 && std::isfinite(sigma)));
+}
+
+TEST(GeometryExtremes, AllPointsOnALineGetNoEstimate) {
+  std::vector<Eigen::Vector3d> points;
+  for (int i = 0; i < 3000; ++i) points.emplace_back(0.01 * i, 0.02 * i, 0.03 * i);
+  const NoiseEstimate e = estimate_noise(points, {});
+  expect_sane(e, points.size());
+  // No surface to fit: every fit is degenerate, and every point is NaN, counted as such.
+  EXPECT_EQ(e.without_estimate, points.size());
+}
+
+TEST(GeometryExtremes, TwoFarClustersEachKeepTheirOwnNoise) {
+  std::mt19937 random(1);
+  std::vector<Eigen::Vector3d> points;
+  add_noisy_square(points, 3000, 0.0, 1.0, 0.002, random);
+  add_noisy_square(points, 3000, 1e6, 1.0, 0.006, random);  // a million units away
+  const NoiseEstimate e = estimate_noise(points, {});
+  expect_sane(e, points.size());
+  EXPECT_EQ(e.without_estimate, 0u);
+  EXPECT_NEAR(median_sigma(e, 0, 3000) / 0.002, 1.0, 0.25);
+  EXPECT_NEAR(median_sigma(e, 3000, 6000) / 0.006, 1.0, 0.25);
+}
+
+TEST(GeometryExtremes, ASingleDenseBlobIsNoiseAtTheNeighbourhoodScale) {
+  std::mt19937 random(2);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  std::vector<Eigen::Vector3d> points;
+  for (int i = 0; i < 3000; ++i) points.emplace_back(gauss(random), gauss(random), gauss(random));
+  const NoiseEstimate e = estimate_noise(points, {});
+  expect_sane(e, points.size());
+  // A volume has no surface: the estimate is the blob's thickness at the fit radius, many d.
+  const double median = median_sigma(e, 0, points.size());
+  EXPECT_GT(median / e.mean_spacing, 1.0);
+}
+
+TEST(GeometryExtremes, DensitiesDifferingBy1000xEachGetTheirNoise) {
+  std::mt19937 random(3);
+  std::vector<Eigen::Vector3d> points;
+  // 1000x the density: the same count on a square of 1/1000 the area, noise scaled with the
+  // spacing (0.1 of it in both parts).
+  add_noisy_square(points, 3000, 0.0, 100.0, 0.18, random);
+  add_noisy_square(points, 3000, 300.0, 100.0 / std::sqrt(1000.0), 0.18 / std::sqrt(1000.0),
+                   random);
+  const NoiseEstimate e = estimate_noise(points, {});
+  expect_sane(e, points.size());
+  EXPECT_NEAR(median_sigma(e, 0, 3000) / 0.18, 1.0, 0.3);
+  EXPECT_NEAR(median_sigma(e, 3000, 6000) / (0.18 / std::sqrt(1000.0)), 1.0, 0.3);
+}
+
+TEST(GeometryExtremes, ManyDuplicatesOfOnePointGetNaNTheSurfaceAnEstimate) {
+  // 10^4 copies of one point on a noisy square. (10^6 copies take over 10 minutes: the k
+  // nearest neighbour queries among ties are quadratic; see docs/reliability.md.)
+  std::mt19937 random(4);
+  std::vector<Eigen::Vector3d> points;
+  add_noisy_square(points, 3000, 0.0, 1.0, 0.002, random);
+  points.insert(points.end(), 10000, Eigen::Vector3d(0.5, 0.5, 0.0));
+  const auto start = std::chrono::steady_clock::now();
+  const NoiseEstimate e = estimate_noise(points, {});
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  expect_sane(e, points.size());
+  for (std::size_t i = 3000; i < points.size(); ++i) EXPECT_TRUE(std::isnan(e.sigma[i])) << i;
+  EXPECT_GE(e.without_estimate, 10000u);
+  EXPECT_LT(e.without_estimate, 10000u + 300u);  // the surface away from the block is estimated
+  EXPECT_LT(seconds, 120.0);
+}
+
+}  // namespace
+}  // namespace vbnoise::test
