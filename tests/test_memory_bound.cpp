@@ -4,7 +4,7 @@
 // address-space limit (RLIMIT_AS, as `ulimit -v` sets it) far below what the claim would take:
 // it must exit 1 with a one-line error that names the file, within a few MB of RSS. Under
 // AddressSanitizer, which reserves terabytes of address space, the limit is ASan's own
-// malloc_limit_mb instead.
+// max_allocation_size_mb instead: any single allocation over 64 MB aborts the run.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <sys/resource.h>
@@ -46,7 +46,7 @@ Outcome run_limited(const std::filesystem::path& input, const TempDir& dir) {
     if (!kAddressSanitizer) setrlimit(RLIMIT_AS, &limit);
     if (kAddressSanitizer) {
       const char* options = std::getenv("ASAN_OPTIONS");
-      const std::string asan = std::string(options ? options : "") + ":malloc_limit_mb=64";
+      const std::string asan = std::string(options ? options : "") + ":max_allocation_size_mb=64";
       setenv("ASAN_OPTIONS", asan.c_str(), 1);
     }
     const int e = open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
