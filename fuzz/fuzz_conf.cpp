@@ -14,12 +14,22 @@ void write(const std::filesystem::path& path, std::string_view text) {
   out.write(text.data(), static_cast<std::streamsize>(text.size()));
 }
 
+/// Removes the private folder when the process exits.
+struct RemoveAtExit {
+  std::filesystem::path dir;
+  ~RemoveAtExit() {
+    std::error_code ignored;
+    std::filesystem::remove_all(dir, ignored);
+  }
+};
+
 /// The private folder, made once per process with its two scans.
 const std::filesystem::path& folder() {
   static const std::filesystem::path made = [] {
     const std::filesystem::path dir =
         std::filesystem::temp_directory_path() / ("vbnoise-fuzz-conf-" + std::to_string(getpid()));
     std::filesystem::create_directories(dir);
+    static const RemoveAtExit cleanup{dir};
     write(dir / "a.xyz", "0 0 0\n1 0 0\n0 1 0\n1 1 0.5\n");
     write(dir / "b.ply",
           "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
