@@ -143,8 +143,16 @@ TEST(CliFaults, DiskFullKeepsTheEarlierFileAndLeavesNoTemporary) {
 
 // ---------------------------------------------------------------- signals
 
+#if defined(__SANITIZE_ADDRESS__)
+// The fits report progress once per batch of 4096 fits (src/estimate.cpp), about every 3.5 s
+// under ASan on 2 cores: there the bound only checks that the signal is honoured at all.
+constexpr double kStopWithinSeconds = 10.0;
+#else
+constexpr double kStopWithinSeconds = 1.0;  // the bound, in the Release pass
+#endif
+
 /// Starts an estimate, waits until its fits have begun, sends `signal`, and checks that it
-/// exits with `expected_code` within a second, leaving only its input behind.
+/// exits with `expected_code` within kStopWithinSeconds, leaving only its input behind.
 void expect_stops_on(int signal, int expected_code) {
   TempDir dir;
   const auto input = sphere(dir, "in.ply", 60000);
@@ -162,7 +170,7 @@ void expect_stops_on(int signal, int expected_code) {
   const int code = run.wait();
   const double seconds = std::chrono::duration<double>(Clock::now() - sent).count();
   EXPECT_EQ(code, expected_code) << run.err();
-  EXPECT_LT(seconds, 1.0) << "the run took this long to stop";
+  EXPECT_LT(seconds, kStopWithinSeconds) << "the run took this long to stop";
   EXPECT_THAT(run.err(), HasSubstr("nothing written"));
   EXPECT_EQ(entries(dir.path()), (std::vector<std::string>{"in.ply", "run.err", "run.out"}));
 }
