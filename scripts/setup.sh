@@ -8,8 +8,9 @@ packages=(
   libeigen3-dev libnanoflann-dev libtbb-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libfmt-dev nlohmann-json3-dev libpng-dev
-  clang-format
-  python3 python3-numpy python3-matplotlib
+  clang-format liblzf-dev
+  clang libclang-rt-14-dev  # the fuzz harnesses (scripts/fuzz.sh): clang 14 and its libFuzzer
+  python3 python3-numpy python3-matplotlib  # scripts/validate.py
 )
 
 missing=()

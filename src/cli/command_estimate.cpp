@@ -10,6 +10,7 @@
 #include <string>
 
 #include "commands.hpp"
+#include "interrupt.hpp"
 #include "progress_bar.hpp"
 #include "vbnoise/estimate.hpp"
 #include "vbnoise/io/point_io.hpp"
@@ -163,6 +164,25 @@ PointCloud output_cloud(const PointCloud& input, const NoiseEstimate& e) {
   return out;
 }
 
+/// Distances between points farther apart than this overflow when squared (1e150^2 = 1e300 of
+/// the double range's 1.8e308), and the k-d tree and the fits would see infinities.
+constexpr double kMaxExtent = 1e150;
+
+void check_extent(const std::string& input, const PointCloud& cloud) {
+  Eigen::Vector3d lo = cloud.positions.front(), hi = lo;
+  for (const Eigen::Vector3d& p : cloud.positions) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  const double extent = (hi - lo).maxCoeff();  // inf when hi - lo overflows
+  if (!(extent <= kMaxExtent)) {
+    throw io::IoError(
+        fmt::format("{}: the points span {:.3g} units, more than the {:.0e} whose "
+                    "squared distances fit in a double",
+                    input, extent, kMaxExtent));
+  }
+}
+
 int usage_error(const std::string& message) {
   fmt::print(stderr, "vbnoise estimate: error: {}\n", message);
   return kExitUsage;
@@ -186,15 +206,22 @@ int run_estimate(const EstimateArgs& args) {
   if (std::filesystem::path(args.output).extension() != ".ply") {
     return usage_error("-o must name a .ply file, not '" + args.output + "'");
   }
+  // Every output folder is checked before the input is read: a typo fails now, not after the fits.
+  for (const std::string& output : {args.output, args.fits_csv, args.json}) {
+    if (!output.empty()) io::check_writable(output);
+  }
+  install_interrupt_handlers();
   ProgressBar bar(!args.quiet && (args.progress || stderr_is_terminal()));
   options.progress = [&bar](std::string_view stage, double fraction) {
     bar.update(stage, fraction);
-    return true;
+    return received_signal() == 0;  // false cancels the run at this report
   };
 
   auto start = Clock::now();
   const PointCloud cloud = io::read_point_cloud(args.input);
   const double read_s = seconds_since(start);
+  throw_if_interrupted();
+  check_extent(args.input, cloud);
   NoiseEstimate estimate;
   try {
     estimate = estimate_noise(cloud.positions, cloud.normals, options);
@@ -203,6 +230,7 @@ int run_estimate(const EstimateArgs& args) {
     throw io::IoError(args.input + ": " + error.what());
   }
   bar.finish();
+  throw_if_interrupted();
 
   start = Clock::now();
   io::write_ply(args.output, output_cloud(cloud, estimate));
