@@ -29,36 +29,64 @@ constexpr int kMaxTrimIterations = 50;
 
 using Candidate = std::pair<double, int>;  // (squared tangential distance, index)
 
-/// Member indices sorted by x, to search tangential neighbours by a sweep.
-struct XOrder {
-  std::vector<int> order;  // member indices by increasing x (ties by index)
-  std::vector<int> rank;   // position of each member in `order`
+/// The members bucketed in a uniform grid over their (x, y) box, to search tangential
+/// neighbours ring by ring: a sweep in x alone visits whole scan lines when they run along x.
+struct Grid {
+  double x0 = 0.0, y0 = 0.0, cell = 1.0;  // lower corner and cell side
+  int columns = 1, rows = 1;
+  std::vector<int> start;   // members of cell c: order[start[c] .. start[c + 1])
+  std::vector<int> order;   // member indices grouped by cell
+  std::vector<int> column;  // cell column of each member
+  std::vector<int> row;     // cell row of each member
 };
 
-XOrder x_order(std::span<const Eigen::Vector3d> points) {
-  XOrder x;
-  x.order.resize(points.size());
-  for (int i = 0; i < static_cast<int>(points.size()); ++i) x.order[i] = i;
-  std::sort(x.order.begin(), x.order.end(), [&](int a, int b) {
-    return points[a].x() < points[b].x() || (points[a].x() == points[b].x() && a < b);
-  });
-  x.rank.resize(points.size());
-  for (int i = 0; i < static_cast<int>(x.order.size()); ++i) x.rank[x.order[i]] = i;
-  return x;
+/// About four members a cell: the ten nearest then lie mostly within the 3 x 3 cells.
+constexpr double kMembersPerCell = 4.0;
+
+Grid bucket(std::span<const Eigen::Vector3d> points) {
+  Grid g;
+  const int n = static_cast<int>(points.size());
+  double x1 = points[0].x(), y1 = points[0].y();
+  g.x0 = x1;
+  g.y0 = y1;
+  for (const Eigen::Vector3d& p : points) {
+    g.x0 = std::min(g.x0, p.x());
+    g.y0 = std::min(g.y0, p.y());
+    x1 = std::max(x1, p.x());
+    y1 = std::max(y1, p.y());
+  }
+  const double area = std::max((x1 - g.x0) * (y1 - g.y0), 0.0);
+  g.cell = std::sqrt(area * kMembersPerCell / n);
+  if (!(g.cell > 0.0)) g.cell = std::max({x1 - g.x0, y1 - g.y0, 1.0});
+  g.columns = std::min(n, static_cast<int>((x1 - g.x0) / g.cell) + 1);
+  g.rows = std::min(n, static_cast<int>((y1 - g.y0) / g.cell) + 1);
+  g.column.resize(n);
+  g.row.resize(n);
+  g.start.assign(static_cast<std::size_t>(g.columns) * g.rows + 1, 0);
+  for (int i = 0; i < n; ++i) {
+    g.column[i] = std::min(g.columns - 1, static_cast<int>((points[i].x() - g.x0) / g.cell));
+    g.row[i] = std::min(g.rows - 1, static_cast<int>((points[i].y() - g.y0) / g.cell));
+    ++g.start[g.row[i] * g.columns + g.column[i] + 1];
+  }
+  for (std::size_t c = 1; c < g.start.size(); ++c) g.start[c] += g.start[c - 1];
+  g.order.resize(n);
+  std::vector<int> next(g.start.begin(), g.start.end() - 1);
+  for (int i = 0; i < n; ++i) g.order[next[g.row[i] * g.columns + g.column[i]]++] = i;
+  return g;
 }
 
 /// The `count` points nearest to points[self] in (x, y), itself and the points marked in
-/// `excluded` left out, ties by index: a sweep outwards in x order that stops once dx^2 alone
-/// exceeds the count-th best. Fewer when fewer are left.
-void tangential_nearest(std::span<const Eigen::Vector3d> points, const XOrder& x,
+/// `excluded` left out, ties by index (so the visiting order does not matter): the grid's
+/// rings of cells around q's cell, until the ring's distance exceeds the count-th best.
+/// Fewer when fewer are left.
+void tangential_nearest(std::span<const Eigen::Vector3d> points, const Grid& g,
                         std::span<const char> excluded, int self, int count,
                         std::vector<Candidate>& best) {
   best.clear();  // kept sorted, nearest first; its capacity is reused from call to call
   const Eigen::Vector3d& q = points[self];
-  const int n = static_cast<int>(points.size());
   const auto full = [&] { return static_cast<int>(best.size()) == count; };
   const auto offer = [&](int i) {
-    if (excluded[i]) return;
+    if (i == self || excluded[i]) return;
     const double dx = points[i].x() - q.x(), dy = points[i].y() - q.y();
     const Candidate c{dx * dx + dy * dy, i};
     if (full()) {
@@ -67,25 +95,28 @@ void tangential_nearest(std::span<const Eigen::Vector3d> points, const XOrder& x
     }
     best.insert(std::upper_bound(best.begin(), best.end(), c), c);
   };
-  const auto beyond = [&](int i) {
-    const double dx = points[i].x() - q.x();
-    return full() && dx * dx > best.back().first;
+  const auto visit = [&](int column, int row) {
+    if (column < 0 || row < 0 || column >= g.columns || row >= g.rows) return;
+    const int c = row * g.columns + column;
+    for (int k = g.start[c]; k < g.start[c + 1]; ++k) offer(g.order[k]);
   };
-  int left = x.rank[self] - 1, right = x.rank[self] + 1;
-  while (left >= 0 || right < n) {
-    if (left >= 0) {
-      if (beyond(x.order[left])) {
-        left = -1;
-      } else {
-        offer(x.order[left--]);
-      }
+  const int cx = g.column[self], cy = g.row[self];
+  const int rings = std::max(g.columns, g.rows);
+  for (int ring = 0; ring < rings; ++ring) {
+    // A point of this ring or beyond is more than ring - 1 whole cells away in x or in y.
+    const double reach = (ring - 1) * g.cell;
+    if (ring > 1 && full() && reach * reach > best.back().first) break;
+    if (ring == 0) {
+      visit(cx, cy);
+      continue;
     }
-    if (right < n) {
-      if (beyond(x.order[right])) {
-        right = n;
-      } else {
-        offer(x.order[right++]);
-      }
+    for (int d = -ring; d <= ring; ++d) {
+      visit(cx + d, cy - ring);
+      visit(cx + d, cy + ring);
+    }
+    for (int d = -ring + 1; d <= ring - 1; ++d) {
+      visit(cx - ring, cy + d);
+      visit(cx + ring, cy + d);
     }
   }
 }
@@ -292,7 +323,7 @@ double pooled_variance(std::span<const Weighted> residuals, double trim) {
 /// What every prediction of one neighbourhood shares.
 struct Predictions {
   std::span<const Eigen::Vector3d> points;  // local coordinates
-  XOrder x;                                 // the points by x, for the neighbour sweep
+  Grid grid;                                // the points by cell, for the neighbour search
   std::span<const double> trend;            // quadric trend per point, or empty (no detrending)
   std::span<const double> slope_squared;    // the trend's |grad|^2 per point
   int neighbours;                           // s
@@ -314,13 +345,13 @@ Residuals predict_all(const Predictions& c, std::span<const char> excluded) {
     const double phi = bell_weight(tangential, c.weight_radius);
     if (phi <= 0.0) continue;
     int count = c.neighbours;
-    tangential_nearest(c.points, c.x, excluded, self, count, candidates);
+    tangential_nearest(c.points, c.grid, excluded, self, count, candidates);
     for (int doubling = 0;
          doubling < kMaxDoublings && static_cast<int>(candidates.size()) == count &&
          !areal(c.points, self, candidates);
          ++doubling) {
       count *= 2;
-      tangential_nearest(c.points, c.x, excluded, self, count, candidates);
+      tangential_nearest(c.points, c.grid, excluded, self, count, candidates);
     }
     if (static_cast<int>(candidates.size()) < c.neighbours || !areal(c.points, self, candidates)) {
       continue;
@@ -362,7 +393,7 @@ DiffFit fit_differences(std::span<const Eigen::Vector3d> points, double r,
   const Trend trend = quadric_trend(points, r);
   const Predictions context{
       points,
-      x_order(points),
+      bucket(points),
       options.detrend ? std::span<const double>(trend.height) : std::span<const double>{},
       trend.slope_squared,
       neighbours,

@@ -95,7 +95,9 @@ FitRecord run_fit(std::span<const Eigen::Vector3d> points, const FitInput& input
 bool run_fits(std::span<const Eigen::Vector3d> points, std::span<const FitInput> inputs,
               const EstimateOptions& options, tbb::task_arena& arena,
               std::vector<FitRecord>& records) {
-  constexpr std::size_t kBatch = 4096;
+  // Small enough that a cancel (Ctrl-C) is seen within a fraction of a second, even under
+  // the sanitizers; large enough that starting a batch costs nothing next to its fits.
+  constexpr std::size_t kBatch = 512;
   records.resize(inputs.size());
   for (std::size_t begin = 0; begin < inputs.size(); begin += kBatch) {
     const std::size_t end = std::min(inputs.size(), begin + kBatch);
