@@ -44,11 +44,14 @@ add_library(vbnoise
   src/mesh_sampling.cpp
   src/compare.cpp
   src/render.cpp
+  src/summary.cpp
+  src/point_selection.cpp
 )
 target_include_directories(vbnoise PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   ${NANOFLANN_INCLUDE_DIR})
-target_link_libraries(vbnoise PUBLIC Eigen3::Eigen PRIVATE TBB::tbb fmt::fmt PNG::PNG)
+target_link_libraries(vbnoise PUBLIC Eigen3::Eigen
+                      PRIVATE TBB::tbb fmt::fmt PNG::PNG nlohmann_json::nlohmann_json)
 target_compile_definitions(vbnoise PUBLIC VBNOISE_VERSION="${PROJECT_VERSION}")
 
 add_executable(vbnoise_cli

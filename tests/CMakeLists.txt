@@ -24,12 +24,15 @@ vbnoise_add_test(test_estimate test_estimate.cpp)
 vbnoise_add_test(test_peers test_peers.cpp)
 vbnoise_add_test(test_cli_fit test_cli_fit.cpp)
 vbnoise_add_test(test_cli_estimate test_cli_estimate.cpp)
+vbnoise_add_test(test_cli_las test_cli_las.cpp)
 
 add_subdirectory(io)
 
 # The CLI tests run the vbnoise executable: build it first.
 add_dependencies(test_cli_fit vbnoise_cli)
 add_dependencies(test_cli_estimate vbnoise_cli)
+add_dependencies(test_cli_las vbnoise_cli)
+target_link_libraries(test_cli_las PRIVATE nlohmann_json::nlohmann_json)
 target_link_libraries(test_cli_estimate PRIVATE nlohmann_json::nlohmann_json fmt::fmt)
 target_link_libraries(test_cli_fit PRIVATE fmt::fmt)
 
@@ -41,3 +44,4 @@ target_link_libraries(test_render PRIVATE PNG::PNG)
 vbnoise_add_test(test_cli_validation test_cli_validation.cpp)
 add_dependencies(test_cli_validation vbnoise_cli)
 target_link_libraries(test_cli_validation PRIVATE nlohmann_json::nlohmann_json fmt::fmt)
+

@@ -1,11 +1,10 @@
-// vbnoise estimate: per-point noise of a point cloud file, written as PLY scalar fields.
+// vbnoise estimate: per-point noise of a point cloud file, written as PLY scalar fields or as
+// LAS 1.4 extra bytes (by the output's extension); --classes estimates on LiDAR classes only.
 #include <fmt/core.h>
 
 #include <chrono>
 #include <cmath>
-#include <map>
 #include <memory>
-#include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
 
@@ -13,13 +12,15 @@
 #include "progress_bar.hpp"
 #include "vbnoise/estimate.hpp"
 #include "vbnoise/io/point_io.hpp"
+#include "vbnoise/point_selection.hpp"
+#include "vbnoise/summary.hpp"
 
 namespace vbnoise::cli {
 namespace {
 
 struct EstimateArgs {
   std::string input;                         // point cloud file
-  std::string output;                        // PLY with scalar_sigma and scalar_lattice
+  std::string output;                        // .ply (scalar_sigma ...) or .las (extra bytes)
   std::string method = "vb";                 // vb | plane | jet2
   int k = 100;                               // neighbours per fit radius
   int threads = 0;                           // 0 = all cores
@@ -27,6 +28,8 @@ struct EstimateArgs {
   std::string selection = "first-increase";  // lattice selection rule
   std::string fits_csv;                      // optional per-fit table
   std::string json;                          // optional machine-readable summary
+  std::string classes;                       // "2,6": estimate on these classes only
+  bool quality = false;                      // PLY: sigma also as the vertex `quality`
   bool quiet = false;                        // no progress, no summary
   bool progress = false;                     // progress bar even when stderr is not a terminal
 };
@@ -35,109 +38,6 @@ using Clock = std::chrono::steady_clock;
 
 double seconds_since(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
-}
-
-/// Mean and population variance of the finite values.
-struct Moments {
-  double mean = 0.0, variance = 0.0;
-  std::size_t count = 0;
-};
-
-template <class Values>
-Moments moments(const Values& values, double unit) {
-  Moments m;
-  for (double v : values) {
-    if (!std::isfinite(v)) continue;
-    ++m.count;
-    m.mean += v / unit;
-  }
-  if (m.count == 0) return m;
-  m.mean /= m.count;
-  for (double v : values) {
-    if (std::isfinite(v)) m.variance += (v / unit - m.mean) * (v / unit - m.mean);
-  }
-  m.variance /= m.count;
-  return m;
-}
-
-struct Summary {
-  nlohmann::ordered_json json;
-  std::string text;
-};
-
-Summary summarise(const EstimateArgs& args, const PointCloud& cloud, const NoiseEstimate& e,
-                  double read_s, double write_s) {
-  const double d = e.mean_spacing;
-  const Moments per_point = moments(e.sigma, d);
-  std::vector<double> fit_sigma;
-  std::map<std::string, int> status_counts;
-  std::map<int, int> lattice_counts;
-  for (const FitRecord& fit : e.fits) {
-    ++status_counts[std::string(to_string(fit.status))];
-    if (fit.status != FitStatus::ok) continue;
-    fit_sigma.push_back(fit.sigma);
-    ++lattice_counts[fit.m];
-  }
-  const Moments per_fit = moments(fit_sigma, d);
-  const StageTimes& t = e.times;
-  const double total = read_s + t.index + t.spacing + t.schedule + t.fits + t.merge + write_s;
-
-  Summary s;
-  s.json = {{"input", args.input},
-            {"method", args.method},
-            {"output", args.output},
-            {"points", cloud.size()},
-            {"normals", e.normals_given ? "given" : "pca"},
-            {"k", args.k},
-            {"mean_spacing_d", d},
-            {"fits", e.fits.size()},
-            {"fit_status", status_counts},
-            {"points_without_estimate", e.without_estimate},
-            {"sigma_over_d",
-             {{"points", {{"mean", per_point.mean}, {"variance", per_point.variance}}},
-              {"fits", {{"mean", per_fit.mean}, {"variance", per_fit.variance}}}}},
-            {"times_s",
-             {{"read", read_s},
-              {"index", t.index},
-              {"spacing", t.spacing},
-              {"schedule", t.schedule},
-              {"fits", t.fits},
-              {"merge", t.merge},
-              {"write", write_s},
-              {"total", total}}}};
-  nlohmann::ordered_json lattice;
-  for (const auto& [m, count] : lattice_counts) lattice[std::to_string(m)] = count;
-  s.json["fit_lattice_m"] = lattice;
-
-  std::string lattice_text;
-  for (const auto& [m, count] : lattice_counts) {
-    lattice_text += fmt::format(" m={}: {:.1f}%", m, 100.0 * count / fit_sigma.size());
-  }
-  const bool vb = args.method == "vb";
-  s.text = fmt::format("input:              {}\nmethod:             {}\npoints:             {}\n",
-                       args.input, args.method, cloud.size());
-  s.text += fmt::format("normals:            {}\n",
-                        e.normals_given ? "given" : "pca (k nearest neighbours)");
-  s.text += fmt::format("d:                  {:.6g} (mean nearest-neighbour distance)\n", d);
-  if (vb)
-    s.text += fmt::format("fits:               {} ({} ok)\n", e.fits.size(), fit_sigma.size());
-  s.text += fmt::format("sigma per point:    mean {:.6g} (input units)\n", per_point.mean * d);
-  s.text += fmt::format("sigma/d per point:  mean {:.4f}  variance {:.4f}\n", per_point.mean,
-                        per_point.variance);
-  if (vb) {
-    s.text += fmt::format("sigma/d per fit:    mean {:.4f}  variance {:.4f}\n", per_fit.mean,
-                          per_fit.variance);
-    s.text += fmt::format("lattice per fit:   {}\n", lattice_text);
-  }
-  s.text += fmt::format(
-      "time (s):           read {:.3f}  index {:.3f}  spacing {:.3f}  schedule {:.3f}  "
-      "fits {:.3f}  merge {:.3f}  write {:.3f}  total {:.3f}\n",
-      read_s, t.index, t.spacing, t.schedule, t.fits, t.merge, write_s, total);
-  if (e.without_estimate > 0) {
-    s.text +=
-        fmt::format("warning:            {} points have no estimate (NaN)\n", e.without_estimate);
-  }
-  return s;
 }
 
 std::string fits_csv(const PointCloud& cloud, const NoiseEstimate& e) {
@@ -151,13 +51,68 @@ std::string fits_csv(const PointCloud& cloud, const NoiseEstimate& e) {
   return csv;
 }
 
-PointCloud output_cloud(const PointCloud& input, const NoiseEstimate& e) {
+/// The input's scalars without those named `replaced` (an estimate's output read again).
+std::vector<ScalarField> kept_scalars(const PointCloud& input,
+                                      std::initializer_list<std::string_view> replaced) {
+  std::vector<ScalarField> kept;
+  for (const ScalarField& field : input.scalars) {
+    if (std::find(replaced.begin(), replaced.end(), field.name) == replaced.end()) {
+      kept.push_back(field);
+    }
+  }
+  return kept;
+}
+
+/// PLY: every input vertex property, then scalar_sigma, scalar_lattice (vb) and, with
+/// --quality, `quality` (what MeshLab shows), all float.
+PointCloud ply_output(const PointCloud& input, const NoiseEstimate& e, bool quality) {
   PointCloud out;
   out.positions = input.positions;
   out.normals = input.normals;
+  out.scalars = kept_scalars(input, {"scalar_sigma", "scalar_lattice", "quality"});
   out.scalars.push_back({"scalar_sigma", e.sigma});
   if (!e.lattice.empty()) out.scalars.push_back({"scalar_lattice", e.lattice});
+  if (quality) out.scalars.push_back({"quality", e.sigma});
   return out;
+}
+
+/// LAS: the input (its records kept when it is LAS) plus the extra-bytes dimensions sigma
+/// (double, input units) and lattice (float, vb), and normals as nx ny nz when it has them.
+PointCloud las_output(const PointCloud& input, const NoiseEstimate& e) {
+  PointCloud out = input;
+  if (!input.las && input.has_normals()) {
+    for (int axis = 0; axis < 3; ++axis) {
+      ScalarField normal{std::string("n") + "xyz" [axis],
+                         {},
+                         ScalarType::float32,
+                         std::string("normal ") + "xyz"[axis]};
+      for (const Eigen::Vector3d& n : input.normals) normal.values.push_back(n[axis]);
+      out.scalars.push_back(std::move(normal));
+    }
+  }
+  out.scalars.push_back({"sigma", e.sigma, ScalarType::float64, "noise sigma (CRS units)"});
+  if (!e.lattice.empty()) {
+    out.scalars.push_back({"lattice", e.lattice, ScalarType::float32, "VB lattice side m (1)"});
+  }
+  return out;
+}
+
+bool is_las(const std::string& path) {
+  std::string extension = std::filesystem::path(path).extension().string();
+  for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return extension == ".las";
+}
+
+/// The points --classes keeps, or an empty vector when it is not given.
+std::vector<bool> class_selection(const EstimateArgs& args, const PointCloud& cloud) {
+  if (args.classes.empty()) return {};
+  std::vector<int> classes;
+  parse_class_list(args.classes, classes);  // checked by run_estimate
+  const ScalarField* classification = cloud.find_scalar("classification");
+  if (classification == nullptr) {
+    throw io::IoError(args.input + ": --classes needs a classification field (a LAS input)");
+  }
+  return select_classes(classification->values, classes);
 }
 
 int usage_error(const std::string& message) {
@@ -178,8 +133,14 @@ int run_estimate(const EstimateArgs& args) {
   if (!parse_selection_rule(args.selection, options.fit.selection)) {
     return usage_error("unknown --selection '" + args.selection + "'");
   }
-  if (std::filesystem::path(args.output).extension() != ".ply") {
-    return usage_error("-o must name a .ply file, not '" + args.output + "'");
+  const std::string extension = std::filesystem::path(args.output).extension().string();
+  if (extension != ".ply" && !is_las(args.output)) {
+    return usage_error("-o must name a .ply or .las file, not '" + args.output + "'");
+  }
+  std::vector<int> classes;
+  if (!args.classes.empty() && !parse_class_list(args.classes, classes)) {
+    return usage_error("--classes takes class codes 0-255 separated by commas, not '" +
+                       args.classes + "'");
   }
   ProgressBar bar(!args.quiet && (args.progress || stderr_is_terminal()));
   options.progress = [&bar](std::string_view stage, double fraction) {
@@ -190,9 +151,12 @@ int run_estimate(const EstimateArgs& args) {
   auto start = Clock::now();
   const PointCloud cloud = io::read_point_cloud(args.input);
   const double read_s = seconds_since(start);
+  const std::vector<bool> keep = class_selection(args, cloud);
   NoiseEstimate estimate;
   try {
-    estimate = estimate_noise(cloud.positions, cloud.normals, options);
+    estimate = keep.empty()
+                   ? estimate_noise(cloud.positions, cloud.normals, options)
+                   : estimate_noise_selected(cloud.positions, cloud.normals, keep, options);
   } catch (const std::invalid_argument& error) {
     bar.finish();
     throw io::IoError(args.input + ": " + error.what());
@@ -200,13 +164,24 @@ int run_estimate(const EstimateArgs& args) {
   bar.finish();
 
   start = Clock::now();
-  io::write_ply(args.output, output_cloud(cloud, estimate));
+  if (is_las(args.output)) {
+    io::write_las(args.output, las_output(cloud, estimate));
+  } else {
+    io::write_ply(args.output, ply_output(cloud, estimate, args.quality));
+  }
   if (!args.fits_csv.empty()) io::write_file_atomically(args.fits_csv, {fits_csv(cloud, estimate)});
   const double write_s = seconds_since(start);
 
-  const Summary summary = summarise(args, cloud, estimate, read_s, write_s);
-  if (!args.json.empty()) io::write_file_atomically(args.json, {summary.json.dump(2), "\n"});
-  if (!args.quiet) fmt::print("{}", summary.text);
+  SummaryContext context{args.input,   args.output, args.method, args.k, cloud.size(),
+                         cloud.size(), read_s,      write_s,     {}};
+  if (!keep.empty()) context.selected_points = std::count(keep.begin(), keep.end(), true);
+  if (const ScalarField* source = cloud.find_scalar("point_source_id")) {
+    context.point_source_id = source->values;
+  }
+  if (!args.json.empty()) {
+    io::write_file_atomically(args.json, {summary_json(estimate, context), "\n"});
+  }
+  if (!args.quiet) fmt::print("{}", summary_text(estimate, context));
   return kExitOk;
 }
 
@@ -220,8 +195,9 @@ Command add_estimate_command(CLI::App& app) {
          "Point cloud: .ply .xyz .txt .csv .pts .pwn .asc .off .las .pcd, or a .conf scan set")
       ->required();
   cmd->add_option("-o,--output", args->output,
-                  "Output PLY: input x y z (normals) + "
-                  "scalar_sigma, scalar_lattice")
+                  "Output, by extension: .ply (the input's vertex properties + scalar_sigma, "
+                  "scalar_lattice) or .las (LAS 1.4: every input record kept + extra bytes "
+                  "sigma, lattice)")
       ->required();
   cmd->add_option("--method", args->method,
                   "vb (default), or a simple peer for comparison: plane (residual deviation to a "
@@ -241,6 +217,11 @@ Command add_estimate_command(CLI::App& app) {
       ->check(CLI::IsMember({"first-increase", "exhaustive"}));
   cmd->add_option("--fits", args->fits_csv, "Write one CSV row per local fit");
   cmd->add_option("--json", args->json, "Write the summary as JSON");
+  cmd->add_option("--classes", args->classes,
+                  "Estimate on the points of these classification codes only, e.g. 2,6 "
+                  "(LAS input); the others keep their records and get NaN");
+  cmd->add_flag("--quality", args->quality,
+                "PLY output: sigma also as the vertex property `quality` (MeshLab)");
   cmd->add_flag("--quiet", args->quiet, "No progress bar and no summary");
   cmd->add_flag("--progress", args->progress, "Show the progress bar even off a terminal");
   return {cmd, [args] { return run_estimate(*args); }};

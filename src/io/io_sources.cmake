@@ -8,5 +8,7 @@ set(VBNOISE_IO_SOURCES
   src/io/text.cpp
   src/io/off.cpp
   src/io/las.cpp
+  src/io/las_format.cpp
+  src/io/las_writer.cpp
   src/io/pcd.cpp
 )

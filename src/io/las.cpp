@@ -1,9 +1,12 @@
 // LAS reader: versions 1.0-1.4, uncompressed point data record formats 0-10 (records may be
 // longer than the format's core, as with extra bytes). Reads the public header block (signature,
 // version, header size, offset to point data, format, record length, legacy and 1.4 64-bit point
-// counts, scale and offset) and, per point, X Y Z (int32 * scale + offset) plus the ScalarFields
-// intensity, return_number, number_of_returns and classification. VLRs, EVLRs, GPS time,
-// colours and waveforms are read past. LAZ (compressed) files are refused with a clear message.
+// counts, scale and offset) and, per point, X Y Z (int32 * scale + offset) plus every field of the
+// format as a ScalarField (intensity, return_number, number_of_returns, classification first,
+// then flags, scan angle, user data, point source ID, GPS time, RGB, NIR; las_format.cpp) and
+// every extra byte named by an Extra Bytes VLR. Wave packets stay raw. The file's header, VLRs,
+// records and EVLRs are kept verbatim in PointCloud::las for the LAS writer. LAZ (compressed)
+// files are refused with a clear message.
 #include <fmt/format.h>
 #include <algorithm>
 #include <array>
@@ -13,41 +16,16 @@
 #include <cstring>
 
 #include "formats.hpp"
+#include "las_format.hpp"
 
 namespace vbnoise::io::detail {
 namespace {
 
-// Byte offsets in the public header block (identical in all versions up to 1.4's additions).
-constexpr std::size_t kVersionMajorAt = 24;
-constexpr std::size_t kVersionMinorAt = 25;
-constexpr std::size_t kHeaderSizeAt = 94;
-constexpr std::size_t kPointDataOffsetAt = 96;
-constexpr std::size_t kPointFormatAt = 104;
-constexpr std::size_t kRecordLengthAt = 105;
-constexpr std::size_t kLegacyPointCountAt = 107;
-constexpr std::size_t kScaleAt = 131;         // x, y, z doubles
-constexpr std::size_t kOffsetAt = 155;        // x, y, z doubles
-constexpr std::size_t kPointCount14At = 247;  // uint64, LAS 1.4 only
-constexpr std::size_t kMinHeaderSize = 227;   // LAS 1.0-1.2
-constexpr std::size_t kHeaderSize14 = 375;
-
-// Shortest record of each point data format: 0 core, 1 + GPS time, 2 + RGB, 3 + both,
-// 4/5 + wave packet, 6 new core with GPS time, 7 + RGB, 8 + NIR, 9/10 + wave packet.
-constexpr std::array<std::size_t, 11> kMinRecordLength = {20, 28, 26, 34, 57, 63,
-                                                          30, 36, 38, 59, 67};
-
-template <typename T>
-T load_le(std::string_view bytes, std::size_t at) {
-  std::array<char, sizeof(T)> raw;
-  std::memcpy(raw.data(), bytes.data() + at, sizeof(T));
-  if constexpr (std::endian::native == std::endian::big) std::reverse(raw.begin(), raw.end());
-  T value;
-  std::memcpy(&value, raw.data(), sizeof(T));
-  return value;
-}
+using namespace las;  // the layout shared with the writer (las_format.hpp)
 
 struct LasHeader {
   int version_minor = 0;
+  std::size_t header_size = 0;
   std::size_t point_data_offset = 0;
   int point_format = 0;
   std::size_t record_length = 0;
@@ -123,40 +101,58 @@ LasHeader read_header(const std::filesystem::path& path, std::string_view bytes)
   if (header.point_data_offset < header_size || header.point_data_offset > bytes.size()) {
     fail(path, fmt::format("bad offset to point data {}", header.point_data_offset));
   }
+  header.header_size = header_size;
   read_point_format(path, bytes, header);
   read_point_count(path, bytes, header_size, header);
   read_scale_offset(path, bytes, header);
   return header;
 }
 
-/// The scalar fields kept from each record, in this order.
-struct LasFields {
-  ScalarField intensity{"intensity", {}};
-  ScalarField return_number{"return_number", {}};
-  ScalarField number_of_returns{"number_of_returns", {}};
-  ScalarField classification{"classification", {}};
-
-  void reserve(std::size_t count) {
-    for (ScalarField* field : {&intensity, &return_number, &number_of_returns, &classification}) {
-      field->values.reserve(count);
+/// The Extra Bytes descriptors of the file's LASF_Spec record 4 VLR (none when absent).
+std::vector<ExtraBytesDescriptor> read_descriptors(std::string_view bytes,
+                                                   const LasHeader& header) {
+  const std::string_view block =
+      bytes.substr(header.header_size, header.point_data_offset - header.header_size);
+  for (const VlrView& vlr : walk_vlrs(block, load_le<std::uint32_t>(bytes, kVlrCountAt))) {
+    if (vlr.user_id == "LASF_Spec" && vlr.record_id == kExtraBytesRecordId) {
+      return parse_descriptors(block.substr(vlr.begin + kVlrHeaderSize, vlr.payload));
     }
   }
-};
+  return {};
+}
 
-/// Byte 14 onwards differ between the legacy formats (0-5) and the 1.4 ones (6-10).
-void read_record_fields(std::string_view record, bool legacy, LasFields& fields) {
-  fields.intensity.values.push_back(load_le<std::uint16_t>(record, 12));
-  const auto returns = load_le<std::uint8_t>(record, 14);
-  if (legacy) {
-    fields.return_number.values.push_back(returns & 0x07);
-    fields.number_of_returns.values.push_back((returns >> 3) & 0x07);
-    // Bits 5-7 are the synthetic / key-point / withheld flags, not the class.
-    fields.classification.values.push_back(load_le<std::uint8_t>(record, 15) & 0x1F);
-  } else {
-    fields.return_number.values.push_back(returns & 0x0F);
-    fields.number_of_returns.values.push_back((returns >> 4) & 0x0F);
-    fields.classification.values.push_back(load_le<std::uint8_t>(record, 16));
+/// Every field of a record: the format's own, then each described extra byte that fits the
+/// record (undocumented and deprecated array extra bytes are stepped over, kept raw only).
+std::vector<FieldSpec> record_fields(std::string_view bytes, const LasHeader& header) {
+  std::vector<FieldSpec> fields = core_fields(header.point_format);
+  std::size_t at = kMinRecordLength[header.point_format];
+  for (const ExtraBytesDescriptor& d : read_descriptors(bytes, header)) {
+    const std::size_t size = extra_bytes_size(d);
+    if (size == 0 || at + size > header.record_length) break;  // reserved type or mismatch
+    if (d.data_type >= kUChar && d.data_type <= kDouble && !d.name.empty()) {
+      fields.push_back({d.name, at, d.data_type, 0, 0, (d.options & 0x18) != 0, d.scale, d.offset});
+    }
+    at += size;
   }
+  return fields;
+}
+
+/// The file's parts verbatim, for the LAS writer.
+std::shared_ptr<const LasSource> keep_source(std::string_view bytes, const LasHeader& header,
+                                             std::size_t count) {
+  auto source = std::make_shared<LasSource>();
+  const std::size_t records_end = header.point_data_offset + count * header.record_length;
+  source->header = std::string(bytes.substr(0, header.header_size));
+  source->vlrs =
+      std::string(bytes.substr(header.header_size, header.point_data_offset - header.header_size));
+  source->records =
+      std::string(bytes.substr(header.point_data_offset, records_end - header.point_data_offset));
+  // Before 1.3 nothing may follow the points; from 1.3 on, waveforms and EVLRs do.
+  if (header.version_minor >= 3) source->evlrs = std::string(bytes.substr(records_end));
+  source->point_format = header.point_format;
+  source->record_length = header.record_length;
+  source->extra_bytes_at = kMinRecordLength[header.point_format];
+  return source;
 }
 
 }  // namespace
@@ -170,11 +166,13 @@ PointCloud read_las_point_cloud(const std::filesystem::path& path, std::string_v
                            header.point_count, available));
   }
   const auto count = static_cast<std::size_t>(header.point_count);
-  const bool legacy = header.point_format <= 5;
+  const std::vector<FieldSpec> specs = record_fields(bytes, header);
   PointCloud cloud;
   cloud.positions.reserve(count);
-  LasFields fields;
-  fields.reserve(count);
+  for (const FieldSpec& spec : specs) {
+    cloud.scalars.push_back({spec.name, {}, scalar_type_of(spec)});
+    cloud.scalars.back().values.reserve(count);
+  }
   for (std::size_t i = 0; i < count; ++i) {
     const std::string_view record =
         bytes.substr(header.point_data_offset + i * header.record_length, header.record_length);
@@ -184,11 +182,12 @@ PointCloud read_las_point_cloud(const std::filesystem::path& path, std::string_v
       position[axis] = raw * header.scale[axis] + header.offset[axis];
     }
     cloud.positions.push_back(position);
-    read_record_fields(record, legacy, fields);
+    for (std::size_t f = 0; f < specs.size(); ++f) {
+      cloud.scalars[f].values.push_back(decode_field(record, specs[f]));
+    }
   }
   check_positions(path, cloud, "point");
-  cloud.scalars = {std::move(fields.intensity), std::move(fields.return_number),
-                   std::move(fields.number_of_returns), std::move(fields.classification)};
+  cloud.las = keep_source(bytes, header, count);
   return cloud;
 }
 

@@ -25,7 +25,9 @@ namespace {
 
 // ---------------------------------------------------------------- header
 
+// In the order of ScalarType, so that one converts to the other.
 enum class PlyType : std::uint8_t { Int8, UInt8, Int16, UInt16, Int32, UInt32, Float32, Float64 };
+static_assert(static_cast<int>(PlyType::Float64) == static_cast<int>(ScalarType::float64));
 
 std::size_t type_size(PlyType type) {
   constexpr std::array<std::size_t, 8> kSizes = {1, 1, 2, 2, 4, 4, 4, 8};
@@ -573,7 +575,9 @@ PointCloud assemble_cloud(const std::filesystem::path& path, PlyContent& content
     const bool is_coordinate = name == "x" || name == "y" || name == "z";
     const bool is_normal = has_normals && (name == "nx" || name == "ny" || name == "nz");
     if (vertex.properties[p].is_list || is_coordinate || is_normal) continue;
-    cloud.scalars.push_back({name, std::move(content.vertex_columns[p])});
+    // PlyType and ScalarType list the eight types in the same order.
+    const auto type = static_cast<ScalarType>(vertex.properties[p].type);
+    cloud.scalars.push_back({name, std::move(content.vertex_columns[p]), type});
   }
   return cloud;
 }

@@ -1,14 +1,17 @@
 // PLY writer: binary_little_endian only, one `vertex` element with x, y, z as double, nx, ny, nz
-// as float when the cloud has normals, then every scalar field as float. The bytes go to a
+// as float when the cloud has normals, then every scalar field in its ScalarType (float unless
+// a reader said otherwise: a PLY's uchar colours stay uchar). The bytes go to a
 // temporary file beside the target that is renamed over it, so readers never see half a file.
 #include <fmt/format.h>
 #include <algorithm>
 #include <array>
 #include <bit>
 #include <cerrno>
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <random>
 #include <system_error>
 
@@ -61,12 +64,25 @@ void validate(const std::filesystem::path& path, const PointCloud& cloud) {
   }
 }
 
+std::string_view type_name(ScalarType type) {
+  constexpr std::array<std::string_view, 8> kNames = {"char", "uchar", "short", "ushort",
+                                                      "int",  "uint",  "float", "double"};
+  return kNames[static_cast<std::size_t>(type)];
+}
+
+std::size_t type_size(ScalarType type) {
+  constexpr std::array<std::size_t, 8> kSizes = {1, 1, 2, 2, 4, 4, 4, 8};
+  return kSizes[static_cast<std::size_t>(type)];
+}
+
 std::string make_header(const PointCloud& cloud) {
   std::string header = "ply\nformat binary_little_endian 1.0\ncomment written by vbnoise\n";
   header += fmt::format("element vertex {}\n", cloud.size());
   header += "property double x\nproperty double y\nproperty double z\n";
   if (cloud.has_normals()) header += "property float nx\nproperty float ny\nproperty float nz\n";
-  for (const ScalarField& field : cloud.scalars) header += "property float " + field.name + "\n";
+  for (const ScalarField& field : cloud.scalars) {
+    header += fmt::format("property {} {}\n", type_name(field.type), field.name);
+  }
   return header + "end_header\n";
 }
 
@@ -78,9 +94,40 @@ char* put_little_endian(char* out, T value) {
   return std::copy(raw.begin(), raw.end(), out);
 }
 
+/// An integer type's value, rounded and clamped to its range (NaN: 0).
+template <typename T>
+char* put_integer(char* out, double value) {
+  const double v = std::isnan(value) ? 0.0 : std::round(value);
+  const double lo = static_cast<double>(std::numeric_limits<T>::lowest());
+  const double hi = static_cast<double>(std::numeric_limits<T>::max());
+  return put_little_endian(out, static_cast<T>(std::clamp(v, lo, hi)));
+}
+
+char* put_scalar(char* out, ScalarType type, double value) {
+  switch (type) {
+    case ScalarType::int8:
+      return put_integer<std::int8_t>(out, value);
+    case ScalarType::uint8:
+      return put_integer<std::uint8_t>(out, value);
+    case ScalarType::int16:
+      return put_integer<std::int16_t>(out, value);
+    case ScalarType::uint16:
+      return put_integer<std::uint16_t>(out, value);
+    case ScalarType::int32:
+      return put_integer<std::int32_t>(out, value);
+    case ScalarType::uint32:
+      return put_integer<std::uint32_t>(out, value);
+    case ScalarType::float32:
+      return put_little_endian(out, static_cast<float>(value));
+    case ScalarType::float64:
+      return put_little_endian(out, value);
+  }
+  return out;
+}
+
 std::string make_body(const PointCloud& cloud) {
-  const std::size_t record = 3 * sizeof(double) + (cloud.has_normals() ? 3 * sizeof(float) : 0) +
-                             cloud.scalars.size() * sizeof(float);
+  std::size_t record = 3 * sizeof(double) + (cloud.has_normals() ? 3 * sizeof(float) : 0);
+  for (const ScalarField& field : cloud.scalars) record += type_size(field.type);
   std::string body(record * cloud.size(), '\0');
   char* out = body.data();
   for (std::size_t i = 0; i < cloud.size(); ++i) {
@@ -91,7 +138,7 @@ std::string make_body(const PointCloud& cloud) {
       }
     }
     for (const ScalarField& field : cloud.scalars) {
-      out = put_little_endian(out, static_cast<float>(field.values[i]));
+      out = put_scalar(out, field.type, field.values[i]);
     }
   }
   return body;

@@ -13,6 +13,7 @@ namespace {
 
 enum class Format { Ply, Text, Off, Las, Pcd, ScanConfiguration };
 
+constexpr std::string_view kWritable = ".ply .las";
 constexpr std::string_view kSupported = ".ply .xyz .txt .csv .pts .pwn .asc .off .las .pcd .conf";
 
 Format format_of(const std::filesystem::path& path) {
@@ -81,6 +82,18 @@ TriangleMesh read_mesh(const std::filesystem::path& path) {
 
 void write_ply(const std::filesystem::path& path, const PointCloud& cloud) {
   detail::write_ply_binary(path, cloud);
+}
+
+void write_las(const std::filesystem::path& path, const PointCloud& cloud) {
+  detail::write_las_file(path, cloud);
+}
+
+void write_point_cloud(const std::filesystem::path& path, const PointCloud& cloud) {
+  const std::string extension = detail::to_lower(path.extension().string());
+  if (extension == ".ply") return write_ply(path, cloud);
+  if (extension == ".las") return write_las(path, cloud);
+  detail::fail(path, fmt::format("cannot write {} (supported: {})",
+                                 detail::quote_token(path.extension().string()), kWritable));
 }
 
 }  // namespace vbnoise::io

@@ -137,7 +137,7 @@ TEST_P(LasFormats, ReadsScaledPositionsAndFields) {
   const PointCloud cloud = read_point_cloud(path);
   ASSERT_EQ(cloud.size(), file.points.size());
   EXPECT_FALSE(cloud.has_normals());
-  ASSERT_EQ(cloud.scalars.size(), 4u);
+  ASSERT_GE(cloud.scalars.size(), 4u);  // these four first, then the format's other fields
   EXPECT_EQ(cloud.scalars[0].name, "intensity");
   EXPECT_EQ(cloud.scalars[1].name, "return_number");
   EXPECT_EQ(cloud.scalars[2].name, "number_of_returns");

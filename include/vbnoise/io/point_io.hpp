@@ -32,8 +32,12 @@ class IoError : public std::runtime_error {
 ///                                 its values is a number (a CSV header such as "x,y,z").
 ///   .off                          OFF / NOFF (normals) / COFF / STOFF vertices (faces ignored)
 ///   .las                          LAS 1.0-1.4, uncompressed point formats 0-10: x, y, z after
-///                                 scale/offset, plus ScalarFields intensity, return_number,
-///                                 number_of_returns, classification. LAZ is refused.
+///                                 scale/offset, plus every field of the record as a ScalarField
+///                                 (intensity, return_number, number_of_returns, classification,
+///                                 then flags, scan angle, user_data, point_source_id, gps_time,
+///                                 red, green, blue, nir) and every extra byte an Extra Bytes VLR
+///                                 names; `las` keeps the file's bytes for write_las. LAZ is
+///                                 refused.
 ///   .pcd                          PCD (Point Cloud Library) 0.5-0.7, DATA ascii / binary /
 ///                                 binary_compressed (LZF); types I U F of 1-8 bytes. x, y, z;
 ///                                 normal_x, normal_y, normal_z as normals when all three exist;
@@ -53,11 +57,29 @@ PointCloud read_point_cloud(const std::filesystem::path& path);
 TriangleMesh read_mesh(const std::filesystem::path& path);
 
 /// Writes binary little-endian PLY in point order: x, y, z as double, nx, ny, nz as float when
-/// present, then every scalar field as float. The file is written to a temporary in the same
-/// folder and renamed, so a failure never leaves a partial output. Refused (IoError, nothing
-/// written): normals or a scalar field whose size differs from the point count, a non-finite
-/// coordinate, a scalar name that is empty, has blanks, repeats or is one of x y z nx ny nz.
+/// present, then every scalar field in its ScalarType (char ... double). The file is written to a
+/// temporary in the same folder and renamed, so a failure never leaves a partial output. Refused
+/// (IoError, nothing written): normals or a scalar field whose size differs from the point count, a
+/// non-finite coordinate, a scalar name that is empty, has blanks, repeats or is one of x y z nx ny
+/// nz.
 void write_ply(const std::filesystem::path& path, const PointCloud& cloud);
+
+/// Writes LAS 1.4 (uncompressed), atomically like write_ply. A cloud read from LAS (`cloud.las`
+/// set, same point count) keeps its point data record format, every record byte for byte, its
+/// header's file source ID, global encoding, GUID, system identifier, scale and offset, its VLRs
+/// (CRS included) and EVLRs; its Extra Bytes VLR is rewritten with the input's descriptors
+/// first (undocumented trailing bytes get a data_type 0 descriptor). Every scalar of `cloud`
+/// that is not already a field of those records (by name) is appended to each record as an
+/// extra-bytes dimension of its ScalarType, named after the field, with its description. Any
+/// other cloud becomes point format 6 (7 with red/green/blue, 8 with nir too): scalars named as
+/// LAS fields (intensity, return_number, classification, gps_time, ...) fill them, the others
+/// become extra bytes; coordinates are stored at a power-of-ten scale, offset at the box
+/// centre. Refused: no points, a non-finite coordinate, a scalar of the wrong size, an extra
+/// bytes name longer than 32 characters, records over 65535 bytes.
+void write_las(const std::filesystem::path& path, const PointCloud& cloud);
+
+/// write_ply or write_las, by the extension (.ply, .las; case-insensitive); others: IoError.
+void write_point_cloud(const std::filesystem::path& path, const PointCloud& cloud);
 
 /// Writes `parts` one after the other to a fresh temporary file beside `path` (created
 /// exclusively, mode from the umask) and renames it over `path`: readers never see half a file,

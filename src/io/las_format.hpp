@@ -1,0 +1,138 @@
+// Private to the LAS reader and writer: the byte layout of LAS 1.0-1.4 (ASPRS LAS 1.4 R15), the
+// per-format point fields, VLR walking and the Extra Bytes descriptors (LASF_Spec record 4).
+#pragma once
+
+#include <algorithm>
+#include <array>
+#include <bit>
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "vbnoise/point_cloud.hpp"
+
+namespace vbnoise::io::detail::las {
+
+// Byte offsets in the public header block (R15 Table 3; identical in all versions up to 1.4's
+// additions).
+constexpr std::size_t kVersionMajorAt = 24;
+constexpr std::size_t kVersionMinorAt = 25;
+constexpr std::size_t kHeaderSizeAt = 94;
+constexpr std::size_t kPointDataOffsetAt = 96;
+constexpr std::size_t kVlrCountAt = 100;
+constexpr std::size_t kPointFormatAt = 104;
+constexpr std::size_t kRecordLengthAt = 105;
+constexpr std::size_t kLegacyPointCountAt = 107;
+constexpr std::size_t kLegacyByReturnAt = 111;  // uint32[5]
+constexpr std::size_t kScaleAt = 131;           // x, y, z doubles
+constexpr std::size_t kOffsetAt = 155;          // x, y, z doubles
+constexpr std::size_t kBoundsAt = 179;          // max x, min x, max y, min y, max z, min z
+constexpr std::size_t kWaveformStartAt = 227;   // uint64, LAS 1.3+
+constexpr std::size_t kFirstEvlrAt = 235;       // uint64, LAS 1.4
+constexpr std::size_t kEvlrCountAt = 243;       // uint32, LAS 1.4
+constexpr std::size_t kPointCount14At = 247;    // uint64, LAS 1.4
+constexpr std::size_t kByReturn14At = 255;      // uint64[15], LAS 1.4
+constexpr std::size_t kMinHeaderSize = 227;     // LAS 1.0-1.2
+constexpr std::size_t kHeaderSize13 = 235;
+constexpr std::size_t kHeaderSize14 = 375;
+
+constexpr std::size_t kVlrHeaderSize = 54;
+constexpr std::size_t kExtraBytesRecordId = 4;
+constexpr std::size_t kDescriptorSize = 192;
+
+// Shortest record of each point data format: 0 core, 1 + GPS time, 2 + RGB, 3 + both,
+// 4/5 + wave packet, 6 new core with GPS time, 7 + RGB, 8 + NIR, 9/10 + wave packet.
+constexpr std::array<std::size_t, 11> kMinRecordLength = {20, 28, 26, 34, 57, 63,
+                                                          30, 36, 38, 59, 67};
+
+template <typename T>
+T load_le(std::string_view bytes, std::size_t at) {
+  std::array<char, sizeof(T)> raw;
+  std::memcpy(raw.data(), bytes.data() + at, sizeof(T));
+  if constexpr (std::endian::native == std::endian::big) std::reverse(raw.begin(), raw.end());
+  T value;
+  std::memcpy(&value, raw.data(), sizeof(T));
+  return value;
+}
+
+template <typename T>
+void store_le(std::string& bytes, std::size_t at, T value) {
+  std::array<char, sizeof(T)> raw;
+  std::memcpy(raw.data(), &value, sizeof(T));
+  if constexpr (std::endian::native == std::endian::big) std::reverse(raw.begin(), raw.end());
+  std::memcpy(bytes.data() + at, raw.data(), sizeof(T));
+}
+
+/// Extra-bytes data_type codes (R15 Table 24), used for the core fields too.
+enum DataType : std::uint8_t {
+  kUndocumented = 0,
+  kUChar = 1,
+  kChar = 2,
+  kUShort = 3,
+  kShort = 4,
+  kULong = 5,
+  kLong = 6,
+  kULongLong = 7,
+  kLongLong = 8,
+  kFloat = 9,
+  kDouble = 10,
+};
+
+/// One scalar of a point record: `data_type` at byte `offset`, then (value >> shift) & mask
+/// when mask is not 0 (bit fields), then value * scale + add when scaled (extra bytes).
+struct FieldSpec {
+  std::string name;
+  std::size_t offset = 0;
+  std::uint8_t data_type = kUChar;
+  int shift = 0;
+  unsigned mask = 0;
+  bool scaled = false;
+  double scale = 1.0;
+  double add = 0.0;
+};
+
+/// The fields of point data record format `format` (0-10), in record order.
+std::vector<FieldSpec> core_fields(int format);
+
+/// One VLR: where its payload starts in the VLR block and its identification.
+struct VlrView {
+  std::string user_id;  // up to 16 characters, NULs stripped
+  std::uint16_t record_id = 0;
+  std::size_t begin = 0;    // offset of its 54-byte header in the VLR block
+  std::size_t payload = 0;  // bytes after its header
+};
+
+/// The VLRs of a VLR block, as many as fit whole (a malformed chain ends the list).
+std::vector<VlrView> walk_vlrs(std::string_view block, std::uint32_t count);
+
+/// An Extra Bytes descriptor, as far as reading and writing need it.
+struct ExtraBytesDescriptor {
+  std::uint8_t data_type = 0;  // 0 undocumented, 1-10 scalar types, 11-30 deprecated arrays
+  std::uint8_t options = 0;    // bit 3 scale, bit 4 offset; for type 0 the byte count
+  std::string name;            // up to 32 characters
+  double scale = 1.0;
+  double offset = 0.0;
+  std::string raw;  // the 192 bytes as read (kept verbatim by the writer)
+};
+
+/// Bytes of one value of `descriptor` in a record (0 for a reserved type).
+std::size_t extra_bytes_size(const ExtraBytesDescriptor& descriptor);
+
+/// Parses a record 4 payload into descriptors (a trailing partial descriptor is ignored).
+std::vector<ExtraBytesDescriptor> parse_descriptors(std::string_view payload);
+
+/// A fresh descriptor of type float (9) or double (10) with `name` and `description`.
+std::string make_descriptor(std::uint8_t data_type, std::string_view name,
+                            std::string_view description);
+
+/// The value of `field` in `record`.
+double decode_field(std::string_view record, const FieldSpec& field);
+
+/// How a field is kept in memory and written to PLY: the matching ScalarType; 8-byte integers
+/// and scaled values become float64.
+ScalarType scalar_type_of(const FieldSpec& field);
+
+}  // namespace vbnoise::io::detail::las

@@ -1,0 +1,182 @@
+// LAS writer: the LAS 1.4 R15 header and Extra Bytes VLR checked field by field at their
+// documented offsets (read here independently of the library), records kept byte for byte,
+// extra bytes of the input kept, and clouds that were not read from LAS.
+#include <cmath>
+#include <map>
+
+#include "io_test_util.hpp"
+
+namespace vbnoise::test {
+namespace {
+
+template <typename T>
+T at(const std::string& bytes, std::size_t offset) {
+  T value;
+  std::memcpy(&value, bytes.data() + offset, sizeof(T));
+  return value;  // the test machines are little-endian, as LAS is
+}
+
+std::string text_at(const std::string& bytes, std::size_t offset, std::size_t size) {
+  const std::string field = bytes.substr(offset, size);
+  return field.substr(0, field.find('\0'));
+}
+
+/// A small cloud with a LAS field, an integer and a double scalar, not read from LAS.
+PointCloud plain_cloud() {
+  PointCloud cloud;
+  for (int i = 0; i < 50; ++i) cloud.positions.emplace_back(0.01 * i, std::sin(i), 2.0 - i);
+  ScalarField classification{"classification", {}, ScalarType::uint8};
+  ScalarField height{"height", {}, ScalarType::float64, "height above ground (m)"};
+  for (int i = 0; i < 50; ++i) {
+    classification.values.push_back(i % 3 + 1);
+    height.values.push_back(0.5 * i);
+  }
+  cloud.scalars = {classification, height};
+  return cloud;
+}
+
+/// Checks the R15 public header block (Table 3) of a file with `count` points of `format`.
+void expect_header_14(const std::string& file, std::uint64_t count, int format,
+                      std::size_t record_length) {
+  EXPECT_EQ(file.substr(0, 4), "LASF");                      // File Signature
+  EXPECT_EQ(at<std::uint8_t>(file, 24), 1);                  // Version Major
+  EXPECT_EQ(at<std::uint8_t>(file, 25), 4);                  // Version Minor
+  EXPECT_EQ(text_at(file, 58, 32).substr(0, 7), "vbnoise");  // Generating Software
+  EXPECT_GE(at<std::uint16_t>(file, 92), 2024);              // File Creation Year
+  EXPECT_EQ(at<std::uint16_t>(file, 94), 375);               // Header Size
+  EXPECT_EQ(at<std::uint8_t>(file, 104), format);            // Point Data Record Format
+  EXPECT_EQ(at<std::uint16_t>(file, 105), record_length);    // Point Data Record Length
+  const std::uint32_t legacy = format <= 5 ? count : 0;      // R15: 0 for formats 6-10
+  EXPECT_EQ(at<std::uint32_t>(file, 107), legacy);           // Legacy Number of Points
+  EXPECT_EQ(at<std::uint64_t>(file, 247), count);            // Number of Point Records
+  std::uint64_t by_return = 0, legacy_by_return = 0;
+  for (int r = 0; r < 15; ++r) by_return += at<std::uint64_t>(file, 255 + 8 * r);
+  for (int r = 0; r < 5; ++r) legacy_by_return += at<std::uint32_t>(file, 111 + 4 * r);
+  EXPECT_LE(by_return, count);
+  EXPECT_EQ(legacy_by_return, format <= 5 ? by_return : 0);
+  for (int axis = 0; axis < 3; ++axis) {
+    EXPECT_GE(at<double>(file, 179 + 16 * axis), at<double>(file, 187 + 16 * axis));  // max >= min
+  }
+  const auto data_offset = at<std::uint32_t>(file, 96);         // Offset to Point Data
+  EXPECT_EQ(file.size(), data_offset + count * record_length);  // no EVLRs here
+  EXPECT_EQ(at<std::uint64_t>(file, 235), 0u);                  // Start of First EVLR
+  EXPECT_EQ(at<std::uint32_t>(file, 243), 0u);                  // Number of EVLRs
+}
+
+/// The Extra Bytes VLR (R15 4.2, 192-byte descriptors) of `file`: name -> descriptor offset.
+std::map<std::string, std::size_t> extra_bytes_descriptors(const std::string& file) {
+  std::map<std::string, std::size_t> found;
+  std::size_t vlr = 375;
+  for (std::uint32_t i = 0; i < at<std::uint32_t>(file, 100); ++i) {
+    const auto payload = at<std::uint16_t>(file, vlr + 20);
+    if (text_at(file, vlr + 2, 16) == "LASF_Spec" && at<std::uint16_t>(file, vlr + 18) == 4) {
+      EXPECT_EQ(payload % 192, 0);
+      for (std::size_t d = vlr + 54; d < vlr + 54 + payload; d += 192) {
+        found[text_at(file, d + 4, 32)] = d;
+      }
+    }
+    vlr += 54 + payload;
+  }
+  EXPECT_EQ(vlr, at<std::uint32_t>(file, 96)) << "VLRs end where the points start";
+  return found;
+}
+
+void expect_descriptor(const std::string& file, std::size_t d, int data_type,
+                       const std::string& description) {
+  EXPECT_EQ(at<std::uint16_t>(file, d), 0);             // reserved
+  EXPECT_EQ(at<std::uint8_t>(file, d + 2), data_type);  // 9 float, 10 double
+  EXPECT_EQ(at<std::uint8_t>(file, d + 3), 0);          // options: no no_data/min/max/scale/offset
+  EXPECT_EQ(text_at(file, d + 160, 32), description);
+  for (std::size_t i = 36; i < 160; ++i) EXPECT_EQ(file[d + i], '\0') << "byte " << i;
+}
+
+TEST(LasWriter, PlainCloudBecomesFormat6WithExtraBytes) {
+  TempDir dir;
+  const PointCloud cloud = plain_cloud();
+  io::write_las(dir / "out.las", cloud);
+  const std::string file = read_file(dir / "out.las");
+  expect_header_14(file, 50, 6, 30 + 8);
+  EXPECT_EQ(at<std::uint16_t>(file, 6) & 0x10, 0x10);  // WKT bit, required for formats 6-10
+  const auto descriptors = extra_bytes_descriptors(file);
+  ASSERT_EQ(descriptors.count("height"), 1u);
+  expect_descriptor(file, descriptors.at("height"), 10, "height above ground (m)");
+  const PointCloud back = io::read_point_cloud(dir / "out.las");
+  ASSERT_EQ(back.size(), 50u);
+  for (std::size_t i = 0; i < 50; ++i) {
+    EXPECT_NEAR((back.positions[i] - cloud.positions[i]).norm(), 0.0, 1e-8);
+  }
+  EXPECT_EQ(back.find_scalar("classification")->values, cloud.scalars[0].values);
+  EXPECT_EQ(back.find_scalar("height")->values, cloud.scalars[1].values);
+  EXPECT_EQ(back.find_scalar("return_number")->values, std::vector<double>(50, 1.0));
+}
+
+TEST(LasWriter, KeepsRecordsAndEarlierExtraBytes) {
+  TempDir dir;
+  io::write_las(dir / "first.las", plain_cloud());
+  PointCloud first = io::read_point_cloud(dir / "first.las");
+  first.scalars.push_back({"sigma", std::vector<double>(50, 0.25), ScalarType::float32, "s"});
+  io::write_las(dir / "second.las", first);
+  const std::string a = read_file(dir / "first.las");
+  const std::string b = read_file(dir / "second.las");
+  const std::size_t length_a = at<std::uint16_t>(a, 105), length_b = at<std::uint16_t>(b, 105);
+  ASSERT_EQ(length_b, length_a + 4);
+  for (std::size_t i = 0; i < 50; ++i) {
+    EXPECT_EQ(a.substr(at<std::uint32_t>(a, 96) + i * length_a, length_a),
+              b.substr(at<std::uint32_t>(b, 96) + i * length_b, length_a));
+  }
+  const auto descriptors = extra_bytes_descriptors(b);
+  EXPECT_EQ(descriptors.size(), 2u);
+  expect_descriptor(b, descriptors.at("sigma"), 9, "s");
+  const PointCloud back = io::read_point_cloud(dir / "second.las");
+  EXPECT_EQ(back.find_scalar("height")->values, first.find_scalar("height")->values);
+  EXPECT_EQ(back.find_scalar("sigma")->values, std::vector<double>(50, 0.25));
+}
+
+TEST(LasWriter, RefusesWhatCannotBeWritten) {
+  TempDir dir;
+  PointCloud cloud = plain_cloud();
+  cloud.scalars[1].name = std::string(33, 'n');
+  expect_io_message(io_error_of([&] { io::write_las(dir / "x.las", cloud); }), dir / "x.las",
+                    "1-32 characters");
+  cloud = plain_cloud();
+  cloud.positions[3].x() = NAN;
+  expect_io_message(io_error_of([&] { io::write_las(dir / "x.las", cloud); }), dir / "x.las",
+                    "non-finite coordinate at point 3");
+  EXPECT_FALSE(std::filesystem::exists(dir / "x.las"));
+  expect_io_message(io_error_of([&] { io::write_point_cloud(dir / "x.xyz", plain_cloud()); }),
+                    dir / "x.xyz", "supported: .ply .las");
+}
+
+TEST(LasWriterRealData, UrbanKeepsEveryRecordAndHeaderField) {
+  const auto path = shared_file("points/urban.las");
+  if (path.empty()) GTEST_SKIP() << "../shared/data/points/urban.las is absent";
+  TempDir dir;
+  PointCloud cloud = io::read_point_cloud(path);
+  cloud.scalars.push_back(
+      {"sigma", std::vector<double>(cloud.size(), 0.125), ScalarType::float64, "noise"});
+  io::write_las(dir / "out.las", cloud);
+  const std::string in = read_file(path), out = read_file(dir / "out.las");
+  const std::size_t length = at<std::uint16_t>(in, 105);
+  expect_header_14(out, cloud.size(), at<std::uint8_t>(in, 104), length + 8);
+  EXPECT_EQ(in.substr(4, 4), out.substr(4, 4));        // File Source ID, Global Encoding
+  EXPECT_EQ(in.substr(8, 16), out.substr(8, 16));      // Project ID (GUID)
+  EXPECT_EQ(in.substr(26, 32), out.substr(26, 32));    // System Identifier
+  EXPECT_EQ(in.substr(131, 48), out.substr(131, 48));  // scale and offset
+  for (std::size_t b = 0; b < 6; ++b) {  // bounds: the same points (the input's are rounded)
+    EXPECT_NEAR(at<double>(in, 179 + 8 * b), at<double>(out, 179 + 8 * b), 1e-6);
+  }
+  EXPECT_EQ(in.substr(111, 20), out.substr(111, 20));  // legacy points by return
+  const std::size_t in_data = at<std::uint32_t>(in, 96), out_data = at<std::uint32_t>(out, 96);
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    ASSERT_EQ(in.substr(in_data + i * length, length),
+              out.substr(out_data + i * (length + 8), length))
+        << "point " << i;
+  }
+  expect_descriptor(out, extra_bytes_descriptors(out).at("sigma"), 10, "noise");
+  const PointCloud back = io::read_point_cloud(dir / "out.las");
+  EXPECT_EQ(back.positions, cloud.positions);
+  EXPECT_EQ(back.find_scalar("sigma")->values, std::vector<double>(cloud.size(), 0.125));
+}
+
+}  // namespace
+}  // namespace vbnoise::test

@@ -1,0 +1,155 @@
+// `vbnoise estimate` with LiDAR: LAS in and out (every original record byte kept, sigma as an
+// extra-bytes dimension equal to the PLY output's scalar_sigma), --classes, sigma per point
+// source ID, and the PLY output keeping every input property plus --quality.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <nlohmann/json.hpp>
+
+#include "test_support.hpp"
+#include "vbnoise/io/point_io.hpp"
+
+namespace vbnoise::test {
+namespace {
+
+using ::testing::HasSubstr;
+
+template <typename T>
+T at(const std::string& bytes, std::size_t offset) {
+  T value;
+  std::memcpy(&value, bytes.data() + offset, sizeof(T));
+  return value;
+}
+
+std::filesystem::path urban_las() {
+  const auto data = shared_data_dir();
+  if (data.empty() || !std::filesystem::exists(data / "points/urban.las")) return {};
+  return data / "points/urban.las";
+}
+
+const std::vector<double>& values(const PointCloud& cloud, const std::string& name) {
+  const ScalarField* field = cloud.find_scalar(name);
+  if (field == nullptr) throw std::runtime_error("no field " + name);
+  return field->values;
+}
+
+TEST(CliLas, UrbanLasOutKeepsEveryRecordAndMatchesThePly) {
+  const auto input = urban_las();
+  if (input.empty()) GTEST_SKIP() << "../shared/data/points/urban.las is absent";
+  TempDir dir;
+  const CliResult las = run_cli({"estimate", input.string(), "-o", (dir / "out.las").string(),
+                                 "--json", (dir / "out.json").string()});
+  ASSERT_EQ(las.exit_code, 0) << las.err;
+  const CliResult ply =
+      run_cli({"estimate", input.string(), "-o", (dir / "out.ply").string(), "--quiet"});
+  ASSERT_EQ(ply.exit_code, 0) << ply.err;
+
+  const std::string in = read_file(input), out = read_file(dir / "out.las");
+  const std::size_t length = at<std::uint16_t>(in, 105), out_length = at<std::uint16_t>(out, 105);
+  const std::size_t count = at<std::uint32_t>(in, 107);
+  ASSERT_EQ(out_length, length + 8 + 4);  // + sigma (double) + lattice (float)
+  ASSERT_EQ(at<std::uint64_t>(out, 247), count);
+  const std::size_t in_data = at<std::uint32_t>(in, 96), out_data = at<std::uint32_t>(out, 96);
+  std::size_t identical = 0;
+  for (std::size_t i = 0; i < count; ++i) {
+    identical +=
+        in.compare(in_data + i * length, length, out, out_data + i * out_length, length) == 0;
+  }
+  EXPECT_EQ(identical, count) << "every original record byte kept";
+
+  const PointCloud las_back = io::read_point_cloud(dir / "out.las");
+  const PointCloud ply_back = io::read_point_cloud(dir / "out.ply");
+  const std::vector<double>& sigma = values(las_back, "sigma");
+  const std::vector<double>& ply_sigma = values(ply_back, "scalar_sigma");
+  ASSERT_EQ(sigma.size(), ply_sigma.size());
+  std::size_t equal = 0;
+  for (std::size_t i = 0; i < sigma.size(); ++i) {
+    const float s = static_cast<float>(sigma[i]);
+    equal += (std::isnan(s) && std::isnan(ply_sigma[i])) || s == ply_sigma[i];
+  }
+  EXPECT_EQ(equal, sigma.size()) << "the PLY's float scalar_sigma is the LAS double, rounded";
+  EXPECT_EQ(values(las_back, "lattice").size(), count);
+  // The PLY output keeps the LAS attributes as vertex properties.
+  EXPECT_EQ(values(ply_back, "intensity"), values(las_back, "intensity"));
+  EXPECT_EQ(values(ply_back, "gps_time"), values(las_back, "gps_time"));
+
+  const auto report = nlohmann::json::parse(read_file(dir / "out.json"));
+  ASSERT_TRUE(report.contains("sigma_by_point_source"));
+  std::size_t per_source = 0;
+  for (const auto& source : report["sigma_by_point_source"]) {
+    per_source += source["points"].get<std::size_t>();
+    EXPECT_LE(source["median"].get<double>(), source["p95"].get<double>());
+  }
+  EXPECT_EQ(per_source, count);
+  EXPECT_THAT(las.out, HasSubstr("source "));
+}
+
+TEST(CliLas, ClassesEstimateOnThoseOnlyAndGiveTheOthersNaN) {
+  const auto input = urban_las();
+  if (input.empty()) GTEST_SKIP() << "../shared/data/points/urban.las is absent";
+  TempDir dir;
+  const PointCloud cloud = io::read_point_cloud(input);
+  const std::vector<double>& classes = values(cloud, "classification");
+  const double chosen = classes[0];
+  const CliResult result =
+      run_cli({"estimate", input.string(), "-o", (dir / "out.las").string(), "--classes",
+               std::to_string(static_cast<int>(chosen)), "--k", "20"});
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  EXPECT_THAT(result.out, HasSubstr("selected:"));
+  const PointCloud back = io::read_point_cloud(dir / "out.las");
+  const std::vector<double>& sigma = values(back, "sigma");
+  std::size_t estimated = 0;
+  for (std::size_t i = 0; i < sigma.size(); ++i) {
+    if (classes[i] != chosen) {
+      EXPECT_TRUE(std::isnan(sigma[i])) << i;
+    }
+    estimated += classes[i] == chosen && std::isfinite(sigma[i]);
+  }
+  EXPECT_GT(estimated, 0u);
+}
+
+TEST(CliLas, BadClassesAreUsageErrorsAndNeedAClassification) {
+  TempDir dir;
+  std::string text;
+  for (int i = 0; i < 200; ++i) {
+    text += std::to_string(i % 20) + " " + std::to_string(i / 20) + " 0\n";
+  }
+  write_text(dir / "grid.xyz", text);
+  CliResult result = run_cli({"estimate", (dir / "grid.xyz").string(), "-o",
+                              (dir / "o.ply").string(), "--classes", "2,x"});
+  EXPECT_EQ(result.exit_code, 2);
+  EXPECT_THAT(result.err, HasSubstr("--classes"));
+  result = run_cli(
+      {"estimate", (dir / "grid.xyz").string(), "-o", (dir / "o.ply").string(), "--classes", "2"});
+  EXPECT_EQ(result.exit_code, 1);
+  EXPECT_THAT(result.err, HasSubstr("classification"));
+  result = run_cli({"estimate", (dir / "grid.xyz").string(), "-o", (dir / "o.xyz").string()});
+  EXPECT_EQ(result.exit_code, 2);
+  EXPECT_THAT(result.err, HasSubstr(".ply or .las"));
+}
+
+TEST(CliPly, KeepsInputPropertiesAndWritesQuality) {
+  TempDir dir;
+  PointCloud cloud;
+  for (int i = 0; i < 400; ++i) {
+    cloud.positions.emplace_back(i % 20, i / 20, 0.1 * std::sin(i * 1.7));
+  }
+  ScalarField red{"red", {}, ScalarType::uint8};
+  for (int i = 0; i < 400; ++i) red.values.push_back(i % 256);
+  cloud.scalars.push_back(red);
+  io::write_ply(dir / "in.ply", cloud);
+  const CliResult result = run_cli({"estimate", (dir / "in.ply").string(), "-o",
+                                    (dir / "out.ply").string(), "--quality", "--k", "30"});
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  const std::string header = read_file(dir / "out.ply").substr(0, 400);
+  EXPECT_THAT(header, HasSubstr("property uchar red\n"));
+  EXPECT_THAT(header, HasSubstr("property float quality\n"));
+  const PointCloud back = io::read_point_cloud(dir / "out.ply");
+  EXPECT_EQ(values(back, "red"), red.values);
+  EXPECT_EQ(values(back, "quality"), values(back, "scalar_sigma"));
+}
+
+}  // namespace
+}  // namespace vbnoise::test
