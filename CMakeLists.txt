@@ -11,6 +11,7 @@ endif()
 option(VBNOISE_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(VBNOISE_BUILD_BENCH "Build the Google Benchmark micro-benchmarks" ON)
 option(VBNOISE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(VBNOISE_BUILD_PYTHON "Build the Python module (pybind11) and its pytest tests" ON)
 
 add_compile_options(-Wall -Wextra)
 if(VBNOISE_SANITIZE)
@@ -25,6 +26,7 @@ find_package(nlohmann_json REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(PNG REQUIRED)
 find_path(NANOFLANN_INCLUDE_DIR nanoflann.hpp REQUIRED)
+include(GNUInstallDirs)
 
 include(src/io/io_sources.cmake)
 add_library(vbnoise
@@ -49,7 +51,10 @@ add_library(vbnoise
 )
 target_include_directories(vbnoise PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   ${NANOFLANN_INCLUDE_DIR})
+# Position-independent, so that the Python module (a shared object) can link it.
+set_target_properties(vbnoise PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_link_libraries(vbnoise PUBLIC Eigen3::Eigen
                       PRIVATE TBB::tbb fmt::fmt PNG::PNG nlohmann_json::nlohmann_json)
 target_compile_definitions(vbnoise PUBLIC VBNOISE_VERSION="${PROJECT_VERSION}")
@@ -77,8 +82,21 @@ endif()
 
 if(VBNOISE_BUILD_TESTS)
   enable_testing()
+endif()
+# Not under the sanitizers: a Python extension built with ASan needs the ASan runtime preloaded
+# into the interpreter, so the sanitized build skips the module and its tests.
+if(VBNOISE_BUILD_PYTHON AND NOT VBNOISE_SANITIZE)
+  # Debian's interpreter by default: python3-numpy, python3-pytest and pybind11-dev are for it,
+  # whatever python3 comes first on PATH (pass -DPython3_EXECUTABLE=... for another).
+  if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python interpreter of the module")
+  endif()
+  add_subdirectory(python)
+endif()
+if(VBNOISE_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 if(VBNOISE_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
+include(cmake/install.cmake)

@@ -9,6 +9,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libfmt-dev nlohmann-json3-dev libpng-dev
   clang-format
+  pybind11-dev python3-dev python3-numpy python3-pytest
 )
 
 missing=()

@@ -45,3 +45,15 @@ vbnoise_add_test(test_cli_validation test_cli_validation.cpp)
 add_dependencies(test_cli_validation vbnoise_cli)
 target_link_libraries(test_cli_validation PRIVATE nlohmann_json::nlohmann_json fmt::fmt)
 
+# Install into a temporary prefix and build a consumer project against it. Release only: the
+# sanitized library would need the sanitizer runtime in the consumer too.
+if(NOT VBNOISE_SANITIZE)
+  set(_vbnoise_python_check "")
+  if(TARGET vbnoise_python)
+    set(_vbnoise_python_check ${Python3_EXECUTABLE})
+  endif()
+  add_test(NAME install_consumer
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/test_install.sh ${CMAKE_BINARY_DIR}
+            ${CMAKE_CURRENT_SOURCE_DIR}/install/consumer ${_vbnoise_python_check})
+  set_tests_properties(install_consumer PROPERTIES TIMEOUT 600)
+endif()

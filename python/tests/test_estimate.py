@@ -1,0 +1,115 @@
+"""vbnoise.estimate: the CLI's result bit for bit, options, errors, progress and Ctrl-C."""
+import _thread
+import json
+
+import numpy as np
+import pytest
+
+import vbnoise
+
+VOLATILE = {"input", "output", "times_s"}  # differ between a file run and an array run
+
+
+def test_equals_the_cli_bit_for_bit(tmp_path, cli, sphere):
+    vbnoise.write(tmp_path / "in.ply", {"positions": sphere})  # x y z as double: exact
+    cli("estimate", tmp_path / "in.ply", "-o", tmp_path / "out.las", "--json", tmp_path / "r.json",
+        "--quiet")
+    result = vbnoise.estimate(sphere)
+    from_cli = vbnoise.read(tmp_path / "out.las")
+    # The LAS output stores sigma as a double: every bit must agree.
+    assert np.array_equal(result.sigma, from_cli["sigma"], equal_nan=True)
+    assert np.array_equal(result.lattice.astype(np.float32), from_cli["lattice"], equal_nan=True)
+    report = json.loads((tmp_path / "r.json").read_text())
+    summary = result.summary()
+    assert summary.keys() == report.keys()
+    for key in report.keys() - VOLATILE:
+        assert summary[key] == report[key], key
+    assert summary["times_s"].keys() == report["times_s"].keys()
+
+
+def test_result_arrays(sphere):
+    result = vbnoise.estimate(sphere, k=60)
+    n = len(sphere)
+    assert result.sigma.shape == result.lattice.shape == result.coverage.shape == (n,)
+    assert result.mean_spacing > 0
+    assert np.isfinite(result.sigma).all()
+    assert abs(np.mean(result.sigma) / 0.01 - 1) < 0.2
+    fits = result.fits
+    assert set(fits.dtype.names) >= {"centre", "radius", "point_count", "sigma", "m", "c_kl", "status"}
+    assert len(fits) == result.summary()["fits"]
+    assert (fits["status"] == b"ok").sum() > 0
+    assert set(result.times) == {"index", "spacing", "schedule", "fits", "merge"}
+
+
+def test_any_float_array_gives_the_same_result(sphere):
+    reference = vbnoise.estimate(sphere, k=40).sigma
+    fortran = np.asfortranarray(sphere)
+    assert np.array_equal(vbnoise.estimate(fortran, k=40).sigma, reference)
+    as_list = sphere.tolist()
+    assert np.array_equal(vbnoise.estimate(as_list, k=40).sigma, reference)
+    single = vbnoise.estimate(sphere.astype(np.float32), k=40).sigma
+    assert single.shape == reference.shape
+
+
+def test_methods_come_from_the_library(sphere):
+    plane = vbnoise.estimate(sphere, method="plane", k=30)
+    assert plane.summary()["method"] == "plane"
+    assert plane.lattice.size == 0
+    with pytest.raises(ValueError, match="unknown method 'nope'"):
+        vbnoise.estimate(sphere, method="nope")
+    with pytest.raises(ValueError, match="unknown selection"):
+        vbnoise.estimate(sphere, selection="best")
+
+
+def test_bad_input_raises_value_error_with_the_cli_message(sphere):
+    with pytest.raises(ValueError, match=r"at least k \+ 1 = 101"):
+        vbnoise.estimate(sphere[:50])
+    with pytest.raises(ValueError, match="all points coincide"):
+        vbnoise.estimate(np.ones((200, 3)))
+    with pytest.raises(ValueError, match=r"\(n, 3\)"):
+        vbnoise.estimate(np.zeros((10, 2)))
+    with pytest.raises(ValueError, match="normals were requested"):
+        vbnoise.estimate(sphere, normal_source="given")
+
+
+def test_given_normals(sphere):
+    normals = sphere / np.linalg.norm(sphere, axis=1, keepdims=True)
+    result = vbnoise.estimate(sphere, normals=normals, normal_source="given", k=40)
+    assert result.summary()["normals"] == "given"
+
+
+def test_progress_is_called_with_stages_and_fractions(sphere):
+    calls = []
+    vbnoise.estimate(sphere, k=40, progress=lambda stage, fraction: calls.append((stage, fraction)))
+    assert {stage for stage, _ in calls} >= {"schedule", "fits"}
+    assert all(0.0 <= f <= 1.0 for _, f in calls)
+
+
+def test_ctrl_c_cancels(sphere):
+    def interrupt(stage, fraction):
+        _thread.interrupt_main()  # what Ctrl-C does: a pending SIGINT
+
+    with pytest.raises(KeyboardInterrupt):
+        vbnoise.estimate(sphere, progress=interrupt)
+    assert vbnoise.estimate(sphere, k=40).sigma.shape == (len(sphere),)  # still usable
+
+
+def test_an_exception_in_progress_cancels_and_propagates(sphere):
+    def fail(stage, fraction):
+        raise RuntimeError("stop here")
+
+    with pytest.raises(RuntimeError, match="stop here"):
+        vbnoise.estimate(sphere, progress=fail)
+
+
+def test_classes_and_point_sources(sphere):
+    classification = np.where(sphere[:, 2] > 0, 2, 6)
+    source = np.where(sphere[:, 0] > 0, 1, 7)
+    result = vbnoise.estimate(sphere, k=40, classes=[2], classification=classification,
+                              point_source_id=source)
+    assert np.isnan(result.sigma[classification == 6]).all()
+    assert np.isfinite(result.sigma[classification == 2]).any()
+    summary = result.summary()
+    assert summary["points_selected"] == int((classification == 2).sum())
+    ids = [s["point_source_id"] for s in summary["sigma_by_point_source"]]
+    assert ids == [1, 7]

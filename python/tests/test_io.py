@@ -1,0 +1,59 @@
+"""vbnoise.read and vbnoise.write: every attribute the readers keep, in its type."""
+import numpy as np
+import pytest
+
+import vbnoise
+
+
+def test_ply_round_trip_keeps_types(tmp_path):
+    arrays = {
+        "positions": np.arange(30.0).reshape(10, 3),
+        "normals": np.tile([0.0, 0.0, 1.0], (10, 1)),
+        "red": np.arange(10, dtype=np.uint8),
+        "intensity": np.arange(10, dtype=np.uint16) * 1000,
+        "time": np.linspace(0, 1, 10),
+    }
+    vbnoise.write(tmp_path / "a.ply", arrays)
+    back = vbnoise.read(tmp_path / "a.ply")
+    assert list(back) == ["positions", "normals", "red", "intensity", "time"]
+    for name, values in arrays.items():
+        assert back[name].dtype == values.dtype, name
+        assert np.array_equal(back[name], values), name
+
+
+def test_las_round_trip(tmp_path):
+    rng = np.random.default_rng(1)
+    arrays = {
+        "positions": rng.uniform(0, 100, size=(50, 3)),
+        "classification": np.full(50, 2, dtype=np.uint8),
+        "gps_time": np.linspace(1e5, 1e5 + 1, 50),
+        "sigma": rng.uniform(size=50),
+    }
+    vbnoise.write(tmp_path / "a.las", arrays)
+    back = vbnoise.read(tmp_path / "a.las")
+    assert np.allclose(back["positions"], arrays["positions"], atol=1e-6)
+    for name in ("classification", "gps_time", "sigma"):
+        assert np.array_equal(back[name], arrays[name]), name
+
+
+def test_errors(tmp_path):
+    with pytest.raises(vbnoise.IoError, match="no such file"):
+        vbnoise.read(tmp_path / "missing.ply")
+    with pytest.raises(OSError):
+        vbnoise.read(tmp_path / "missing.las")
+    with pytest.raises(ValueError, match="positions"):
+        vbnoise.write(tmp_path / "x.ply", {"red": np.zeros(3)})
+    with pytest.raises(ValueError, match="one value per point"):
+        vbnoise.write(tmp_path / "x.ply", {"positions": np.zeros((3, 3)), "red": np.zeros(4)})
+
+
+def test_urban_las_attributes(shared_file):
+    cloud = vbnoise.read(shared_file("points/urban.las"))
+    n = len(cloud["positions"])
+    assert n == 13511
+    for name, dtype in [("intensity", np.uint16), ("classification", np.uint8),
+                        ("return_number", np.uint8), ("gps_time", np.float64),
+                        ("point_source_id", np.uint16), ("red", np.uint16),
+                        ("scan_angle_rank", np.int8)]:
+        assert cloud[name].dtype == dtype, name
+        assert cloud[name].shape == (n,)

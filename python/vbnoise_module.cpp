@@ -1,0 +1,301 @@
+// The Python module `vbnoise`: a thin layer over the library. estimate() calls
+// vbnoise::estimate_noise (or estimate_noise_selected for `classes`), read() and write() the
+// io readers and writers; method and option names are parsed by the library, so whatever it
+// accepts is accepted here, and the defaults are EstimateOptions{}'s.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+#include <pybind11/stl/filesystem.h>
+
+#include <optional>
+#include <span>
+#include <string>
+
+#include "vbnoise/estimate.hpp"
+#include "vbnoise/io/point_io.hpp"
+#include "vbnoise/point_selection.hpp"
+#include "vbnoise/summary.hpp"
+
+namespace py = pybind11;
+
+namespace vbnoise::python {
+namespace {
+
+using DoubleArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
+
+/// One row of Estimate.fits (a numpy structured array).
+struct FitRow {
+  std::uint32_t centre;  // index of the centre point
+  double radius;         // r, input units
+  std::int32_t point_count;
+  double sigma;    // sigma_surf, input units
+  std::int32_t m;  // selected lattice side
+  double c_kl;
+  char status[24];  // FitStatus name
+};
+
+/// What estimate() returns; the numpy arrays are built from `estimate` on access.
+struct PyEstimate {
+  NoiseEstimate estimate;
+  SummaryContext context;
+};
+
+py::array_t<double> to_array(const std::vector<double>& values) {
+  return py::array_t<double>(static_cast<py::ssize_t>(values.size()), values.data());
+}
+
+/// An (n, 3) array viewed as points; no copy when it is C-contiguous float64.
+std::span<const Eigen::Vector3d> as_points(const DoubleArray& array, const char* what) {
+  if (array.ndim() != 2 || array.shape(1) != 3) {
+    throw py::value_error(std::string(what) + " must be an (n, 3) array");
+  }
+  // Eigen::Vector3d is three packed doubles without alignment beyond double's.
+  return {reinterpret_cast<const Eigen::Vector3d*>(array.data()),
+          static_cast<std::size_t>(array.shape(0))};
+}
+
+std::vector<double> as_vector(const py::object& object, std::size_t size, const char* what) {
+  const DoubleArray array = DoubleArray::ensure(object);
+  if (!array || array.ndim() != 1 || static_cast<std::size_t>(array.shape(0)) != size) {
+    throw py::value_error(std::string(what) + " must be a 1-D array of one value per point");
+  }
+  return {array.data(), array.data() + size};
+}
+
+/// The options, parsed by the library exactly as the CLI parses them.
+EstimateOptions make_options(const std::optional<std::string>& method, int k, int threads,
+                             const std::optional<std::string>& normal_source,
+                             const std::optional<std::string>& selection) {
+  EstimateOptions options;
+  if (method && !parse_noise_method(*method, options.method)) {
+    throw py::value_error("unknown method '" + *method + "'");
+  }
+  if (normal_source && !parse_normal_source(*normal_source, options.normals)) {
+    throw py::value_error("unknown normal_source '" + *normal_source + "'");
+  }
+  if (selection && !parse_selection_rule(*selection, options.fit.selection)) {
+    throw py::value_error("unknown selection '" + *selection + "'");
+  }
+  options.k = k;
+  options.threads = threads;
+  return options;
+}
+
+/// Runs `compute` without the GIL. Progress goes to `progress(stage, fraction)` with the GIL
+/// held; a pending signal (Ctrl-C) or an exception from `progress` cancels the run and is
+/// raised once the library has returned.
+template <class Compute>
+NoiseEstimate run_released(EstimateOptions& options, const py::object& progress, Compute compute) {
+  std::optional<py::error_already_set> error;
+  options.progress = [&](std::string_view stage, double fraction) {
+    py::gil_scoped_acquire gil;
+    try {
+      if (PyErr_CheckSignals() != 0) throw py::error_already_set();
+      if (!progress.is_none()) progress(py::str(stage.data(), stage.size()), fraction);
+    } catch (py::error_already_set& raised) {
+      error.emplace(std::move(raised));
+      return false;
+    }
+    return true;
+  };
+  NoiseEstimate estimate;
+  {
+    py::gil_scoped_release release;
+    estimate = compute();
+  }
+  if (error) throw std::move(*error);
+  if (estimate.cancelled) throw std::runtime_error("estimate cancelled");
+  return estimate;
+}
+
+PyEstimate estimate(const DoubleArray& points, const std::optional<DoubleArray>& normals,
+                    const std::optional<std::string>& method, int k, int threads,
+                    const py::object& progress, const std::optional<std::string>& normal_source,
+                    const std::optional<std::string>& selection, const py::object& classes,
+                    const py::object& classification, const py::object& point_source_id) {
+  const std::span<const Eigen::Vector3d> positions = as_points(points, "points");
+  std::span<const Eigen::Vector3d> given;
+  if (normals) given = as_points(*normals, "normals");
+  EstimateOptions options = make_options(method, k, threads, normal_source, selection);
+  PyEstimate result;
+  result.context.method = std::string(to_string(options.method));
+  result.context.k = options.k;
+  result.context.points = result.context.selected_points = positions.size();
+  if (!point_source_id.is_none()) {
+    result.context.point_source_id =
+        as_vector(point_source_id, positions.size(), "point_source_id");
+  }
+  std::vector<bool> keep;
+  if (!classes.is_none()) {
+    if (classification.is_none()) throw py::value_error("classes needs classification");
+    keep = select_classes(as_vector(classification, positions.size(), "classification"),
+                          classes.cast<std::vector<int>>());
+    result.context.selected_points =
+        static_cast<std::size_t>(std::count(keep.begin(), keep.end(), true));
+  }
+  result.estimate = run_released(options, progress, [&] {
+    return keep.empty() ? estimate_noise(positions, given, options)
+                        : estimate_noise_selected(positions, given, keep, options);
+  });
+  return result;
+}
+
+py::array fits_array(const NoiseEstimate& e) {
+  py::array_t<FitRow> rows(static_cast<py::ssize_t>(e.fits.size()));
+  auto out = rows.mutable_unchecked<1>();
+  for (std::size_t i = 0; i < e.fits.size(); ++i) {
+    const FitRecord& f = e.fits[i];
+    FitRow row{f.centre, f.radius, f.point_count, f.sigma, f.m, f.c_kl, {}};
+    const std::string_view status = to_string(f.status);
+    status.copy(row.status, std::min(status.size(), sizeof row.status - 1));
+    out(static_cast<py::ssize_t>(i)) = row;
+  }
+  return rows;
+}
+
+py::dict times_dict(const StageTimes& t) {
+  py::dict times;
+  times["index"] = t.index;
+  times["spacing"] = t.spacing;
+  times["schedule"] = t.schedule;
+  times["fits"] = t.fits;
+  times["merge"] = t.merge;
+  return times;
+}
+
+// ---------------------------------------------------------------- read and write
+
+py::dtype dtype_of(ScalarType type) {
+  switch (type) {
+    case ScalarType::int8:
+      return py::dtype::of<std::int8_t>();
+    case ScalarType::uint8:
+      return py::dtype::of<std::uint8_t>();
+    case ScalarType::int16:
+      return py::dtype::of<std::int16_t>();
+    case ScalarType::uint16:
+      return py::dtype::of<std::uint16_t>();
+    case ScalarType::int32:
+      return py::dtype::of<std::int32_t>();
+    case ScalarType::uint32:
+      return py::dtype::of<std::uint32_t>();
+    case ScalarType::float32:
+      return py::dtype::of<float>();
+    case ScalarType::float64:
+      break;
+  }
+  return py::dtype::of<double>();
+}
+
+/// The ScalarType that keeps a numpy dtype's values (wider integers and bool: see below).
+ScalarType scalar_type_of(const py::dtype& dtype, const std::string& name) {
+  const char kind = dtype.kind();
+  const auto size = dtype.itemsize();
+  if (kind == 'b') return ScalarType::uint8;
+  if (kind == 'f') return size <= 4 ? ScalarType::float32 : ScalarType::float64;
+  if ((kind == 'i' || kind == 'u') && size <= 4) {
+    const int step = size == 1 ? 0 : size == 2 ? 2 : 4;
+    return static_cast<ScalarType>(step + (kind == 'u' ? 1 : 0));
+  }
+  if (kind == 'i' || kind == 'u') return ScalarType::float64;  // 64-bit: as a double
+  throw py::value_error("array '" + name + "' has an unsupported dtype");
+}
+
+py::array points_array(const std::vector<Eigen::Vector3d>& points) {
+  py::array_t<double> array({static_cast<py::ssize_t>(points.size()), py::ssize_t{3}});
+  std::memcpy(array.mutable_data(), points.data(), points.size() * 3 * sizeof(double));
+  return array;
+}
+
+py::dict read_arrays(const std::filesystem::path& path) {
+  PointCloud cloud;
+  {
+    py::gil_scoped_release release;
+    cloud = io::read_point_cloud(path);
+  }
+  py::dict arrays;
+  arrays["positions"] = points_array(cloud.positions);
+  if (cloud.has_normals()) arrays["normals"] = points_array(cloud.normals);
+  for (const ScalarField& field : cloud.scalars) {
+    arrays[py::str(field.name)] = to_array(field.values).attr("astype")(dtype_of(field.type));
+  }
+  return arrays;
+}
+
+std::vector<Eigen::Vector3d> copy_points(const py::handle& object, const char* what) {
+  const DoubleArray array = DoubleArray::ensure(object);
+  if (!array) throw py::value_error(std::string(what) + " must be an (n, 3) array");
+  const std::span<const Eigen::Vector3d> points = as_points(array, what);
+  return {points.begin(), points.end()};
+}
+
+void write_arrays(const std::filesystem::path& path, const py::dict& arrays) {
+  if (!arrays.contains("positions")) throw py::value_error("arrays has no 'positions'");
+  PointCloud cloud;
+  cloud.positions = copy_points(arrays["positions"], "positions");
+  if (arrays.contains("normals")) cloud.normals = copy_points(arrays["normals"], "normals");
+  for (const auto& [key, value] : arrays) {
+    const std::string name = py::str(key);
+    if (name == "positions" || name == "normals") continue;
+    const py::array array = py::array::ensure(value);
+    if (!array) throw py::value_error("array '" + name + "' is not an array");
+    cloud.scalars.push_back(
+        {name, as_vector(array, cloud.size(), name.c_str()), scalar_type_of(array.dtype(), name)});
+  }
+  py::gil_scoped_release release;
+  io::write_point_cloud(path, cloud);
+}
+
+const char* kEstimateDoc = R"(Per-point noise sigma of a point set (the CLI's `vbnoise estimate`).
+
+points: (n, 3) array of any float type (no copy when C-contiguous float64).
+normals: None or (n, 3) array, used as the CLI's given normals.
+method, k, threads, normal_source (the CLI's --normals: auto|given|pca), selection: as the
+CLI's options, parsed by the library; None takes the library default.
+progress: None or progress(stage, fraction), called with the GIL held.
+classes, classification: estimate on the points whose classification is in classes only
+(the others get NaN), as --classes. point_source_id: per point, for the summary's
+sigma_by_point_source. The GIL is released while it computes; Ctrl-C cancels.
+Bad input raises ValueError with the CLI's message.)";
+
+}  // namespace
+}  // namespace vbnoise::python
+
+PYBIND11_MODULE(vbnoise, m) {
+  using namespace vbnoise;
+  using namespace vbnoise::python;
+  m.doc() = "Per-point noise of 3D point sets by variational Bayesian B-spline fits";
+  m.attr("__version__") = VBNOISE_VERSION;
+  py::register_exception<io::IoError>(m, "IoError", PyExc_OSError);
+  PYBIND11_NUMPY_DTYPE(FitRow, centre, radius, point_count, sigma, m, c_kl, status);
+
+  py::class_<PyEstimate>(m, "Estimate", "The result of vbnoise.estimate()")
+      .def_property_readonly("sigma",
+                             [](const PyEstimate& e) { return to_array(e.estimate.sigma); })
+      .def_property_readonly("lattice",
+                             [](const PyEstimate& e) { return to_array(e.estimate.lattice); })
+      .def_property_readonly("coverage",
+                             [](const PyEstimate& e) { return to_array(e.estimate.coverage); })
+      .def_property_readonly("mean_spacing",
+                             [](const PyEstimate& e) { return e.estimate.mean_spacing; })
+      .def_property_readonly("fits", [](const PyEstimate& e) { return fits_array(e.estimate); })
+      .def_property_readonly("times",
+                             [](const PyEstimate& e) { return times_dict(e.estimate.times); })
+      .def("summary", [](const PyEstimate& e) {
+        // The CLI's --json, parsed: the same keys by construction.
+        return py::module_::import("json").attr("loads")(summary_json(e.estimate, e.context));
+      });
+
+  const EstimateOptions defaults;
+  m.def("estimate", &estimate, kEstimateDoc, py::arg("points"), py::arg("normals") = py::none(),
+        py::arg("method") = py::none(), py::arg("k") = defaults.k,
+        py::arg("threads") = defaults.threads, py::arg("progress") = py::none(),
+        py::arg("normal_source") = py::none(), py::arg("selection") = py::none(),
+        py::arg("classes") = py::none(), py::arg("classification") = py::none(),
+        py::arg("point_source_id") = py::none());
+  m.def("read", &read_arrays, py::arg("path"),
+        "Reads a point file (any format the CLI reads) into a dict of numpy arrays: positions "
+        "(n, 3), normals (n, 3) when present, and every other attribute by name in its type.");
+  m.def("write", &write_arrays, py::arg("path"), py::arg("arrays"),
+        "Writes a dict like read()'s as .ply or .las (by the extension), atomically.");
+}
