@@ -192,7 +192,8 @@ Command add_estimate_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("estimate", "Estimate the noise sigma at every point");
   cmd->add_option(
          "INPUT", args->input,
-         "Point cloud: .ply .xyz .txt .csv .pts .pwn .asc .off .las .pcd, or a .conf scan set")
+         "Point cloud: .ply .xyz .txt .csv .pts .pwn .asc .xyzn .xyzrgb .off .las .pcd, or a "
+         ".conf scan set")
       ->required();
   cmd->add_option("-o,--output", args->output,
                   "Output, by extension: .ply (the input's vertex properties + scalar_sigma, "

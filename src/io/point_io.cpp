@@ -14,7 +14,8 @@ namespace {
 enum class Format { Ply, Text, Off, Las, Pcd, ScanConfiguration };
 
 constexpr std::string_view kWritable = ".ply .las";
-constexpr std::string_view kSupported = ".ply .xyz .txt .csv .pts .pwn .asc .off .las .pcd .conf";
+constexpr std::string_view kSupported =
+    ".ply .xyz .txt .csv .pts .pwn .asc .xyzn .xyzrgb .off .las .pcd .conf";
 
 Format format_of(const std::filesystem::path& path) {
   const std::string extension = detail::to_lower(path.extension().string());
@@ -23,8 +24,8 @@ Format format_of(const std::filesystem::path& path) {
   if (extension == ".las") return Format::Las;
   if (extension == ".pcd") return Format::Pcd;
   if (extension == ".conf") return Format::ScanConfiguration;
-  constexpr std::array<std::string_view, 6> kText = {".xyz", ".txt", ".csv",
-                                                     ".pts", ".pwn", ".asc"};
+  constexpr std::array<std::string_view, 8> kText = {".xyz", ".txt", ".csv",  ".pts",
+                                                     ".pwn", ".asc", ".xyzn", ".xyzrgb"};
   for (std::string_view text : kText) {
     if (extension == text) return Format::Text;
   }

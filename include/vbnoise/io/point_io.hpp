@@ -30,6 +30,12 @@ class IoError : public std::runtime_error {
 ///                                 6. Blank lines and lines starting with '#' or '//' are
 ///                                 comments. The first non-comment line is skipped when none of
 ///                                 its values is a number (a CSV header such as "x,y,z").
+///   .xyzn .xyzrgb .pts            Open3D's text formats as Open3D writes them: .xyzn is
+///                                 x y z nx ny nz; .xyzrgb is x y z r g b with colours in [0, 1]
+///                                 (kept as uchar red, green, blue: round(255 c)); .pts may start
+///                                 with a point-count line (checked) and has x y z, x y z i,
+///                                 x y z nx ny nz, or x y z i r g b (uchar colours): intensity,
+///                                 red, green, blue become ScalarFields.
 ///   .off                          OFF / NOFF (normals) / COFF / STOFF vertices (faces ignored)
 ///   .las                          LAS 1.0-1.4, uncompressed point formats 0-10: x, y, z after
 ///                                 scale/offset, plus every field of the record as a ScalarField
