@@ -28,12 +28,15 @@ def test_las_round_trip(tmp_path):
         "classification": np.full(50, 2, dtype=np.uint8),
         "gps_time": np.linspace(1e5, 1e5 + 1, 50),
         "sigma": rng.uniform(size=50),
+        "normals": np.tile([0.0, 0.6, 0.8], (50, 1)),
     }
     vbnoise.write(tmp_path / "a.las", arrays)
     back = vbnoise.read(tmp_path / "a.las")
     assert np.allclose(back["positions"], arrays["positions"], atol=1e-6)
     for name in ("classification", "gps_time", "sigma"):
         assert np.array_equal(back[name], arrays[name]), name
+    normals = np.stack([back["nx"], back["ny"], back["nz"]], axis=1)  # LAS extra bytes
+    assert np.array_equal(normals, arrays["normals"].astype(np.float32))
 
 
 def test_errors(tmp_path):

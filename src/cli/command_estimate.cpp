@@ -2,6 +2,7 @@
 // LAS 1.4 extra bytes (by the output's extension); --classes estimates on LiDAR classes only.
 #include <fmt/core.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <memory>
@@ -76,20 +77,10 @@ PointCloud ply_output(const PointCloud& input, const NoiseEstimate& e, bool qual
   return out;
 }
 
-/// LAS: the input (its records kept when it is LAS) plus the extra-bytes dimensions sigma
-/// (double, input units) and lattice (float, vb), and normals as nx ny nz when it has them.
+/// LAS: the input (its records kept when it is LAS; normals become nx ny nz) plus the
+/// extra-bytes dimensions sigma (double, input units) and lattice (float, vb).
 PointCloud las_output(const PointCloud& input, const NoiseEstimate& e) {
   PointCloud out = input;
-  if (!input.las && input.has_normals()) {
-    for (int axis = 0; axis < 3; ++axis) {
-      ScalarField normal{std::string("n") + "xyz" [axis],
-                         {},
-                         ScalarType::float32,
-                         std::string("normal ") + "xyz"[axis]};
-      for (const Eigen::Vector3d& n : input.normals) normal.values.push_back(n[axis]);
-      out.scalars.push_back(std::move(normal));
-    }
-  }
   out.scalars.push_back({"sigma", e.sigma, ScalarType::float64, "noise sigma (CRS units)"});
   if (!e.lattice.empty()) {
     out.scalars.push_back({"lattice", e.lattice, ScalarType::float32, "VB lattice side m (1)"});

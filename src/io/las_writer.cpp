@@ -4,7 +4,8 @@
 // EVLRs; the cloud's scalars that are not already fields of those records are appended to each
 // record as extra bytes, described in a new Extra Bytes VLR after the input's own descriptors.
 // Any other cloud is written as format 6 (7 with red/green/blue, 8 with nir too): scalars named
-// as LAS fields fill them, the rest become extra bytes. Written atomically.
+// as LAS fields fill them, the rest become extra bytes, and so do normals (nx, ny, nz). Written
+// atomically.
 #include <fmt/format.h>
 
 #include <cmath>
@@ -224,14 +225,31 @@ LasLayout layout_from_fields(const PointCloud& cloud, std::set<std::string>& fie
   return layout;
 }
 
+/// The cloud's scalars, plus its normals as the float extra bytes nx, ny, nz (LAS has no
+/// normal field).
+std::vector<ScalarField> scalars_with_normals(const PointCloud& cloud) {
+  std::vector<ScalarField> scalars = cloud.scalars;
+  if (!cloud.has_normals()) return scalars;
+  for (int axis = 0; axis < 3; ++axis) {
+    ScalarField normal{std::string("n") + "xyz" [axis],
+                       {},
+                       ScalarType::float32,
+                       std::string("normal ") + "xyz"[axis]};
+    for (const Eigen::Vector3d& n : cloud.normals) normal.values.push_back(n[axis]);
+    scalars.push_back(std::move(normal));
+  }
+  return scalars;
+}
+
 // ---------------------------------------------------------------- the common part
 
 /// Appends the scalars not in `field_names` to every record and describes them.
 void append_extra_bytes(const std::filesystem::path& path, const PointCloud& cloud,
                         const std::set<std::string>& field_names, LasLayout& layout) {
+  const std::vector<ScalarField> scalars = scalars_with_normals(cloud);
   std::vector<const ScalarField*> extras;
   std::size_t added = 0;
-  for (const ScalarField& field : cloud.scalars) {
+  for (const ScalarField& field : scalars) {
     if (field_names.count(field.name)) continue;
     if (field.name.empty() || field.name.size() > 32) {
       fail(path, fmt::format("cannot write: extra bytes name {} must have 1-32 characters",
@@ -353,6 +371,10 @@ void fill_trailer_offsets(const LasLayout& layout, const std::string& source_hea
 
 void validate_las(const std::filesystem::path& path, const PointCloud& cloud) {
   if (cloud.positions.empty()) fail(path, "cannot write: no points");
+  if (cloud.has_normals() && cloud.normals.size() != cloud.size()) {
+    fail(path,
+         fmt::format("cannot write: {} normals for {} points", cloud.normals.size(), cloud.size()));
+  }
   for (const ScalarField& field : cloud.scalars) {
     if (field.values.size() != cloud.size()) {
       fail(path, fmt::format("cannot write: scalar field {} has {} values for {} points",

@@ -79,7 +79,7 @@ void write_ply(const std::filesystem::path& path, const PointCloud& cloud);
 /// extra-bytes dimension of its ScalarType, named after the field, with its description. Any
 /// other cloud becomes point format 6 (7 with red/green/blue, 8 with nir too): scalars named as
 /// LAS fields (intensity, return_number, classification, gps_time, ...) fill them, the others
-/// become extra bytes; coordinates are stored at a power-of-ten scale, offset at the box
+/// become extra bytes, and so do normals (float nx, ny, nz); coordinates are stored at a power-of-ten scale, offset at the box
 /// centre. Refused: no points, a non-finite coordinate, a scalar of the wrong size, an extra
 /// bytes name longer than 32 characters, records over 65535 bytes.
 void write_las(const std::filesystem::path& path, const PointCloud& cloud);
