@@ -12,6 +12,7 @@ option(VBNOISE_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(VBNOISE_BUILD_BENCH "Build the Google Benchmark micro-benchmarks" ON)
 option(VBNOISE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(VBNOISE_BUILD_FUZZERS "Build the libFuzzer harnesses in fuzz/ (needs clang)" OFF)
+option(VBNOISE_BUILD_PYTHON "Build the Python module (pybind11) and its pytest tests" ON)
 
 add_compile_options(-Wall -Wextra)
 if(VBNOISE_SANITIZE)
@@ -38,6 +39,7 @@ find_path(NANOFLANN_INCLUDE_DIR nanoflann.hpp REQUIRED)
 # liblzf (Debian liblzf-dev) decodes PCD binary_compressed bodies.
 find_path(LZF_INCLUDE_DIR lzf.h PATH_SUFFIXES liblzf REQUIRED)
 find_library(LZF_LIBRARY lzf REQUIRED)
+include(GNUInstallDirs)
 
 include(src/io/io_sources.cmake)
 add_library(vbnoise
@@ -58,12 +60,18 @@ add_library(vbnoise
   src/mesh_sampling.cpp
   src/compare.cpp
   src/render.cpp
+  src/summary.cpp
+  src/point_selection.cpp
 )
 target_include_directories(vbnoise PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   ${NANOFLANN_INCLUDE_DIR})
 target_include_directories(vbnoise PRIVATE ${LZF_INCLUDE_DIR})
-target_link_libraries(vbnoise PUBLIC Eigen3::Eigen PRIVATE TBB::tbb fmt::fmt PNG::PNG ${LZF_LIBRARY})
+# Position-independent, so that the Python module (a shared object) can link it.
+set_target_properties(vbnoise PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_link_libraries(vbnoise PUBLIC Eigen3::Eigen
+                      PRIVATE TBB::tbb fmt::fmt PNG::PNG nlohmann_json::nlohmann_json ${LZF_LIBRARY})
 target_compile_definitions(vbnoise PUBLIC VBNOISE_VERSION="${PROJECT_VERSION}")
 
 add_executable(vbnoise_cli
@@ -90,6 +98,18 @@ endif()
 
 if(VBNOISE_BUILD_TESTS)
   enable_testing()
+endif()
+# Not under the sanitizers: a Python extension built with ASan needs the ASan runtime preloaded
+# into the interpreter, so the sanitized build skips the module and its tests.
+if(VBNOISE_BUILD_PYTHON AND NOT VBNOISE_SANITIZE)
+  # Debian's interpreter by default: python3-numpy, python3-pytest and pybind11-dev are for it,
+  # whatever python3 comes first on PATH (pass -DPython3_EXECUTABLE=... for another).
+  if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python interpreter of the module")
+  endif()
+  add_subdirectory(python)
+endif()
+if(VBNOISE_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 if(VBNOISE_BUILD_BENCH)
@@ -98,3 +118,4 @@ endif()
 if(VBNOISE_BUILD_FUZZERS)
   add_subdirectory(fuzz)
 endif()
+include(cmake/install.cmake)

@@ -10,7 +10,8 @@ packages=(
   libfmt-dev nlohmann-json3-dev libpng-dev
   clang-format liblzf-dev
   clang libclang-rt-14-dev  # the fuzz harnesses (scripts/fuzz.sh): clang 14 and its libFuzzer
-  python3 python3-numpy python3-matplotlib  # scripts/validate.py
+  pybind11-dev python3-dev python3-numpy python3-pytest  # the Python module and its tests
+  python3-matplotlib  # scripts/validate.py
 )
 
 missing=()

@@ -55,11 +55,16 @@ Grid bucket(std::span<const Eigen::Vector3d> points) {
     x1 = std::max(x1, p.x());
     y1 = std::max(y1, p.y());
   }
-  const double area = std::max((x1 - g.x0) * (y1 - g.y0), 0.0);
-  g.cell = std::sqrt(area * kMembersPerCell / n);
-  if (!(g.cell > 0.0)) g.cell = std::max({x1 - g.x0, y1 - g.y0, 1.0});
-  g.columns = std::min(n, static_cast<int>((x1 - g.x0) / g.cell) + 1);
-  g.rows = std::min(n, static_cast<int>((y1 - g.y0) / g.cell) + 1);
+  // Cells of about kMembersPerCell members, but never more than n along a side: a footprint
+  // that is (nearly) a line has almost no area, and its cells would be too many to count.
+  const double width = x1 - g.x0, height = y1 - g.y0, longest = std::max(width, height);
+  g.cell = std::max(std::sqrt(width * height * kMembersPerCell / n), longest / n);
+  if (!(g.cell > 0.0)) g.cell = 1.0;  // every member at one (x, y): a single cell
+  const auto cells_along = [&](double extent) {
+    return static_cast<int>(std::min<double>(n, std::floor(extent / g.cell) + 1.0));
+  };
+  g.columns = cells_along(width);
+  g.rows = cells_along(height);
   g.column.resize(n);
   g.row.resize(n);
   g.start.assign(static_cast<std::size_t>(g.columns) * g.rows + 1, 0);

@@ -26,12 +26,15 @@ vbnoise_add_test(test_peers test_peers.cpp)
 vbnoise_add_test(test_relief test_relief.cpp)
 vbnoise_add_test(test_cli_fit test_cli_fit.cpp)
 vbnoise_add_test(test_cli_estimate test_cli_estimate.cpp)
+vbnoise_add_test(test_cli_las test_cli_las.cpp)
 
 add_subdirectory(io)
 
 # The CLI tests run the vbnoise executable: build it first.
 add_dependencies(test_cli_fit vbnoise_cli)
 add_dependencies(test_cli_estimate vbnoise_cli)
+add_dependencies(test_cli_las vbnoise_cli)
+target_link_libraries(test_cli_las PRIVATE nlohmann_json::nlohmann_json)
 target_link_libraries(test_cli_estimate PRIVATE nlohmann_json::nlohmann_json fmt::fmt)
 target_link_libraries(test_cli_fit PRIVATE fmt::fmt)
 
@@ -66,3 +69,15 @@ target_link_libraries(test_bad_input_catalogue PRIVATE fmt::fmt)
 vbnoise_add_test(test_fuzz_regressions test_fuzz_regressions.cpp)
 target_compile_definitions(test_fuzz_regressions PRIVATE
   VBNOISE_REGRESSIONS_DIR="${CMAKE_SOURCE_DIR}/tests/data/regressions")
+# Install into a temporary prefix and build a consumer project against it. Release only: the
+# sanitized library would need the sanitizer runtime in the consumer too.
+if(NOT VBNOISE_SANITIZE)
+  set(_vbnoise_python_check "")
+  if(TARGET vbnoise_python)
+    set(_vbnoise_python_check ${Python3_EXECUTABLE})
+  endif()
+  add_test(NAME install_consumer
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/test_install.sh ${CMAKE_BINARY_DIR}
+            ${CMAKE_CURRENT_SOURCE_DIR}/install/consumer ${_vbnoise_python_check})
+  set_tests_properties(install_consumer PROPERTIES TIMEOUT 600)
+endif()
