@@ -54,10 +54,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     }
   }
   EstimateOptions options;
-  options.k = 8;
   options.threads = 1;
-  constexpr NoiseMethod kMethods[3] = {NoiseMethod::vb, NoiseMethod::plane, NoiseMethod::jet2};
-  options.method = kMethods[(flags >> 1) % 3];
+  constexpr NoiseMethod kMethods[5] = {NoiseMethod::diff, NoiseMethod::vb, NoiseMethod::plane,
+                                       NoiseMethod::jet2, NoiseMethod::jet4};
+  options.method = kMethods[(flags >> 1) % 5];
+  options.k = options.method == NoiseMethod::jet4 ? 16 : 8;  // jet4 needs 15 coefficients
   constexpr NormalSource kSources[3] = {NormalSource::automatic, NormalSource::given,
                                         NormalSource::pca};
   options.normals = kSources[(flags >> 3) % 3];
