@@ -24,6 +24,10 @@ constexpr double kMinPivot = 1e-9;
 constexpr double kMinAspect = 0.1;
 /// Candidates are doubled at most this many times to reach an areal footprint.
 constexpr int kMaxDoublings = 3;
+/// Members of one neighbourhood at most; more are thinned to this many, evenly in their order.
+/// Real neighbourhoods hold a few hundred (476 at most on the merged bunny); thousands come only
+/// from a block of duplicates, whose one grid cell every search would visit whole.
+constexpr std::size_t kMaxMembers = 2048;
 /// Fixed-point updates of the trimmed mean at most; it settles in a handful.
 constexpr int kMaxTrimIterations = 50;
 
@@ -394,6 +398,13 @@ DiffFit fit_differences(std::span<const Eigen::Vector3d> points, double r,
   if (static_cast<int>(points.size()) < neighbours + 1) return fail(FitStatus::too_few_points);
   for (const Eigen::Vector3d& p : points) {
     if (!p.allFinite()) return fail(FitStatus::non_finite_input);
+  }
+  std::vector<Eigen::Vector3d> thinned;
+  if (points.size() > kMaxMembers) {
+    for (std::size_t i = 0; i < kMaxMembers; ++i) {
+      thinned.push_back(points[i * points.size() / kMaxMembers]);
+    }
+    points = thinned;
   }
   const Trend trend = quadric_trend(points, r);
   const Predictions context{

@@ -43,6 +43,8 @@ struct DiffFit {
 /// predictions it takes part in too). Differences measure the shape at the scale
 /// of the point spacing, not of r: curvature that a polynomial over r would read as noise
 /// cancels.
+/// More than 2048 points are thinned to 2048, evenly in their order (only a block of
+/// duplicates makes a neighbourhood that large; the search would visit it whole).
 /// Never throws: too_few_points below neighbours + 1 points, invalid_radius for r <= 0 or
 /// not finite, non_finite_input, degenerate_footprint when no prediction is well posed.
 DiffFit fit_differences(std::span<const Eigen::Vector3d> points, double r,
