@@ -54,6 +54,8 @@ add_library(vbnoise
   src/local_frame.cpp
   src/fit_input.cpp
   src/schedule.cpp
+  src/grid_schedule.cpp
+  src/tile_fits.cpp
   src/merge.cpp
   src/estimate.cpp
   src/peers.cpp

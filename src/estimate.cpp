@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "vbnoise/point_index.hpp"
+#include "vbnoise/tile_fits.hpp"
 
 namespace vbnoise {
 
@@ -90,11 +91,11 @@ FitRecord run_fit(std::span<const Eigen::Vector3d> points, const FitInput& input
   return {input.centre, input.radius, count, fit.sigma, fit.m, fit.c_kl, fit.status};
 }
 
-/// Runs every scheduled fit in parallel, in batches so that progress and cancel are
-/// reported from the calling thread. Returns false when cancelled.
+}  // namespace
+
 bool run_fits(std::span<const Eigen::Vector3d> points, std::span<const FitInput> inputs,
-              const EstimateOptions& options, tbb::task_arena& arena,
-              std::vector<FitRecord>& records) {
+              const EstimateOptions& options, std::vector<FitRecord>& records) {
+  tbb::task_arena arena(options.threads > 0 ? options.threads : tbb::task_arena::automatic);
   // Small enough that a cancel (Ctrl-C) is seen within a fraction of a second, even under
   // the sanitizers; large enough that starting a batch costs nothing next to its fits.
   constexpr std::size_t kBatch = 512;
@@ -115,12 +116,60 @@ bool run_fits(std::span<const Eigen::Vector3d> points, std::span<const FitInput>
   return true;
 }
 
+namespace {
+
+/// diff and the peers: the whole cloud as one tile, so that a tiled run, which goes through
+/// the same tile_fits and merge_tile, gives the same bits.
+NoiseEstimate estimate_as_one_tile(std::span<const Eigen::Vector3d> positions,
+                                   std::span<const Eigen::Vector3d> normals,
+                                   const EstimateOptions& options) {
+  NoiseEstimate result;
+  auto start = Clock::now();
+  Eigen::Vector3d lo = positions.front();
+  Eigen::Vector3d hi = lo;
+  for (const Eigen::Vector3d& p : positions) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  if (lo == hi) throw std::invalid_argument("all points coincide");
+  const GlobalFrame frame = global_frame(lo, hi, positions.size(), options.k);
+  TilePoints tile;
+  tile.ids.resize(positions.size());
+  tile.positions.resize(positions.size());
+  for (std::size_t i = 0; i < positions.size(); ++i) {
+    tile.ids[i] = i;
+    tile.positions[i] = positions[i] - frame.middle;
+  }
+  tile.normals.assign(normals.begin(), normals.end());
+  tile.core.assign(positions.size(), 1);
+  result.times.index = seconds_since(start);
+
+  start = Clock::now();
+  TileFits fits = tile_fits(tile, frame, options);
+  result.times.fits = seconds_since(start);
+  result.cancelled = fits.cancelled;
+  result.normals_given = fits.normals_given;
+  result.mean_spacing = fits.spacing.mean(frame.unit);
+  if (result.cancelled) return result;
+
+  start = Clock::now();
+  TileResult merged = merge_tile(tile, fits, {}, options);
+  result.sigma = std::move(merged.sigma);
+  result.coverage = std::move(merged.coverage);
+  result.without_estimate = merged.without_estimate;
+  if (!is_scheduled(options.method)) result.without_estimate = 0;
+  result.fits = std::move(fits.records);
+  result.times.merge = seconds_since(start);
+  return result;
+}
+
 }  // namespace
 
 NoiseEstimate estimate_noise(std::span<const Eigen::Vector3d> positions,
                              std::span<const Eigen::Vector3d> normals,
                              const EstimateOptions& options) {
   validate(positions, normals, options);
+  if (options.method != NoiseMethod::vb) return estimate_as_one_tile(positions, normals, options);
   NoiseEstimate result;
   // The peers always take PCA planes; only the scheduled fits (diff, vb) use given normals.
   result.normals_given =
@@ -137,13 +186,6 @@ NoiseEstimate estimate_noise(std::span<const Eigen::Vector3d> positions,
   start = Clock::now();
   result.mean_spacing = mean_nearest_neighbour_distance(index, options.threads);
   result.times.spacing = seconds_since(start);
-
-  if (!is_scheduled(options.method)) {
-    start = Clock::now();
-    result.sigma = peer_noise_sigma(index, options.k, options.method, options.threads);
-    result.times.fits = seconds_since(start);
-    return result;
-  }
 
   start = Clock::now();
   ScheduleOptions schedule_options;
@@ -162,7 +204,7 @@ NoiseEstimate estimate_noise(std::span<const Eigen::Vector3d> positions,
   if (result.cancelled) return result;
 
   start = Clock::now();
-  result.cancelled = !run_fits(points, schedule.fits, options, arena, result.fits);
+  result.cancelled = !run_fits(points, schedule.fits, options, result.fits);
   result.times.fits = seconds_since(start);
   if (result.cancelled) return result;
 

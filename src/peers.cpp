@@ -6,7 +6,9 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 
+#include <atomic>
 #include <cmath>
+#include <limits>
 #include <span>
 
 #include "vbnoise/local_frame.hpp"
@@ -129,8 +131,16 @@ double peer_sigma(NoiseMethod method, const std::vector<Eigen::Vector3d>& local)
 
 std::vector<double> peer_noise_sigma(const PointIndex& index, int k, NoiseMethod method,
                                      int threads) {
+  std::size_t escaped = 0;
+  return peer_noise_sigma(index, k, method, threads, {}, Box{}, escaped);
+}
+
+std::vector<double> peer_noise_sigma(const PointIndex& index, int k, NoiseMethod method,
+                                     int threads, std::span<const std::uint8_t> owned,
+                                     const Box& loaded, std::size_t& escaped) {
   const auto points = index.points();
-  std::vector<double> sigma(points.size(), 0.0);
+  std::vector<double> sigma(points.size(), std::numeric_limits<double>::quiet_NaN());
+  std::atomic<std::size_t> reached{0};
   tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
   arena.execute([&] {
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, points.size(), 256),
@@ -139,12 +149,17 @@ std::vector<double> peer_noise_sigma(const PointIndex& index, int k, NoiseMethod
                         std::vector<double> distances;
                         std::vector<Eigen::Vector3d> local;
                         for (std::size_t i = range.begin(); i != range.end(); ++i) {
+                          if (!owned.empty() && !owned[i]) continue;
                           index.k_nearest(points[i], k + 1, neighbours, distances);
+                          if (!loaded.holds_ball(points[i], std::sqrt(distances.back()))) {
+                            ++reached;
+                          }
                           plane_heights(points, neighbours, points[i], local);
                           sigma[i] = peer_sigma(method, local);
                         }
                       });
   });
+  escaped = reached;
   return sigma;
 }
 

@@ -5,6 +5,7 @@
 #include <tbb/task_arena.h>
 #include <nanoflann.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <limits>
@@ -28,6 +29,19 @@ using KdTree = nanoflann::KDTreeSingleIndexAdaptor<
     nanoflann::L2_Simple_Adaptor<double, SpanAdaptor, double, std::uint32_t>, SpanAdaptor, 3,
     std::uint32_t>;
 
+/// Sorts the pairs (indices[j], squared_distances[j]) by distance, then by index.
+void sort_by_distance_then_index(std::vector<std::uint32_t>& indices,
+                                 std::vector<double>& squared_distances) {
+  thread_local std::vector<std::pair<double, std::uint32_t>> pairs;
+  pairs.resize(indices.size());
+  for (std::size_t j = 0; j < indices.size(); ++j) pairs[j] = {squared_distances[j], indices[j]};
+  std::sort(pairs.begin(), pairs.end());
+  for (std::size_t j = 0; j < indices.size(); ++j) {
+    squared_distances[j] = pairs[j].first;
+    indices[j] = pairs[j].second;
+  }
+}
+
 }  // namespace
 
 struct PointIndex::Tree {
@@ -44,12 +58,34 @@ PointIndex::~PointIndex() = default;
 
 void PointIndex::k_nearest(const Eigen::Vector3d& query, int k, std::vector<std::uint32_t>& indices,
                            std::vector<double>& squared_distances) const {
-  indices.resize(k);
-  squared_distances.resize(k);
+  // One more than asked, to see whether the k-th distance is tied with the next: the tree
+  // returns some of the tied points in an order that depends on its shape, and the result must
+  // depend on the points only (a tile's tree differs from the whole cloud's).
+  const std::size_t asked = std::min<std::size_t>(static_cast<std::size_t>(k) + 1, points_.size());
+  thread_local std::vector<std::pair<std::uint32_t, double>> items;
+  indices.resize(asked);
+  squared_distances.resize(asked);
   const std::size_t found =
-      tree_->tree.knnSearch(query.data(), k, indices.data(), squared_distances.data());
+      tree_->tree.knnSearch(query.data(), asked, indices.data(), squared_distances.data());
   indices.resize(found);
   squared_distances.resize(found);
+  const std::size_t kept = std::min<std::size_t>(static_cast<std::size_t>(k), found);
+  if (kept < found && squared_distances[kept - 1] == squared_distances[kept]) {
+    // A tie across the k-th place: every point at that distance, then the lowest indices.
+    tree_->tree.radiusSearch(
+        query.data(),
+        std::nextafter(squared_distances[kept - 1], std::numeric_limits<double>::infinity()), items,
+        nanoflann::SearchParams(32, 0.0f, false));
+    indices.resize(items.size());
+    squared_distances.resize(items.size());
+    for (std::size_t j = 0; j < items.size(); ++j) {
+      indices[j] = items[j].first;
+      squared_distances[j] = items[j].second;
+    }
+  }
+  sort_by_distance_then_index(indices, squared_distances);
+  indices.resize(kept);
+  squared_distances.resize(kept);
 }
 
 void PointIndex::within_radius(const Eigen::Vector3d& query, double radius,

@@ -34,8 +34,14 @@ constexpr std::size_t kWindow = 256;
 class Sweep {
  public:
   Sweep(const PointIndex& index, std::span<const Eigen::Vector3d> normals,
-        const FitInputOptions& options, tbb::task_arena& arena, Schedule& schedule)
-      : index_(index), normals_(normals), options_(options), arena_(arena), schedule_(schedule) {}
+        const FitInputOptions& options, std::span<const std::uint8_t> candidates,
+        tbb::task_arena& arena, Schedule& schedule)
+      : index_(index),
+        normals_(normals),
+        options_(options),
+        candidates_mask_(candidates),
+        arena_(arena),
+        schedule_(schedule) {}
 
   /// Sweeps points [begin, end) at threshold lmax; returns the end of what was swept.
   void run(std::size_t begin, std::size_t end, double lmax) {
@@ -54,6 +60,7 @@ class Sweep {
     predicted_centres_.clear();
     for (; next < end && candidates_.size() < kWindow; ++next) {
       if (schedule_.coverage[next] >= lmax) continue;  // covered now, so covered then
+      if (!candidates_mask_.empty() && !candidates_mask_[next]) continue;
       const bool likely = predicted_coverage(next) < lmax;
       if (likely) predicted_centres_.push_back(next);
       candidates_.push_back({static_cast<std::uint32_t>(next), likely});
@@ -114,6 +121,7 @@ class Sweep {
   const PointIndex& index_;
   std::span<const Eigen::Vector3d> normals_;
   const FitInputOptions& options_;
+  std::span<const std::uint8_t> candidates_mask_;
   tbb::task_arena& arena_;
   Schedule& schedule_;
   std::vector<Candidate> candidates_;
@@ -132,7 +140,7 @@ Schedule schedule_fits(const PointIndex& index, std::span<const Eigen::Vector3d>
   schedule.coverage.assign(count, 0.0);
   cancelled = false;
   tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
-  Sweep sweep(index, normals, options.input, arena, schedule);
+  Sweep sweep(index, normals, options.input, options.candidates, arena, schedule);
   const int levels = static_cast<int>(std::lround(1.0 / options.lmax_step));
   constexpr std::size_t kProgressBlock = 16384;  // points per progress report
   for (int level = 1; level <= levels; ++level) {

@@ -12,6 +12,7 @@
 
 #include "test_support.hpp"
 #include "vbnoise/estimate.hpp"
+#include "vbnoise/grid_schedule.hpp"
 #include "vbnoise/io/point_io.hpp"
 #include "vbnoise/point_index.hpp"
 #include "vbnoise/synthetic.hpp"
@@ -87,6 +88,12 @@ std::string method_name(const ::testing::TestParamInfo<NoiseMethod>& info) {
 }
 
 /// The invariances and behaviours that every scheduled method (diff, vb) must have.
+/// The least coverage L a schedule guarantees: the paper's sweeps reach 1 everywhere; the grid
+/// schedule of diff gives each point at least bell(leaf_reach r, r) from its own cell's fit.
+double minimum_coverage(NoiseMethod method) {
+  return method == NoiseMethod::vb ? 1.0 : bell_weight(GridScheduleOptions{}.leaf_reach, 1.0);
+}
+
 class Estimate : public ::testing::TestWithParam<NoiseMethod> {
  protected:
   NoiseEstimate run(const Points& positions, const Points& normals = {},
@@ -106,7 +113,7 @@ TEST_P(SphereNoise, MeanSigmaWithinThreePercentOfRealisedNoise) {
   EXPECT_EQ(estimate.without_estimate, 0u);
   EXPECT_NEAR(mean(estimate.sigma) / truth, 1.0, 0.03);
   EXPECT_NEAR(mean_fit_sigma(estimate) / truth, 1.0, 0.03);
-  for (double coverage : estimate.coverage) ASSERT_GE(coverage, 1.0);
+  for (double coverage : estimate.coverage) ASSERT_GE(coverage, minimum_coverage(method));
 }
 
 INSTANTIATE_TEST_SUITE_P(PaperSets, SphereNoise,
@@ -188,7 +195,10 @@ TEST_P(Estimate, ScalingByAThousandScalesSigma) {
 }
 
 TEST_P(Estimate, RotatingTheCloudKeepsSigma) {
-  // The in-plane axes follow the data, so a rigid rotation changes nothing but round-off.
+  // vb: the schedule follows the input order and the in-plane axes follow the data, so a rigid
+  // rotation changes nothing but round-off. diff: its centres come from an axis-aligned grid
+  // (so that tiles agree), which turns with the axes, not with the cloud: other centres, the
+  // same noise.
   const NoisySphere sphere = noisy_sphere(6000, 1.0, 1.0, 8);
   const NoiseEstimate reference = run(sphere.positions, {});
   const Eigen::Matrix3d rotation =
@@ -196,8 +206,21 @@ TEST_P(Estimate, RotatingTheCloudKeepsSigma) {
   Points rotated = sphere.positions;
   for (Eigen::Vector3d& p : rotated) p = rotation * p;
   const NoiseEstimate estimate = run(rotated, {});
-  ASSERT_EQ(estimate.fits.size(), reference.fits.size());
-  EXPECT_LT(max_relative_difference(estimate.sigma, reference.sigma), 1e-6);
+  if (GetParam() == NoiseMethod::vb) {
+    ASSERT_EQ(estimate.fits.size(), reference.fits.size());
+    EXPECT_LT(max_relative_difference(estimate.sigma, reference.sigma), 1e-6);
+    return;
+  }
+  EXPECT_NEAR(double(estimate.fits.size()) / reference.fits.size(), 1.0, 0.1);
+  EXPECT_NEAR(mean(estimate.sigma) / mean(reference.sigma), 1.0, 0.01);
+  std::vector<double> relative(sphere.positions.size());
+  for (std::size_t i = 0; i < relative.size(); ++i) {
+    relative[i] = std::abs(estimate.sigma[i] / reference.sigma[i] - 1.0);
+  }
+  std::nth_element(relative.begin(), relative.begin() + relative.size() / 2, relative.end());
+  std::printf("diff, rotated sphere: median per-point change %.4f\n",
+              relative[relative.size() / 2]);
+  EXPECT_LT(relative[relative.size() / 2], 0.03);
 }
 
 TEST_P(Estimate, FlippingGivenNormalsChangesNothing) {
@@ -311,7 +334,7 @@ TEST_P(Estimate, ABlockOfMoreThanKCoincidentPointsGetsNaNNotACrash) {
   std::size_t finite = 0;
   for (std::size_t i = 0; i < clean; ++i) finite += std::isfinite(estimate.sigma[i]);
   EXPECT_GE(finite, clean - 50);
-  for (double coverage : estimate.coverage) ASSERT_GE(coverage, 1.0);
+  for (double coverage : estimate.coverage) ASSERT_GE(coverage, minimum_coverage(GetParam()));
 }
 
 TEST_P(Estimate, NonFiniteOrZeroGivenNormalsFallBackToPca) {

@@ -4,9 +4,12 @@
 // fits; degree 4 is the strongest simple peer on curved shapes).
 #pragma once
 
+#include <cstdint>
+#include <span>
 #include <string_view>
 #include <vector>
 
+#include "vbnoise/box.hpp"
 #include "vbnoise/point_index.hpp"
 
 namespace vbnoise {
@@ -30,5 +33,11 @@ std::string_view to_string(NoiseMethod method);
 /// points and k + 1 > p. Runs on `threads` threads (0 = all); the result does not depend on it.
 std::vector<double> peer_noise_sigma(const PointIndex& index, int k, NoiseMethod method,
                                      int threads = 0);
+
+/// The same for the points flagged in `owned` only (NaN elsewhere), as a tile computes its
+/// core: `escaped` counts the owned points whose k + 1 nearest reach past `loaded`.
+std::vector<double> peer_noise_sigma(const PointIndex& index, int k, NoiseMethod method,
+                                     int threads, std::span<const std::uint8_t> owned,
+                                     const Box& loaded, std::size_t& escaped);
 
 }  // namespace vbnoise

@@ -19,7 +19,8 @@ class PointIndex {
   PointIndex& operator=(const PointIndex&) = delete;
 
   /// The `k` nearest points to `query` (itself included when it is a point of the set),
-  /// nearest first. Outputs: indices and squared distances, resized to the number found.
+  /// nearest first, ties by lower index: a function of the points alone, never of the tree's
+  /// shape. Outputs: indices and squared distances, resized to the number found.
   void k_nearest(const Eigen::Vector3d& query, int k, std::vector<std::uint32_t>& indices,
                  std::vector<double>& squared_distances) const;
 

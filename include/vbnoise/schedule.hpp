@@ -1,6 +1,7 @@
 // The covering schedule of Section 5 (method.md §4): which points become fit centres.
 #pragma once
 
+#include <cstdint>
 #include <functional>
 #include <span>
 #include <vector>
@@ -14,6 +15,8 @@ struct ScheduleOptions {
   FitInputOptions input;  // how each centre's neighbourhood is chosen
   double lmax_step =
       0.1;  // thresholds Lmax = step, 2 step, ..., 1 (round(1/step) levels, the last 1)
+  std::span<const std::uint8_t> candidates;  // empty (every point), or a flag per point: only
+                                             // flagged points may become centres (a tile's core)
 };
 
 /// The centres in the order they were chosen, with their fit inputs, and the coverage.
@@ -23,6 +26,7 @@ struct Schedule {
   std::size_t precomputed = 0;   // neighbourhoods computed ahead, in parallel
   std::size_t wasted = 0;        // of those, points covered before their turn (not centres)
   std::size_t in_order = 0;      // centres predicted covered, computed at their turn (serially)
+  std::size_t escaped = 0;       // grid schedule: neighbourhoods that left the loaded region
 };
 
 /// Called with the fraction done in [0, 1]; returning false cancels.

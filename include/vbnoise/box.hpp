@@ -1,0 +1,23 @@
+// An axis-aligned box: the region a tile holds.
+#pragma once
+
+#include <Eigen/Core>
+#include <limits>
+
+namespace vbnoise {
+
+/// An axis-aligned box, closed; the default box is all of space.
+struct Box {
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(-std::numeric_limits<double>::infinity());
+  Eigen::Vector3d hi = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+  /// Whether the ball of radius `radius` around `centre` lies strictly inside.
+  bool holds_ball(const Eigen::Vector3d& centre, double radius) const {
+    return ((centre.array() - radius) > lo.array()).all() &&
+           ((centre.array() + radius) < hi.array()).all();
+  }
+  bool contains(const Eigen::Vector3d& p) const {
+    return (p.array() >= lo.array()).all() && (p.array() <= hi.array()).all();
+  }
+};
+
+}  // namespace vbnoise

@@ -1,0 +1,45 @@
+// The local schedule of the diff method: fit centres from an octree over a fixed global grid,
+// so that which points become centres depends only on the points near them. Unlike the
+// paper's sequential sweeps (schedule.hpp), a tile of the cloud then schedules exactly the
+// centres the whole cloud would (docs/method-notes.md, "The grid schedule").
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <span>
+
+#include "vbnoise/box.hpp"
+#include "vbnoise/schedule.hpp"
+
+namespace vbnoise {
+
+/// Options of grid_schedule.
+struct GridScheduleOptions {
+  FitInputOptions input;     // how each centre's neighbourhood is chosen
+  double cell = 0.0;         // side of the top cells (> 0), same units as the points
+  double leaf_reach = 0.75;  // a cell is a leaf when all its points are members of its centre's
+                             // fit within leaf_reach r of the centre (so each gets a bell weight
+                             // of at least bell(leaf_reach r, r) = 0.03 from it)
+  int max_depth = 12;        // subdivisions of a top cell at most
+};
+
+/// The fits, in schedule order (by increasing centre index), and their coverage.
+/// `owned`: empty, or one flag per point; only the top cells of flagged points are scheduled
+/// (a tile schedules its core's cells). `loaded`: the region whose points the index holds; a
+/// neighbourhood (its sqrt(3) r ball) that leaves it may miss points, and is counted in
+/// `Schedule::escaped` (then the tile needs a wider halo). The top cells are the cubes
+/// [i, i + 1) x cell of the points' own coordinates (i integer); a cell that is not a leaf is
+/// split into its eight octants, recursively. The centre of a cell is its point nearest the
+/// cell's centre (ties by index). Threads never change the result.
+Schedule grid_schedule(const PointIndex& index, std::span<const Eigen::Vector3d> normals,
+                       const GridScheduleOptions& options, std::span<const std::uint8_t> owned,
+                       const Box& loaded, const ScheduleProgress& progress, bool& cancelled,
+                       int threads = 0);
+
+/// Integer coordinates of a cube of a grid.
+using CellKey = Eigen::Array<std::int64_t, 3, 1>;
+
+/// The top cell of a point: floor(p / cell) per axis.
+CellKey top_cell(const Eigen::Vector3d& p, double cell);
+
+}  // namespace vbnoise

@@ -1,0 +1,108 @@
+// One tile of a tiled run: its fits, the fits it shares with the tiles around it, and the
+// merge of its core points. The drivers (tiling.hpp in memory, out_of_core.hpp from files,
+// vbnoise-mpi across machines) only move points and fits; every number comes from here, so
+// that every driver gives the same bits (docs/method-notes.md, "Tiles").
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "vbnoise/estimate.hpp"
+#include "vbnoise/grid_schedule.hpp"
+
+namespace vbnoise {
+
+/// What every tile of one run agrees on: fixed by the bounding box and the point count alone.
+struct GlobalFrame {
+  Eigen::Vector3d middle = Eigen::Vector3d::Zero();  // box centre, subtracted from positions
+  Eigen::Vector3d extent = Eigen::Vector3d::Zero();  // box sides, input units
+  std::uint64_t count = 0;                           // points in the whole cloud
+  double cell = 0.0;    // top-cell side of the grid schedule, input units
+  double radius = 0.0;  // r expected from the box and count (a k-nearest radius), input units
+  double unit = 0.0;    // fixed-point unit of the exact sum of nearest-neighbour distances
+};
+
+/// The frame of a cloud with bounding box [lo, hi] and `count` points, fits of k neighbours.
+/// r is guessed from the box's surface, (2/3)(xy + yz + zx), as if the points covered that
+/// area evenly (a line's length when it is flat); the top cell is 0.8 r. A poor guess costs
+/// time (more or deeper cells), never exactness: each cell adapts to its own r.
+GlobalFrame global_frame(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, std::uint64_t count,
+                         int k);
+
+/// A tile's points, core and halo, by increasing global id (input order), recentred.
+struct TilePoints {
+  std::vector<std::uint64_t> ids;          // global ids (input order), increasing
+  std::vector<Eigen::Vector3d> positions;  // input position - frame.middle
+  std::vector<Eigen::Vector3d> normals;    // empty, or one per point
+  std::vector<std::uint8_t> core;          // 1 for the tile's own points, 0 for its halo
+  Box loaded;  // recentred region of which every point of the cloud is here
+};
+
+/// A fit as another tile sees it: where it is, what it found, and which of that tile's points
+/// it covers.
+struct SharedFit {
+  std::uint64_t centre_id = 0;                       // global id of the centre
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();  // recentred centre position
+  double radius = 0.0;                               // r, input units
+  double sigma = 0.0;                                // the fit's sigma (NaN unless ok)
+  double m = 0.0;                                    // lattice side (vb), else 0
+  FitStatus status = FitStatus::ok;                  // the fit's outcome
+  std::vector<std::uint64_t> members;                // global ids of members, increasing
+};
+
+/// Exact sum of nearest-neighbour distances, in units of GlobalFrame::unit: the same
+/// whatever order the tiles add it in.
+struct SpacingSum {
+  __int128 units = 0;       // sum of round(distance / unit)
+  std::uint64_t count = 0;  // distances summed
+  void add(const SpacingSum& other) {
+    units += other.units;
+    count += other.count;
+  }
+  double mean(double unit) const { return count ? double(units) * unit / double(count) : 0.0; }
+};
+
+/// Phase one of a tile: everything computed from its own points.
+struct TileFits {
+  std::vector<FitInput> inputs;    // fits centred in the core, by increasing centre id
+  std::vector<FitRecord> records;  // their outcomes (centre: tile index)
+  std::vector<double> peer_sigma;  // peers: sigma of every core point (NaN for halo points)
+  SpacingSum spacing;              // nearest-neighbour distances of the core points
+  std::size_t escaped = 0;         // computations that reached past `loaded`: widen the halo
+  bool normals_given = false;      // the frames used the input's normals
+  bool cancelled = false;          // the progress callback stopped the run
+};
+
+/// Runs the fits of `inputs` on `points` in parallel, in batches so that progress ("fits") and
+/// cancel are reported from the calling thread; records[j] is inputs[j]'s outcome. Returns
+/// false when cancelled.
+bool run_fits(std::span<const Eigen::Vector3d> points, std::span<const FitInput> inputs,
+              const EstimateOptions& options, std::vector<FitRecord>& records);
+
+/// Runs phase one on a tile: the schedule of its core's cells (diff; vb: the paper's sweeps
+/// over its core points, which tile borders change), their fits, or the peers of its core.
+TileFits tile_fits(const TilePoints& tile, const GlobalFrame& frame,
+                   const EstimateOptions& options);
+
+/// The fits of `fits` that cover points outside the tile's core, as SharedFits with only
+/// those members: what the other tiles need. By increasing centre id.
+std::vector<SharedFit> exported_fits(const TilePoints& tile, const TileFits& fits);
+
+/// Per core point of a tile, in id order.
+struct TileResult {
+  std::vector<std::uint64_t> ids;  // global ids of the core points, increasing
+  std::vector<double> sigma;       // NaN where no fit gave an estimate
+  std::vector<double> lattice;     // vb only
+  std::vector<double> coverage;    // L of Eq. 28 (diff, vb)
+  std::size_t without_estimate = 0;
+};
+
+/// Phase two: merges, into the core points, the tile's own fits and `imported` (the fits of
+/// other tiles that cover its core, any order, members outside the core ignored), in
+/// increasing centre id: the whole cloud's merge order, so the sums are the same bits.
+TileResult merge_tile(const TilePoints& tile, const TileFits& fits,
+                      std::span<const SharedFit> imported, const EstimateOptions& options);
+
+}  // namespace vbnoise
