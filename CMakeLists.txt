@@ -56,6 +56,7 @@ add_library(vbnoise
   src/schedule.cpp
   src/grid_schedule.cpp
   src/tile_fits.cpp
+  src/tiling.cpp
   src/merge.cpp
   src/estimate.cpp
   src/peers.cpp

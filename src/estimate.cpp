@@ -26,16 +26,9 @@ bool parse_normal_source(std::string_view text, NormalSource& source) {
   return true;
 }
 
-namespace {
-
-using Clock = std::chrono::steady_clock;
-
-double seconds_since(Clock::time_point start) {
-  return std::chrono::duration<double>(Clock::now() - start).count();
-}
-
-void validate(std::span<const Eigen::Vector3d> positions, std::span<const Eigen::Vector3d> normals,
-              const EstimateOptions& options) {
+void check_estimate_input(std::span<const Eigen::Vector3d> positions,
+                          std::span<const Eigen::Vector3d> normals,
+                          const EstimateOptions& options) {
   if (options.k < 1) throw std::invalid_argument(fmt::format("k must be >= 1, not {}", options.k));
   if (options.method == NoiseMethod::jet2 && options.k < 6) {
     throw std::invalid_argument("jet2 needs k >= 6 (six coefficients per neighbourhood)");
@@ -62,6 +55,14 @@ void validate(std::span<const Eigen::Vector3d> positions, std::span<const Eigen:
   for (const Eigen::Vector3d& p : positions) {
     if (!p.allFinite()) throw std::invalid_argument("a coordinate is NaN or infinite");
   }
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
 }
 
 /// A copy of `positions` moved so that its bounding box is centred on the origin.
@@ -153,7 +154,7 @@ NoiseEstimate estimate_as_one_tile(std::span<const Eigen::Vector3d> positions,
   if (result.cancelled) return result;
 
   start = Clock::now();
-  TileResult merged = merge_tile(tile, fits, {}, options);
+  TileResult merged = finish_tile(tile, frame, fits, options);
   result.sigma = std::move(merged.sigma);
   result.coverage = std::move(merged.coverage);
   result.without_estimate = merged.without_estimate;
@@ -168,7 +169,7 @@ NoiseEstimate estimate_as_one_tile(std::span<const Eigen::Vector3d> positions,
 NoiseEstimate estimate_noise(std::span<const Eigen::Vector3d> positions,
                              std::span<const Eigen::Vector3d> normals,
                              const EstimateOptions& options) {
-  validate(positions, normals, options);
+  check_estimate_input(positions, normals, options);
   if (options.method != NoiseMethod::vb) return estimate_as_one_tile(positions, normals, options);
   NoiseEstimate result;
   // The peers always take PCA planes; only the scheduled fits (diff, vb) use given normals.

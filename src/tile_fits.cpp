@@ -19,6 +19,7 @@ GlobalFrame global_frame(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, s
   GlobalFrame frame;
   frame.middle = 0.5 * (lo + hi);
   frame.extent = hi - lo;
+  frame.low = lo - frame.middle;
   frame.count = count;
   const Eigen::Vector3d& e = frame.extent;
   const double largest = e.maxCoeff();
@@ -113,9 +114,55 @@ Schedule grid_core(const PointIndex& index, const TilePoints& tile, const Global
 
 }  // namespace
 
+namespace {
+
+// Units of the fixed-point sums: phi <= 1 and m <= 64 stay below 2^62 units, so llround
+// never overflows its 63 bits, and 2^40 fits at a point still fit in 128.
+constexpr double kWeightUnit = 0x1p-62;
+constexpr double kLatticeUnit = 0x1p-56;
+__int128 fixed(double value, double unit) {
+  // Values are below 2^63 units by construction (phi <= 1, sigma and m far below 2^62 units).
+  return static_cast<__int128>(std::llround(value / unit));
+}
+double unfixed(__int128 value, double unit) {
+  return static_cast<double>(value) * unit;
+}
+
+std::int64_t floor_div(std::int64_t a, std::int64_t b) {
+  const std::int64_t q = a / b;
+  return (a % b != 0 && (a < 0) != (b < 0)) ? q - 1 : q;
+}
+
+}  // namespace
+
+namespace {
+
+void add_own(const TilePoints& tile, const GlobalFrame& frame, TileFits& fits) {
+  fits.sums.assign(tile.positions.size(), MergeSums{});
+  const auto& points = tile.positions;
+  for (std::size_t j = 0; j < fits.inputs.size(); ++j) {
+    const FitInput& input = fits.inputs[j];
+    const FitRecord& record = fits.records[j];
+    const Eigen::Vector3d& centre = points[input.centre];
+    for (std::uint32_t i : input.members) {
+      if (!tile.core[i]) continue;
+      fits.sums[i].add(bell_weight((points[i] - centre).norm(), record.radius), record.status,
+                       record.sigma, record.m, frame.unit);
+    }
+  }
+}
+
+}  // namespace
+
 TileFits tile_fits(const TilePoints& tile, const GlobalFrame& frame,
                    const EstimateOptions& options) {
   TileFits result;
+  if (tile.positions.size() <= static_cast<std::size_t>(options.k) &&
+      !tile.loaded.is_everything()) {
+    // Fewer than k + 1 points: a k-nearest search here would miss some, unseen by the checks.
+    result.escaped = 1;
+    return result;
+  }
   tbb::task_arena arena(options.threads > 0 ? options.threads : tbb::task_arena::automatic);
   const PointIndex index(tile.positions);
   result.spacing = core_spacing(index, tile, frame.unit, arena, result.escaped);
@@ -138,6 +185,7 @@ TileFits tile_fits(const TilePoints& tile, const GlobalFrame& frame,
   if (result.cancelled) return result;
   result.cancelled = !run_fits(tile.positions, schedule.fits, options, result.records);
   result.inputs = std::move(schedule.fits);
+  if (result.cancelled) return result;
   if (options.method == NoiseMethod::vb) {
     // Merge order is centre order in every tile (the sweeps' own order is not tile-wide).
     std::vector<std::size_t> order(result.inputs.size());
@@ -154,114 +202,104 @@ TileFits tile_fits(const TilePoints& tile, const GlobalFrame& frame,
     result.inputs = std::move(inputs);
     result.records = std::move(records);
   }
+  add_own(tile, frame, result);
   return result;
 }
 
-std::vector<SharedFit> exported_fits(const TilePoints& tile, const TileFits& fits) {
-  std::vector<SharedFit> shared;
+void MergeSums::add(double phi, FitStatus status, double sigma_fit, double m, double unit) {
+  const __int128 w = fixed(phi, kWeightUnit);
+  coverage += w;
+  if (status != FitStatus::ok) return;
+  weight += w;
+  sigma += fixed(phi * sigma_fit, unit);  // Eq. 27-29
+  lattice += fixed(phi * m, kLatticeUnit);
+}
+
+CellKey TileGrid::tile_of(const Eigen::Vector3d& p) const {
+  const CellKey c = top_cell(p, cell) - origin;
+  return {floor_div(c[0], cells_per_tile), floor_div(c[1], cells_per_tile),
+          floor_div(c[2], cells_per_tile)};
+}
+
+Box TileGrid::core(const CellKey& tile, double halo) const {
+  const double side = cell * static_cast<double>(cells_per_tile);
+  Box box;
+  const Eigen::Array3d start = origin.cast<double>() * cell;
+  box.lo = (start + tile.cast<double>() * side - halo).matrix();
+  box.hi = (start + (tile + 1).cast<double>() * side + halo).matrix();
+  return box;
+}
+
+std::vector<ExportedFit> exported_fits(const TilePoints& tile, const TileFits& fits,
+                                       const TileGrid& grid) {
+  std::vector<ExportedFit> exported;
+  std::vector<std::pair<CellKey, std::uint64_t>> outside;
+  const auto less = [](const std::pair<CellKey, std::uint64_t>& a,
+                       const std::pair<CellKey, std::uint64_t>& b) {
+    for (int axis = 0; axis < 3; ++axis) {
+      if (a.first[axis] != b.first[axis]) return a.first[axis] < b.first[axis];
+    }
+    return a.second < b.second;
+  };
   for (std::size_t j = 0; j < fits.inputs.size(); ++j) {
     const FitInput& input = fits.inputs[j];
-    SharedFit fit;
+    outside.clear();
     for (std::uint32_t i : input.members) {
-      if (!tile.core[i]) fit.members.push_back(tile.ids[i]);
+      if (!tile.core[i]) outside.emplace_back(grid.tile_of(tile.positions[i]), tile.ids[i]);
     }
-    if (fit.members.empty()) continue;
-    std::sort(fit.members.begin(), fit.members.end());
+    std::sort(outside.begin(), outside.end(), less);
     const FitRecord& record = fits.records[j];
-    fit.centre_id = tile.ids[input.centre];
-    fit.centre = tile.positions[input.centre];
-    fit.radius = record.radius;
-    fit.sigma = record.sigma;
-    fit.m = record.m;
-    fit.status = record.status;
-    shared.push_back(std::move(fit));
+    for (std::size_t k = 0; k < outside.size(); ++k) {
+      if (k == 0 || (outside[k].first != outside[k - 1].first).any()) {
+        ExportedFit fit;
+        fit.tile = outside[k].first;
+        fit.fit.centre_id = tile.ids[input.centre];
+        fit.fit.centre = tile.positions[input.centre];
+        fit.fit.radius = record.radius;
+        fit.fit.sigma = record.sigma;
+        fit.fit.m = record.m;
+        fit.fit.status = record.status;
+        exported.push_back(std::move(fit));
+      }
+      exported.back().fit.members.push_back(outside[k].second);
+    }
   }
-  return shared;
+  return exported;
 }
 
-namespace {
-
-/// Running sums of one core point.
-struct Accumulator {
-  double sigma = 0.0;
-  double lattice = 0.0;
-  double weight = 0.0;
-  double coverage = 0.0;
-  void add(double phi, FitStatus status, double sigma_fit, double m) {
-    coverage += phi;
-    if (status != FitStatus::ok) return;
-    sigma += phi * sigma_fit;  // Eq. 27-29
-    lattice += phi * m;
-    weight += phi;
-  }
-};
-
-TileResult peer_result(const TilePoints& tile, const TileFits& fits) {
-  TileResult result;
-  for (std::size_t i = 0; i < tile.ids.size(); ++i) {
-    if (!tile.core[i]) continue;
-    result.ids.push_back(tile.ids[i]);
-    result.sigma.push_back(fits.peer_sigma[i]);
-  }
-  return result;
-}
-
-}  // namespace
-
-TileResult merge_tile(const TilePoints& tile, const TileFits& fits,
-                      std::span<const SharedFit> imported, const EstimateOptions& options) {
-  if (!is_scheduled(options.method)) return peer_result(tile, fits);
-  const auto& points = tile.positions;
-  std::vector<Accumulator> sums(points.size());
-  std::vector<const SharedFit*> others;
-  others.reserve(imported.size());
-  for (const SharedFit& fit : imported) others.push_back(&fit);
-  std::sort(others.begin(), others.end(),
-            [](const SharedFit* a, const SharedFit* b) { return a->centre_id < b->centre_id; });
-  const auto add_own = [&](std::size_t j) {
-    const FitInput& input = fits.inputs[j];
-    const FitRecord& record = fits.records[j];
-    const Eigen::Vector3d& centre = points[input.centre];
-    for (std::uint32_t i : input.members) {
-      if (!tile.core[i]) continue;
-      sums[i].add(bell_weight((points[i] - centre).norm(), record.radius), record.status,
-                  record.sigma, record.m);
-    }
-  };
-  const auto add_other = [&](const SharedFit& fit) {
+void add_imported(const TilePoints& tile, const GlobalFrame& frame,
+                  std::span<const SharedFit> imported, std::vector<MergeSums>& sums) {
+  for (const SharedFit& fit : imported) {
     for (std::uint64_t id : fit.members) {
       const auto at = std::lower_bound(tile.ids.begin(), tile.ids.end(), id);
       if (at == tile.ids.end() || *at != id) continue;
       const std::size_t i = static_cast<std::size_t>(at - tile.ids.begin());
       if (!tile.core[i]) continue;
-      sums[i].add(bell_weight((points[i] - fit.centre).norm(), fit.radius), fit.status, fit.sigma,
-                  fit.m);
-    }
-  };
-  // Both lists by increasing centre id, merged: the whole cloud's order.
-  std::size_t own = 0;
-  std::size_t other = 0;
-  while (own < fits.inputs.size() || other < others.size()) {
-    const bool take_own =
-        other == others.size() ||
-        (own < fits.inputs.size() && tile.ids[fits.inputs[own].centre] < others[other]->centre_id);
-    if (take_own) {
-      add_own(own++);
-    } else {
-      add_other(*others[other++]);
+      sums[i].add(bell_weight((tile.positions[i] - fit.centre).norm(), fit.radius), fit.status,
+                  fit.sigma, fit.m, frame.unit);
     }
   }
+}
+
+TileResult finish_tile(const TilePoints& tile, const GlobalFrame& frame, const TileFits& fits,
+                       const EstimateOptions& options) {
   TileResult result;
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  for (std::size_t i = 0; i < points.size(); ++i) {
+  const bool scheduled = is_scheduled(options.method);
+  for (std::size_t i = 0; i < tile.ids.size(); ++i) {
     if (!tile.core[i]) continue;
-    const Accumulator& sum = sums[i];
     result.ids.push_back(tile.ids[i]);
-    result.coverage.push_back(sum.coverage);
-    const bool estimated = sum.weight > 0.0;
-    result.sigma.push_back(estimated ? sum.sigma / sum.weight : nan);
+    if (!scheduled) {
+      result.sigma.push_back(fits.peer_sigma[i]);
+      continue;
+    }
+    const MergeSums& sum = fits.sums[i];
+    result.coverage.push_back(unfixed(sum.coverage, kWeightUnit));
+    const bool estimated = sum.weight > 0;
+    const double weight = unfixed(sum.weight, kWeightUnit);
+    result.sigma.push_back(estimated ? unfixed(sum.sigma, frame.unit) / weight : nan);
     if (options.method == NoiseMethod::vb) {
-      result.lattice.push_back(estimated ? sum.lattice / sum.weight : nan);
+      result.lattice.push_back(estimated ? unfixed(sum.lattice, kLatticeUnit) / weight : nan);
     }
     if (!estimated) ++result.without_estimate;
   }

@@ -15,6 +15,11 @@ struct Box {
     return ((centre.array() - radius) > lo.array()).all() &&
            ((centre.array() + radius) < hi.array()).all();
   }
+  /// Whether the box is all of space (nothing lies outside it).
+  bool is_everything() const {
+    return (lo.array() == -std::numeric_limits<double>::infinity()).all() &&
+           (hi.array() == std::numeric_limits<double>::infinity()).all();
+  }
   bool contains(const Eigen::Vector3d& p) const {
     return (p.array() >= lo.array()).all() && (p.array() <= hi.array()).all();
   }

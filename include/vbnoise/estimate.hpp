@@ -71,6 +71,10 @@ struct NoiseEstimate {
   StageTimes times;
 };
 
+/// The checks of estimate_noise's input; throws std::invalid_argument as described there.
+void check_estimate_input(std::span<const Eigen::Vector3d> positions,
+                          std::span<const Eigen::Vector3d> normals, const EstimateOptions& options);
+
 /// Estimates the noise standard deviation at every point of `positions` (any units).
 /// `normals` is empty or one vector per point. Computation happens on a copy recentred on the
 /// bounding-box centre, so georeferenced coordinates keep their precision.

@@ -18,6 +18,7 @@ namespace vbnoise {
 struct GlobalFrame {
   Eigen::Vector3d middle = Eigen::Vector3d::Zero();  // box centre, subtracted from positions
   Eigen::Vector3d extent = Eigen::Vector3d::Zero();  // box sides, input units
+  Eigen::Vector3d low = Eigen::Vector3d::Zero();     // box's low corner, recentred
   std::uint64_t count = 0;                           // points in the whole cloud
   double cell = 0.0;    // top-cell side of the grid schedule, input units
   double radius = 0.0;  // r expected from the box and count (a k-nearest radius), input units
@@ -64,10 +65,22 @@ struct SpacingSum {
   double mean(double unit) const { return count ? double(units) * unit / double(count) : 0.0; }
 };
 
+/// The merge sums of one point (Eq. 27-29), in fixed point so that they are exact: fits may
+/// be added in any order, by any tile or rank, and give the same bits.
+struct MergeSums {
+  __int128 sigma = 0;     // sum of phi sigma_fit, units of GlobalFrame::unit
+  __int128 weight = 0;    // sum of phi over the fits that gave an estimate, units of 2^-62
+  __int128 lattice = 0;   // sum of phi m (vb), units of 2^-56
+  __int128 coverage = 0;  // sum of phi over every fit (L of Eq. 28), units of 2^-62
+  /// Adds a fit's bell weight phi at the point.
+  void add(double phi, FitStatus status, double sigma_fit, double m, double unit);
+};
+
 /// Phase one of a tile: everything computed from its own points.
 struct TileFits {
   std::vector<FitInput> inputs;    // fits centred in the core, by increasing centre id
   std::vector<FitRecord> records;  // their outcomes (centre: tile index)
+  std::vector<MergeSums> sums;     // per tile point: the own fits' sums (core points only)
   std::vector<double> peer_sigma;  // peers: sigma of every core point (NaN for halo points)
   SpacingSum spacing;              // nearest-neighbour distances of the core points
   std::size_t escaped = 0;         // computations that reached past `loaded`: widen the halo
@@ -86,9 +99,32 @@ bool run_fits(std::span<const Eigen::Vector3d> points, std::span<const FitInput>
 TileFits tile_fits(const TilePoints& tile, const GlobalFrame& frame,
                    const EstimateOptions& options);
 
-/// The fits of `fits` that cover points outside the tile's core, as SharedFits with only
-/// those members: what the other tiles need. By increasing centre id.
-std::vector<SharedFit> exported_fits(const TilePoints& tile, const TileFits& fits);
+/// The tiles: cubes of cells_per_tile^3 top cells, so that a top cell lies in one tile.
+struct TileGrid {
+  double cell = 0.0;                 // top-cell side (GlobalFrame::cell), input units
+  std::int64_t cells_per_tile = 1;   // tile side in top cells
+  CellKey origin = CellKey::Zero();  // the top cell of the box's low corner: tiles start there
+  /// The tile whose core holds a recentred point.
+  CellKey tile_of(const Eigen::Vector3d& p) const;
+  /// The core of a tile, recentred; halo h widens it by h on every side.
+  Box core(const CellKey& tile, double halo = 0.0) const;
+};
+
+/// A fit destined for one tile.
+struct ExportedFit {
+  CellKey tile;   // the tile whose core holds the members
+  SharedFit fit;  // members: those in that tile only
+};
+
+/// The fits of `fits` that cover points outside the tile's core, one ExportedFit per fit and
+/// destination tile: what the other tiles need.
+std::vector<ExportedFit> exported_fits(const TilePoints& tile, const TileFits& fits,
+                                       const TileGrid& grid);
+
+/// Adds fits of other tiles to the sums of the tile's core points (members outside the core
+/// are ignored). Any order: the sums are exact.
+void add_imported(const TilePoints& tile, const GlobalFrame& frame,
+                  std::span<const SharedFit> imported, std::vector<MergeSums>& sums);
 
 /// Per core point of a tile, in id order.
 struct TileResult {
@@ -99,10 +135,9 @@ struct TileResult {
   std::size_t without_estimate = 0;
 };
 
-/// Phase two: merges, into the core points, the tile's own fits and `imported` (the fits of
-/// other tiles that cover its core, any order, members outside the core ignored), in
-/// increasing centre id: the whole cloud's merge order, so the sums are the same bits.
-TileResult merge_tile(const TilePoints& tile, const TileFits& fits,
-                      std::span<const SharedFit> imported, const EstimateOptions& options);
+/// Phase two: the per-point values of the tile's core from its sums (own fits and imported),
+/// or the peers' sigma.
+TileResult finish_tile(const TilePoints& tile, const GlobalFrame& frame, const TileFits& fits,
+                       const EstimateOptions& options);
 
 }  // namespace vbnoise
