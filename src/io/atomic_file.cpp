@@ -16,25 +16,6 @@ using detail::fail;
 
 namespace {
 
-/// Removes the temporary file unless release() was called (after the rename).
-class TempFileGuard {
- public:
-  explicit TempFileGuard(std::filesystem::path path) : path_(std::move(path)) {}
-  ~TempFileGuard() {
-    if (active_) {
-      std::error_code ignored;
-      std::filesystem::remove(path_, ignored);
-    }
-  }
-  TempFileGuard(const TempFileGuard&) = delete;
-  TempFileGuard& operator=(const TempFileGuard&) = delete;
-  void release() { active_ = false; }
-
- private:
-  std::filesystem::path path_;
-  bool active_ = true;
-};
-
 /// Creates a fresh ".NAME.tmp-XXXXXXXX" beside `target`; "x" (exclusive create) makes sure we
 /// never write into someone else's file, and unlike mkstemp the mode follows the umask.
 std::FILE* create_temp_file(const std::filesystem::path& target, std::filesystem::path& temp) {
@@ -73,24 +54,50 @@ void check_writable(const std::filesystem::path& target) {
 
 void write_file_atomically(const std::filesystem::path& target,
                            std::initializer_list<std::string_view> parts) {
+  detail::AtomicFileWriter file(target);
+  for (std::string_view part : parts) file.write(part);
+  file.commit();
+}
+
+namespace detail {
+
+AtomicFileWriter::AtomicFileWriter(const std::filesystem::path& target) : target_(target) {
   if (!target.has_filename()) fail(target, "cannot write: not a file name");
-  std::filesystem::path temp;
-  std::FILE* file = create_temp_file(target, temp);
-  TempFileGuard guard(temp);
-  bool written = true;
-  for (std::string_view part : parts) {
-    written = written && std::fwrite(part.data(), 1, part.size(), file) == part.size();
+  file_ = create_temp_file(target, temp_);
+}
+
+AtomicFileWriter::~AtomicFileWriter() {
+  if (file_ != nullptr) std::fclose(file_);
+  if (!committed_) {
+    std::error_code ignored;
+    std::filesystem::remove(temp_, ignored);
   }
-  written = written && std::fflush(file) == 0;
-  const int write_errno = errno;
-  const bool closed = std::fclose(file) == 0;
-  if (!written || !closed) {
-    fail(target, fmt::format("write error: {}", std::strerror(written ? errno : write_errno)));
+}
+
+void AtomicFileWriter::write(std::string_view part) {
+  if (!written_) return;  // the first failure is the one reported
+  written_ = std::fwrite(part.data(), 1, part.size(), file_) == part.size();
+  if (!written_) write_errno_ = errno;
+}
+
+void AtomicFileWriter::commit() {
+  if (written_) {
+    written_ = std::fflush(file_) == 0;
+    if (!written_) write_errno_ = errno;
+  }
+  const bool closed = std::fclose(file_) == 0;
+  const int close_errno = errno;
+  file_ = nullptr;
+  if (!written_ || !closed) {
+    fail(target_,
+         fmt::format("write error: {}", std::strerror(written_ ? close_errno : write_errno_)));
   }
   std::error_code error;
-  std::filesystem::rename(temp, target, error);
-  if (error) fail(target, fmt::format("cannot replace the file: {}", error.message()));
-  guard.release();
+  std::filesystem::rename(temp_, target_, error);
+  if (error) fail(target_, fmt::format("cannot replace the file: {}", error.message()));
+  committed_ = true;
 }
+
+}  // namespace detail
 
 }  // namespace vbnoise::io

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdio>
 #include <filesystem>
 #include <string>
 #include <string_view>
@@ -13,6 +14,13 @@
 #include "vbnoise/point_cloud.hpp"
 
 namespace vbnoise::io::detail {
+
+/// A scalar field without its values: what a writer needs to lay records out.
+struct FieldInfo {
+  std::string name;                       // as written
+  ScalarType type = ScalarType::float32;  // storage type
+  std::string description = {};           // LAS extra bytes description (PLY: unused)
+};
 
 // ---- shared helpers (io_common.cpp) ----
 
@@ -64,6 +72,29 @@ class LineCursor {
 /// <point_word> <index>" for the first NaN/Inf position (index 0-based, e.g. "vertex 17").
 void check_positions(const std::filesystem::path& path, const PointCloud& cloud,
                      std::string_view point_word);
+
+/// A file written part by part to a fresh temporary beside `target` (as write_file_atomically
+/// does) and renamed over `target` by commit(): readers never see half a file, and a writer
+/// destroyed before commit() removes its temporary. Errors: IoError naming `target`.
+class AtomicFileWriter {
+ public:
+  explicit AtomicFileWriter(const std::filesystem::path& target);
+  ~AtomicFileWriter();
+  AtomicFileWriter(const AtomicFileWriter&) = delete;
+  AtomicFileWriter& operator=(const AtomicFileWriter&) = delete;
+  /// Appends `part`; a failure is reported by commit().
+  void write(std::string_view part);
+  /// Flushes, closes and renames; throws "write error: ..." or "cannot replace the file: ...".
+  void commit();
+
+ private:
+  std::filesystem::path target_;
+  std::filesystem::path temp_;
+  std::FILE* file_ = nullptr;
+  bool written_ = true;  // every write so far succeeded
+  int write_errno_ = 0;  // errno of the first failed write
+  bool committed_ = false;
+};
 
 // ---- formats ----
 
