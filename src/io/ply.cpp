@@ -18,21 +18,12 @@
 #include <optional>
 #include <vector>
 
-#include "formats.hpp"
+#include "ply_format.hpp"
 
 namespace vbnoise::io::detail {
 namespace {
 
 // ---------------------------------------------------------------- header
-
-// In the order of ScalarType, so that one converts to the other.
-enum class PlyType : std::uint8_t { Int8, UInt8, Int16, UInt16, Int32, UInt32, Float32, Float64 };
-static_assert(static_cast<int>(PlyType::Float64) == static_cast<int>(ScalarType::float64));
-
-std::size_t type_size(PlyType type) {
-  constexpr std::array<std::size_t, 8> kSizes = {1, 1, 2, 2, 4, 4, 4, 8};
-  return kSizes[static_cast<std::size_t>(type)];
-}
 
 bool is_integer(PlyType type) {
   return type != PlyType::Float32 && type != PlyType::Float64;
@@ -66,45 +57,6 @@ std::optional<PlyType> parse_type(std::string_view name) {
   }
   return std::nullopt;
 }
-
-struct PlyProperty {
-  std::string name;
-  PlyType type = PlyType::Float32;  // the item type for a list
-  bool is_list = false;
-  PlyType count_type = PlyType::UInt8;
-};
-
-struct PlyElement {
-  std::string name;
-  std::uint64_t count = 0;
-  std::vector<PlyProperty> properties;
-
-  bool has_lists() const {
-    return std::any_of(properties.begin(), properties.end(),
-                       [](const PlyProperty& p) { return p.is_list; });
-  }
-  /// Bytes of one binary instance, counting only the count of each list.
-  std::size_t min_binary_size() const {
-    std::size_t size = 0;
-    for (const PlyProperty& p : properties) size += type_size(p.is_list ? p.count_type : p.type);
-    return size;
-  }
-  int find(std::string_view property_name) const {
-    for (std::size_t i = 0; i < properties.size(); ++i) {
-      if (properties[i].name == property_name) return static_cast<int>(i);
-    }
-    return -1;
-  }
-};
-
-enum class PlyFormat { Ascii, BinaryLittleEndian, BinaryBigEndian };
-
-struct PlyHeader {
-  PlyFormat format = PlyFormat::Ascii;
-  std::vector<PlyElement> elements;
-  std::size_t body_offset = 0;        // first byte after the end_header line
-  std::size_t header_line_count = 0;  // lines up to and including end_header
-};
 
 std::vector<std::string_view> split_blanks(std::string_view line) {
   std::vector<std::string_view> tokens;
@@ -215,6 +167,14 @@ class HeaderParser {
   PlyHeader header_;
 };
 
+}  // namespace
+
+PlyHeader parse_ply_header(const std::filesystem::path& path, std::string_view bytes) {
+  return HeaderParser(path, bytes).parse();
+}
+
+namespace {
+
 // ---------------------------------------------------------------- body
 
 /// Where the values of one element go: a column per scalar property (nullptr: dropped) and at
@@ -245,7 +205,9 @@ T load(const char* bytes, bool swap) {
   return value;
 }
 
-double decode(const char* bytes, PlyType type, bool swap) {
+}  // namespace
+
+double decode_ply_scalar(const char* bytes, PlyType type, bool swap) {
   switch (type) {
     case PlyType::Int8:
       return load<std::int8_t>(bytes, swap);
@@ -267,6 +229,8 @@ double decode(const char* bytes, PlyType type, bool swap) {
   return 0.0;
 }
 
+namespace {
+
 class BinaryCursor {
  public:
   BinaryCursor(const std::filesystem::path& path, std::string_view body, bool big_endian)
@@ -285,9 +249,9 @@ class BinaryCursor {
   void end() {}
 
   double scalar(PlyType type) {
-    const std::size_t size = type_size(type);
+    const std::size_t size = ply_type_size(type);
     need(size);
-    const double value = decode(pos_, type, swap_);
+    const double value = decode_ply_scalar(pos_, type, swap_);
     pos_ += size;
     return value;
   }
@@ -299,7 +263,7 @@ class BinaryCursor {
     return static_cast<std::uint64_t>(count);
   }
   void skip(PlyType item_type, std::uint64_t count) {
-    const std::size_t bytes = type_size(item_type) * count;
+    const std::size_t bytes = ply_type_size(item_type) * count;
     need(bytes);
     pos_ += bytes;
   }
@@ -482,14 +446,16 @@ struct PlyContent {
   std::vector<double> face_items;
 };
 
-int find_element(const PlyHeader& header, std::string_view name) {
+}  // namespace
+
+int find_ply_element(const PlyHeader& header, std::string_view name) {
   for (std::size_t i = 0; i < header.elements.size(); ++i) {
     if (header.elements[i].name == name) return static_cast<int>(i);
   }
   return -1;
 }
 
-void require_coordinates(const std::filesystem::path& path, const PlyElement& vertex) {
+void require_ply_coordinates(const std::filesystem::path& path, const PlyElement& vertex) {
   for (const char* axis : {"x", "y", "z"}) {
     const int index = vertex.find(axis);
     if (index < 0) fail(path, fmt::format("vertex element has no {} property", axis));
@@ -498,6 +464,30 @@ void require_coordinates(const std::filesystem::path& path, const PlyElement& ve
     }
   }
 }
+
+PlyVertexFields ply_vertex_fields(const PlyElement& vertex) {
+  PlyVertexFields fields;
+  auto scalar = [&](std::string_view name) {
+    const int index = vertex.find(name);
+    return index >= 0 && !vertex.properties[index].is_list ? index : -1;
+  };
+  for (int axis = 0; axis < 3; ++axis) {
+    fields.position[axis] = scalar(std::string_view("xyz").substr(axis, 1));
+  }
+  const std::array<int, 3> normal = {scalar("nx"), scalar("ny"), scalar("nz")};
+  const bool has_normals = normal[0] >= 0 && normal[1] >= 0 && normal[2] >= 0;
+  if (has_normals) fields.normal = normal;
+  for (std::size_t p = 0; p < vertex.properties.size(); ++p) {
+    const std::string& name = vertex.properties[p].name;
+    const bool is_coordinate = name == "x" || name == "y" || name == "z";
+    const bool is_normal = has_normals && (name == "nx" || name == "ny" || name == "nz");
+    if (vertex.properties[p].is_list || is_coordinate || is_normal) continue;
+    fields.scalars.push_back(static_cast<int>(p));
+  }
+  return fields;
+}
+
+namespace {
 
 /// The face element's index list property: vertex_indices, or vertex_index as some writers say.
 int find_face_index_list(const std::filesystem::path& path, const PlyElement& face) {
@@ -508,12 +498,14 @@ int find_face_index_list(const std::filesystem::path& path, const PlyElement& fa
   fail(path, "face element has no vertex_indices list property");
 }
 
+}  // namespace
+
 /// Refuses, before anything is allocated, element counts that the bytes after the header cannot
 /// hold, so that a corrupt count costs no memory. A binary instance takes at least its scalars and
 /// list counts (while no list came before, the message names the instance where the data ends, as
 /// the body reader would); an ascii instance at least a line of one value, 2 bytes.
-void check_counts_fit(const std::filesystem::path& path, const PlyHeader& header,
-                      std::size_t body_size) {
+void check_ply_counts_fit(const std::filesystem::path& path, const PlyHeader& header,
+                          std::size_t body_size) {
   const bool ascii = header.format == PlyFormat::Ascii;
   std::uint64_t left = body_size + (ascii ? 1 : 0);  // the last line may lack its '\n'
   bool exact = !ascii;  // `left` is exact while every element so far had a fixed size
@@ -536,16 +528,18 @@ void check_counts_fit(const std::filesystem::path& path, const PlyHeader& header
   }
 }
 
+namespace {
+
 PlyContent read_content(const std::filesystem::path& path, std::string_view bytes,
                         bool want_faces) {
   PlyContent content;
-  content.header = HeaderParser(path, bytes).parse();
+  content.header = parse_ply_header(path, bytes);
   const PlyHeader& header = content.header;
-  check_counts_fit(path, header, bytes.size() - header.body_offset);
-  content.vertex_element = find_element(header, "vertex");
+  check_ply_counts_fit(path, header, bytes.size() - header.body_offset);
+  content.vertex_element = find_ply_element(header, "vertex");
   if (content.vertex_element < 0) fail(path, "no vertex element");
   const PlyElement& vertex = header.elements[content.vertex_element];
-  require_coordinates(path, vertex);
+  require_ply_coordinates(path, vertex);
 
   std::vector<ElementSink> sinks(header.elements.size());
   for (std::size_t e = 0; e < header.elements.size(); ++e) {
@@ -558,7 +552,7 @@ PlyContent read_content(const std::filesystem::path& path, std::string_view byte
     }
   }
   if (want_faces) {
-    const int face = find_element(header, "face");
+    const int face = find_ply_element(header, "face");
     if (face < 0) fail(path, "no face element");
     sinks[face].captured_list = find_face_index_list(path, header.elements[face]);
     sinks[face].list_sizes = &content.face_sizes;
@@ -578,35 +572,27 @@ PlyContent read_content(const std::filesystem::path& path, std::string_view byte
 
 PointCloud assemble_cloud(const std::filesystem::path& path, PlyContent& content) {
   const PlyElement& vertex = content.header.elements[content.vertex_element];
-  auto column = [&](std::string_view name) -> std::vector<double>* {
-    const int index = vertex.find(name);
-    if (index < 0 || vertex.properties[index].is_list) return nullptr;
-    return &content.vertex_columns[index];
-  };
+  const PlyVertexFields fields = ply_vertex_fields(vertex);
   PointCloud cloud;
-  const std::vector<double>& xs = *column("x");
-  const std::vector<double>& ys = *column("y");
-  const std::vector<double>& zs = *column("z");
+  const std::vector<double>& xs = content.vertex_columns[fields.position[0]];
+  const std::vector<double>& ys = content.vertex_columns[fields.position[1]];
+  const std::vector<double>& zs = content.vertex_columns[fields.position[2]];
   cloud.positions.resize(xs.size());
   for (std::size_t i = 0; i < xs.size(); ++i) cloud.positions[i] = {xs[i], ys[i], zs[i]};
   check_positions(path, cloud, "vertex");
 
-  const bool has_normals = column("nx") && column("ny") && column("nz");
-  if (has_normals) {
-    const std::vector<double>& nxs = *column("nx");
-    const std::vector<double>& nys = *column("ny");
-    const std::vector<double>& nzs = *column("nz");
+  if (fields.normal[0] >= 0) {
+    const std::vector<double>& nxs = content.vertex_columns[fields.normal[0]];
+    const std::vector<double>& nys = content.vertex_columns[fields.normal[1]];
+    const std::vector<double>& nzs = content.vertex_columns[fields.normal[2]];
     cloud.normals.resize(nxs.size());
     for (std::size_t i = 0; i < nxs.size(); ++i) cloud.normals[i] = {nxs[i], nys[i], nzs[i]};
   }
-  for (std::size_t p = 0; p < vertex.properties.size(); ++p) {
-    const std::string& name = vertex.properties[p].name;
-    const bool is_coordinate = name == "x" || name == "y" || name == "z";
-    const bool is_normal = has_normals && (name == "nx" || name == "ny" || name == "nz");
-    if (vertex.properties[p].is_list || is_coordinate || is_normal) continue;
+  for (const int p : fields.scalars) {
     // PlyType and ScalarType list the eight types in the same order.
     const auto type = static_cast<ScalarType>(vertex.properties[p].type);
-    cloud.scalars.push_back({name, std::move(content.vertex_columns[p]), type});
+    cloud.scalars.push_back(
+        {vertex.properties[p].name, std::move(content.vertex_columns[p]), type});
   }
   return cloud;
 }

@@ -15,7 +15,7 @@
 #include <random>
 #include <system_error>
 
-#include "formats.hpp"
+#include "ply_format.hpp"
 
 namespace vbnoise::io::detail {
 namespace {
@@ -33,37 +33,6 @@ bool is_valid_name(const std::string& name) {
   });
 }
 
-void validate(const std::filesystem::path& path, const PointCloud& cloud) {
-  const std::size_t count = cloud.positions.size();
-  if (!cloud.normals.empty() && cloud.normals.size() != count) {
-    fail(path, fmt::format("cannot write: {} normals for {} points", cloud.normals.size(), count));
-  }
-  for (std::size_t i = 0; i < cloud.scalars.size(); ++i) {
-    const ScalarField& field = cloud.scalars[i];
-    if (!is_valid_name(field.name)) {
-      fail(path,
-           fmt::format("cannot write: invalid scalar field name {}", quote_token(field.name)));
-    }
-    if (is_reserved_name(field.name)) {
-      fail(path, fmt::format("cannot write: scalar field name {} is reserved", field.name));
-    }
-    for (std::size_t j = 0; j < i; ++j) {
-      if (cloud.scalars[j].name == field.name) {
-        fail(path, fmt::format("cannot write: duplicate scalar field {}", field.name));
-      }
-    }
-    if (field.values.size() != count) {
-      fail(path, fmt::format("cannot write: scalar field {} has {} values for {} points",
-                             field.name, field.values.size(), count));
-    }
-  }
-  for (std::size_t i = 0; i < count; ++i) {
-    if (!cloud.positions[i].allFinite()) {
-      fail(path, fmt::format("cannot write: non-finite coordinate at point {}", i));
-    }
-  }
-}
-
 std::string_view type_name(ScalarType type) {
   constexpr std::array<std::string_view, 8> kNames = {"char", "uchar", "short", "ushort",
                                                       "int",  "uint",  "float", "double"};
@@ -73,17 +42,6 @@ std::string_view type_name(ScalarType type) {
 std::size_t type_size(ScalarType type) {
   constexpr std::array<std::size_t, 8> kSizes = {1, 1, 2, 2, 4, 4, 4, 8};
   return kSizes[static_cast<std::size_t>(type)];
-}
-
-std::string make_header(const PointCloud& cloud) {
-  std::string header = "ply\nformat binary_little_endian 1.0\ncomment written by vbnoise\n";
-  header += fmt::format("element vertex {}\n", cloud.size());
-  header += "property double x\nproperty double y\nproperty double z\n";
-  if (cloud.has_normals()) header += "property float nx\nproperty float ny\nproperty float nz\n";
-  for (const ScalarField& field : cloud.scalars) {
-    header += fmt::format("property {} {}\n", type_name(field.type), field.name);
-  }
-  return header + "end_header\n";
 }
 
 template <typename T>
@@ -125,31 +83,102 @@ char* put_scalar(char* out, ScalarType type, double value) {
   return out;
 }
 
-std::string make_body(const PointCloud& cloud) {
-  std::size_t record = 3 * sizeof(double) + (cloud.has_normals() ? 3 * sizeof(float) : 0);
-  for (const ScalarField& field : cloud.scalars) record += type_size(field.type);
-  std::string body(record * cloud.size(), '\0');
+/// The record of write_ply for `cloud`.
+PlyRecordLayout record_layout(const PointCloud& cloud) {
+  PlyRecordLayout layout;
+  layout.normals = cloud.has_normals();
+  for (const ScalarField& field : cloud.scalars) layout.scalars.push_back({field.name, field.type});
+  return layout;
+}
+
+void validate(const std::filesystem::path& path, const PointCloud& cloud,
+              const PlyRecordLayout& layout) {
+  const std::size_t count = cloud.positions.size();
+  if (!cloud.normals.empty() && cloud.normals.size() != count) {
+    fail(path, fmt::format("cannot write: {} normals for {} points", cloud.normals.size(), count));
+  }
+  for (std::size_t i = 0; i < cloud.scalars.size(); ++i) {
+    check_ply_scalar_name(path, layout.scalars, i);
+    const ScalarField& field = cloud.scalars[i];
+    if (field.values.size() != count) {
+      fail(path, fmt::format("cannot write: scalar field {} has {} values for {} points",
+                             field.name, field.values.size(), count));
+    }
+  }
+  for (std::size_t i = 0; i < count; ++i) {
+    if (!cloud.positions[i].allFinite()) {
+      fail(path, fmt::format("cannot write: non-finite coordinate at point {}", i));
+    }
+  }
+}
+
+std::string make_body(const PointCloud& cloud, const PlyRecordLayout& layout) {
+  std::string body(ply_record_size(layout) * cloud.size(), '\0');
   char* out = body.data();
+  std::vector<double> values(cloud.scalars.size());
+  const Eigen::Vector3d no_normal = Eigen::Vector3d::Zero();
   for (std::size_t i = 0; i < cloud.size(); ++i) {
-    for (int axis = 0; axis < 3; ++axis) out = put_little_endian(out, cloud.positions[i][axis]);
-    if (cloud.has_normals()) {
-      for (int axis = 0; axis < 3; ++axis) {
-        out = put_little_endian(out, static_cast<float>(cloud.normals[i][axis]));
-      }
-    }
-    for (const ScalarField& field : cloud.scalars) {
-      out = put_scalar(out, field.type, field.values[i]);
-    }
+    for (std::size_t f = 0; f < cloud.scalars.size(); ++f) values[f] = cloud.scalars[f].values[i];
+    out = encode_ply_record(out, layout, cloud.positions[i],
+                            cloud.has_normals() ? cloud.normals[i] : no_normal, values.data());
   }
   return body;
 }
 
 }  // namespace
 
+void check_ply_scalar_name(const std::filesystem::path& path, const std::vector<FieldInfo>& scalars,
+                           std::size_t i) {
+  const std::string& name = scalars[i].name;
+  if (!is_valid_name(name)) {
+    fail(path, fmt::format("cannot write: invalid scalar field name {}", quote_token(name)));
+  }
+  if (is_reserved_name(name)) {
+    fail(path, fmt::format("cannot write: scalar field name {} is reserved", name));
+  }
+  for (std::size_t j = 0; j < i; ++j) {
+    if (scalars[j].name == name) {
+      fail(path, fmt::format("cannot write: duplicate scalar field {}", name));
+    }
+  }
+}
+
+std::string ply_header(const PlyRecordLayout& layout, std::uint64_t count) {
+  std::string header = "ply\nformat binary_little_endian 1.0\ncomment written by vbnoise\n";
+  header += fmt::format("element vertex {}\n", count);
+  header += "property double x\nproperty double y\nproperty double z\n";
+  if (layout.normals) header += "property float nx\nproperty float ny\nproperty float nz\n";
+  for (const FieldInfo& field : layout.scalars) {
+    header += fmt::format("property {} {}\n", type_name(field.type), field.name);
+  }
+  return header + "end_header\n";
+}
+
+std::size_t ply_record_size(const PlyRecordLayout& layout) {
+  std::size_t record = 3 * sizeof(double) + (layout.normals ? 3 * sizeof(float) : 0);
+  for (const FieldInfo& field : layout.scalars) record += type_size(field.type);
+  return record;
+}
+
+char* encode_ply_record(char* out, const PlyRecordLayout& layout, const Eigen::Vector3d& position,
+                        const Eigen::Vector3d& normal, const double* scalars) {
+  for (int axis = 0; axis < 3; ++axis) out = put_little_endian(out, position[axis]);
+  if (layout.normals) {
+    for (int axis = 0; axis < 3; ++axis) {
+      out = put_little_endian(out, static_cast<float>(normal[axis]));
+    }
+  }
+  for (std::size_t f = 0; f < layout.scalars.size(); ++f) {
+    out = put_scalar(out, layout.scalars[f].type, scalars[f]);
+  }
+  return out;
+}
+
 void write_ply_binary(const std::filesystem::path& path, const PointCloud& cloud) {
   if (!path.has_filename()) fail(path, "cannot write: not a file name");
-  validate(path, cloud);
-  write_file_atomically(path, {make_header(cloud), make_body(cloud)});
+  const PlyRecordLayout layout = record_layout(cloud);
+  validate(path, cloud, layout);
+  write_file_atomically(path, {ply_header(layout, cloud.size()), make_body(cloud, layout)});
 }
 
 }  // namespace vbnoise::io::detail
