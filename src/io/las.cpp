@@ -19,20 +19,8 @@
 #include "las_format.hpp"
 
 namespace vbnoise::io::detail {
+namespace las {
 namespace {
-
-using namespace las;  // the layout shared with the writer (las_format.hpp)
-
-struct LasHeader {
-  int version_minor = 0;
-  std::size_t header_size = 0;
-  std::size_t point_data_offset = 0;
-  int point_format = 0;
-  std::size_t record_length = 0;
-  std::uint64_t point_count = 0;
-  std::array<double, 3> scale{};
-  std::array<double, 3> offset{};
-};
 
 void check_version(const std::filesystem::path& path, std::string_view bytes, LasHeader& header) {
   const int major = static_cast<unsigned char>(bytes[kVersionMajorAt]);
@@ -86,19 +74,22 @@ void read_scale_offset(const std::filesystem::path& path, std::string_view bytes
   }
 }
 
-LasHeader read_header(const std::filesystem::path& path, std::string_view bytes) {
-  if (bytes.size() < 4 || bytes.substr(0, 4) != "LASF") {
+}  // namespace
+
+LasHeader parse_header(const std::filesystem::path& path, std::string_view bytes,
+                       std::uint64_t file_size) {
+  if (file_size < 4 || bytes.substr(0, 4) != "LASF") {
     fail(path, "not a LAS file (bad signature, expected 'LASF')");
   }
-  if (bytes.size() < kMinHeaderSize) fail(path, "truncated LAS header");
+  if (file_size < kMinHeaderSize) fail(path, "truncated LAS header");
   LasHeader header;
   check_version(path, bytes, header);
   const std::size_t header_size = load_le<std::uint16_t>(bytes, kHeaderSizeAt);
-  if (header_size < kMinHeaderSize || header_size > bytes.size()) {
-    fail(path, fmt::format("bad header size {} (file has {} bytes)", header_size, bytes.size()));
+  if (header_size < kMinHeaderSize || header_size > file_size) {
+    fail(path, fmt::format("bad header size {} (file has {} bytes)", header_size, file_size));
   }
   header.point_data_offset = load_le<std::uint32_t>(bytes, kPointDataOffsetAt);
-  if (header.point_data_offset < header_size || header.point_data_offset > bytes.size()) {
+  if (header.point_data_offset < header_size || header.point_data_offset > file_size) {
     fail(path, fmt::format("bad offset to point data {}", header.point_data_offset));
   }
   header.header_size = header_size;
@@ -107,6 +98,18 @@ LasHeader read_header(const std::filesystem::path& path, std::string_view bytes)
   read_scale_offset(path, bytes, header);
   return header;
 }
+
+void check_point_count(const std::filesystem::path& path, const LasHeader& header,
+                       std::uint64_t file_size) {
+  if (header.point_count == 0) fail(path, "contains no points");
+  const std::uint64_t available = (file_size - header.point_data_offset) / header.record_length;
+  if (header.point_count > available) {
+    fail(path, fmt::format("truncated point data: header declares {} points, file holds {}",
+                           header.point_count, available));
+  }
+}
+
+namespace {
 
 /// The Extra Bytes descriptors of the file's LASF_Spec record 4 VLR (none when absent).
 std::vector<ExtraBytesDescriptor> read_descriptors(std::string_view bytes,
@@ -121,8 +124,8 @@ std::vector<ExtraBytesDescriptor> read_descriptors(std::string_view bytes,
   return {};
 }
 
-/// Every field of a record: the format's own, then each described extra byte that fits the
-/// record (undocumented and deprecated array extra bytes are stepped over, kept raw only).
+}  // namespace
+
 std::vector<FieldSpec> record_fields(std::string_view bytes, const LasHeader& header) {
   std::vector<FieldSpec> fields = core_fields(header.point_format);
   std::size_t at = kMinRecordLength[header.point_format];
@@ -137,34 +140,37 @@ std::vector<FieldSpec> record_fields(std::string_view bytes, const LasHeader& he
   return fields;
 }
 
-/// The file's parts verbatim, for the LAS writer.
-std::shared_ptr<const LasSource> keep_source(std::string_view bytes, const LasHeader& header,
-                                             std::size_t count) {
+Eigen::Vector3d decode_position(std::string_view record, const LasHeader& header) {
+  Eigen::Vector3d position;
+  for (std::size_t axis = 0; axis < 3; ++axis) {
+    const auto raw = load_le<std::int32_t>(record, 4 * axis);
+    position[axis] = raw * header.scale[axis] + header.offset[axis];
+  }
+  return position;
+}
+
+std::shared_ptr<LasSource> make_source(std::string_view bytes, const LasHeader& header,
+                                       std::string records,
+                                       const std::function<std::string()>& trailer) {
   auto source = std::make_shared<LasSource>();
-  const std::size_t records_end = header.point_data_offset + count * header.record_length;
   source->header = std::string(bytes.substr(0, header.header_size));
   source->vlrs =
       std::string(bytes.substr(header.header_size, header.point_data_offset - header.header_size));
-  source->records =
-      std::string(bytes.substr(header.point_data_offset, records_end - header.point_data_offset));
+  source->records = std::move(records);
   // Before 1.3 nothing may follow the points; from 1.3 on, waveforms and EVLRs do.
-  if (header.version_minor >= 3) source->evlrs = std::string(bytes.substr(records_end));
+  if (header.version_minor >= 3) source->evlrs = trailer();
   source->point_format = header.point_format;
   source->record_length = header.record_length;
   source->extra_bytes_at = kMinRecordLength[header.point_format];
   return source;
 }
 
-}  // namespace
+}  // namespace las
 
 PointCloud read_las_point_cloud(const std::filesystem::path& path, std::string_view bytes) {
-  const LasHeader header = read_header(path, bytes);
-  if (header.point_count == 0) fail(path, "contains no points");
-  const std::size_t available = (bytes.size() - header.point_data_offset) / header.record_length;
-  if (header.point_count > available) {
-    fail(path, fmt::format("truncated point data: header declares {} points, file holds {}",
-                           header.point_count, available));
-  }
+  using namespace las;
+  const LasHeader header = parse_header(path, bytes, bytes.size());
+  check_point_count(path, header, bytes.size());
   const auto count = static_cast<std::size_t>(header.point_count);
   const std::vector<FieldSpec> specs = record_fields(bytes, header);
   PointCloud cloud;
@@ -176,18 +182,17 @@ PointCloud read_las_point_cloud(const std::filesystem::path& path, std::string_v
   for (std::size_t i = 0; i < count; ++i) {
     const std::string_view record =
         bytes.substr(header.point_data_offset + i * header.record_length, header.record_length);
-    Eigen::Vector3d position;
-    for (std::size_t axis = 0; axis < 3; ++axis) {
-      const auto raw = load_le<std::int32_t>(record, 4 * axis);
-      position[axis] = raw * header.scale[axis] + header.offset[axis];
-    }
-    cloud.positions.push_back(position);
+    cloud.positions.push_back(decode_position(record, header));
     for (std::size_t f = 0; f < specs.size(); ++f) {
       cloud.scalars[f].values.push_back(decode_field(record, specs[f]));
     }
   }
   check_positions(path, cloud, "point");
-  cloud.las = keep_source(bytes, header, count);
+  const std::size_t records_end = header.point_data_offset + count * header.record_length;
+  cloud.las = make_source(
+      bytes, header,
+      std::string(bytes.substr(header.point_data_offset, records_end - header.point_data_offset)),
+      [&] { return std::string(bytes.substr(records_end)); });
   return cloud;
 }
 

@@ -8,10 +8,14 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
+#include <filesystem>
+#include <functional>
+#include <memory>
 #include <string>
 #include <string_view>
 #include <vector>
 
+#include "formats.hpp"
 #include "vbnoise/point_cloud.hpp"
 
 namespace vbnoise::io::detail::las {
@@ -64,6 +68,14 @@ void store_le(std::string& bytes, std::size_t at, T value) {
   std::memcpy(raw.data(), &value, sizeof(T));
   if constexpr (std::endian::native == std::endian::big) std::reverse(raw.begin(), raw.end());
   std::memcpy(bytes.data() + at, raw.data(), sizeof(T));
+}
+
+template <typename T>
+void store_le(char* out, T value) {
+  std::array<char, sizeof(T)> raw;
+  std::memcpy(raw.data(), &value, sizeof(T));
+  if constexpr (std::endian::native == std::endian::big) std::reverse(raw.begin(), raw.end());
+  std::memcpy(out, raw.data(), sizeof(T));
 }
 
 /// Extra-bytes data_type codes (R15 Table 24), used for the core fields too.
@@ -134,5 +146,106 @@ double decode_field(std::string_view record, const FieldSpec& field);
 /// How a field is kept in memory and written to PLY: the matching ScalarType; 8-byte integers
 /// and scaled values become float64.
 ScalarType scalar_type_of(const FieldSpec& field);
+
+// ---- reading (las.cpp)
+
+/// The public header block, as far as the reader needs it.
+struct LasHeader {
+  int version_minor = 0;              // 1.x
+  std::size_t header_size = 0;        // bytes of the public header block
+  std::size_t point_data_offset = 0;  // first byte of the first record
+  int point_format = 0;               // point data record format, 0-10
+  std::size_t record_length = 0;      // bytes per record
+  std::uint64_t point_count = 0;      // the 1.4 64-bit count when set, else the legacy one
+  std::array<double, 3> scale{};      // x, y, z
+  std::array<double, 3> offset{};     // x, y, z
+};
+
+/// Checks and parses the public header block. `bytes`: the file's first bytes, at least
+/// min(file_size, max(375, offset to point data)) of them; `file_size`: the whole file's size.
+LasHeader parse_header(const std::filesystem::path& path, std::string_view bytes,
+                       std::uint64_t file_size);
+
+/// Throws "contains no points" and "truncated point data: header declares N points, file
+/// holds M".
+void check_point_count(const std::filesystem::path& path, const LasHeader& header,
+                       std::uint64_t file_size);
+
+/// Every field of a record: the format's own, then each described extra byte that fits the
+/// record (undocumented and deprecated array extra bytes are stepped over, kept raw only).
+/// `bytes` as for parse_header.
+std::vector<FieldSpec> record_fields(std::string_view bytes, const LasHeader& header);
+
+/// The position of a record: X, Y, Z (int32) * scale + offset.
+Eigen::Vector3d decode_position(std::string_view record, const LasHeader& header);
+
+/// The file's parts verbatim, for the LAS writer: `bytes` as for parse_header, `records` the
+/// point records (or none) and, from LAS 1.3 on, trailer() the bytes after the records.
+std::shared_ptr<LasSource> make_source(std::string_view bytes, const LasHeader& header,
+                                       std::string records,
+                                       const std::function<std::string()>& trailer);
+
+// ---- writing (las_writer.cpp)
+
+/// The positions' bounds as write_las folds them, point by point in point order (both folds
+/// are kept, so that a streamed pass gives the in-memory writer's doubles bit for bit).
+struct PositionBounds {
+  Eigen::Vector3d lo, hi;       // cwiseMin / cwiseMax: the scale and offset of a new file
+  std::array<double, 3> min{};  // std::min per axis: the header's minimum x, y, z
+  std::array<double, 3> max{};  // std::max per axis: the header's maximum x, y, z
+  bool empty = true;            // no point added yet
+  void add(const Eigen::Vector3d& p);
+};
+
+/// How write_las lays out a file: its records (the input's bytes kept, or point format 6-8
+/// made from positions and fields), the extra bytes appended to each, and the parts around them.
+struct LasPlan {
+  /// A field of the format set from a value (records made from fields only).
+  struct CoreFill {
+    FieldSpec spec;  // where and how
+    int input;       // index in `inputs`, or -1: the value 1.0 (a single return)
+  };
+  /// An appended extra-bytes value.
+  struct ExtraFill {
+    std::uint8_t data_type;  // extra-bytes data_type code (1-10)
+    std::size_t input;       // index in `inputs`
+  };
+  bool from_source = false;                 // records begin with the input's record bytes
+  int point_format = 0;                     // point data record format written
+  std::size_t base_length = 0;              // bytes of a record before the appended extras
+  std::size_t record_length = 0;            // bytes of a record written
+  std::array<double, 3> scale{}, offset{};  // of the X, Y, Z written
+  std::vector<std::size_t> inputs;          // values a record takes: a scalar's index, or
+                                            // scalars.size() + axis for a normal coordinate
+  std::vector<CoreFill> core;               // from fields: the format's fields that are set
+  std::vector<ExtraFill> extras;            // the appended extra bytes, in record order
+  std::string header;                       // 375 bytes, completed by las_head
+  std::string vlrs;                         // the kept VLRs, then the Extra Bytes VLR
+  std::uint32_t vlr_count = 0;              // VLRs in `vlrs`
+  std::string trailer;                      // the input's EVLRs and waveforms, after the records
+  std::string source_header;                // the input's header block (none: from fields)
+  std::uint64_t source_records_end = 0;     // where `trailer` started in the input
+};
+
+/// The plan of write_las for `count` points with `normals` and `scalars` (in the cloud's order):
+/// from `source` (its records kept) or, when null, from the fields (`bounds` set the scale).
+/// Throws the writer's "cannot write: ..." errors (extra bytes names, record or VLR sizes).
+LasPlan make_las_plan(const std::filesystem::path& path, const LasSource* source,
+                      std::uint64_t count, bool normals, const std::vector<FieldInfo>& scalars,
+                      const PositionBounds& bounds);
+
+/// Writes one record (plan.record_length bytes) at `out`: `base` is the input record (from a
+/// source), `values` holds one value per plan.inputs.
+void encode_las_record(const LasPlan& plan, std::string_view base, const Eigen::Vector3d& position,
+                       const double* values, char* out);
+
+/// Adds the return numbers (1-15) of `records` of `point_format` to `by_return`.
+void count_returns(int point_format, std::string_view records, std::size_t record_length,
+                   std::array<std::uint64_t, 15>& by_return);
+
+/// The bytes before the records: the public header block (identity, sizes, counts, scale,
+/// offset, `bounds`, EVLR offsets; the creation date is today's), then the VLRs.
+std::string las_head(const LasPlan& plan, std::uint64_t count, const PositionBounds& bounds,
+                     const std::array<std::uint64_t, 15>& by_return);
 
 }  // namespace vbnoise::io::detail::las

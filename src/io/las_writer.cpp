@@ -5,7 +5,8 @@
 // record as extra bytes, described in a new Extra Bytes VLR after the input's own descriptors.
 // Any other cloud is written as format 6 (7 with red/green/blue, 8 with nir too): scalars named
 // as LAS fields fill them, the rest become extra bytes, and so do normals (nx, ny, nz). Written
-// atomically.
+// atomically. The plan, the per-record encoder and the header are shared with the streamed
+// output (point_stream.cpp), which must write the same bytes.
 #include <fmt/format.h>
 
 #include <cmath>
@@ -17,23 +18,8 @@
 #include "las_format.hpp"
 
 namespace vbnoise::io::detail {
+namespace las {
 namespace {
-
-using namespace las;
-
-/// What goes into the file, before the header is filled in.
-struct LasLayout {
-  std::string header;                    // 375 bytes; the writer fills the counts and sizes
-  std::string vlrs;                      // every VLR but the Extra Bytes one
-  std::uint32_t vlr_count = 0;           // VLRs in `vlrs`
-  std::vector<std::string> descriptors;  // 192 bytes each, in record order
-  std::string records;                   // point records before the new extra bytes
-  std::size_t record_length = 0;         // bytes per record in `records`
-  int point_format = 0;
-  std::string evlrs;                  // EVLRs (and waveform data) to copy after the points
-  std::uint64_t old_records_end = 0;  // where `evlrs` started in the input (0: no input)
-  std::array<double, 3> scale{}, offset{};
-};
 
 std::uint8_t data_type_of(ScalarType type) {
   switch (type) {
@@ -61,14 +47,14 @@ std::size_t size_of(std::uint8_t data_type) {
   return extra_bytes_size(ExtraBytesDescriptor{data_type, 0, {}, 1.0, 0.0, {}});
 }
 
-/// Writes `value` as `data_type` at `at`; integers are rounded and clamped, NaN becomes 0.
-void encode(std::string& bytes, std::size_t at, std::uint8_t data_type, double value) {
+/// Writes `value` as `data_type` at `out`; integers are rounded and clamped, NaN becomes 0.
+void encode(char* out, std::uint8_t data_type, double value) {
   auto integer = [&](auto zero) {
     using T = decltype(zero);
     const double v = std::isnan(value) ? 0.0 : std::round(value);
     const double lo = static_cast<double>(std::numeric_limits<T>::lowest());
     const double hi = static_cast<double>(std::numeric_limits<T>::max());
-    store_le<T>(bytes, at, static_cast<T>(std::clamp(v, lo, hi)));
+    store_le<T>(out, static_cast<T>(std::clamp(v, lo, hi)));
   };
   switch (data_type) {
     case kUChar:
@@ -90,10 +76,10 @@ void encode(std::string& bytes, std::size_t at, std::uint8_t data_type, double v
       integer(std::int32_t{});
       break;
     case kFloat:
-      store_le<float>(bytes, at, static_cast<float>(value));
+      store_le<float>(out, static_cast<float>(value));
       break;
     default:
-      store_le<double>(bytes, at, value);
+      store_le<double>(out, value);
       break;
   }
 }
@@ -125,163 +111,130 @@ std::vector<std::string> source_descriptors(const LasSource& source,
   return kept;
 }
 
-LasLayout layout_from_source(const LasSource& source, std::set<std::string>& field_names) {
-  LasLayout layout;
-  layout.header = std::string(kHeaderSize14, '\0');
-  layout.header.replace(0, kMinHeaderSize, source.header.substr(0, kMinHeaderSize));
-  const std::uint32_t count = load_le<std::uint32_t>(source.header, kVlrCountAt);
+/// Keeps the input's header fields, VLRs (but its Extra Bytes VLR, whose descriptors go to
+/// `descriptors`) and EVLRs; the records start as the input's.
+void plan_from_source(const LasSource& source, std::uint64_t count, LasPlan& plan,
+                      std::vector<std::string>& descriptors, std::set<std::string>& field_names) {
+  plan.from_source = true;
+  plan.header = std::string(kHeaderSize14, '\0');
+  plan.header.replace(0, kMinHeaderSize, source.header.substr(0, kMinHeaderSize));
+  const std::uint32_t vlr_count = load_le<std::uint32_t>(source.header, kVlrCountAt);
   std::vector<ExtraBytesDescriptor> parsed;
-  for (const VlrView& vlr : walk_vlrs(source.vlrs, count)) {
+  for (const VlrView& vlr : walk_vlrs(source.vlrs, vlr_count)) {
     const std::string_view whole =
         std::string_view(source.vlrs).substr(vlr.begin, kVlrHeaderSize + vlr.payload);
     if (vlr.user_id == "LASF_Spec" && vlr.record_id == kExtraBytesRecordId) {
       parsed = parse_descriptors(whole.substr(kVlrHeaderSize));
       continue;  // replaced by the merged descriptors
     }
-    layout.vlrs += whole;
-    ++layout.vlr_count;
+    plan.vlrs += whole;
+    ++plan.vlr_count;
   }
-  layout.descriptors = source_descriptors(source, parsed);
+  descriptors = source_descriptors(source, parsed);
   for (const ExtraBytesDescriptor& d : parsed) field_names.insert(d.name);
   for (const FieldSpec& f : core_fields(source.point_format)) field_names.insert(f.name);
-  layout.records = source.records;
-  layout.record_length = source.record_length;
-  layout.point_format = source.point_format;
-  layout.evlrs = source.evlrs;
-  layout.old_records_end = source.header.size() + source.vlrs.size() + source.records.size();
+  plan.point_format = source.point_format;
+  plan.base_length = source.record_length;
+  plan.trailer = source.evlrs;
+  plan.source_header = source.header;
+  plan.source_records_end =
+      source.header.size() + source.vlrs.size() + count * source.record_length;
   for (std::size_t axis = 0; axis < 3; ++axis) {
-    layout.scale[axis] = load_le<double>(source.header, kScaleAt + 8 * axis);
-    layout.offset[axis] = load_le<double>(source.header, kOffsetAt + 8 * axis);
+    plan.scale[axis] = load_le<double>(source.header, kScaleAt + 8 * axis);
+    plan.offset[axis] = load_le<double>(source.header, kOffsetAt + 8 * axis);
   }
-  return layout;
 }
 
 // ---------------------------------------------------------------- from any other cloud
 
-int format_for(const PointCloud& cloud) {
-  const bool rgb =
-      cloud.find_scalar("red") && cloud.find_scalar("green") && cloud.find_scalar("blue");
-  if (rgb && cloud.find_scalar("nir")) return 8;
+/// The first scalar named `name`, or -1.
+int find_field(const std::vector<FieldInfo>& scalars, std::string_view name) {
+  for (std::size_t i = 0; i < scalars.size(); ++i) {
+    if (scalars[i].name == name) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+int format_for(const std::vector<FieldInfo>& scalars) {
+  const bool rgb = find_field(scalars, "red") >= 0 && find_field(scalars, "green") >= 0 &&
+                   find_field(scalars, "blue") >= 0;
+  if (rgb && find_field(scalars, "nir") >= 0) return 8;
   return rgb ? 7 : 6;
 }
 
 /// Offset at the bounding-box centre and a power-of-ten scale that keeps the whole box inside
 /// int32 with the finest step.
-void choose_scale(const PointCloud& cloud, LasLayout& layout) {
-  Eigen::Vector3d lo = cloud.positions[0], hi = cloud.positions[0];
-  for (const Eigen::Vector3d& p : cloud.positions) {
-    lo = lo.cwiseMin(p);
-    hi = hi.cwiseMax(p);
-  }
+void choose_scale(const PositionBounds& bounds, LasPlan& plan) {
   for (int axis = 0; axis < 3; ++axis) {
-    const double half = std::max((hi[axis] - lo[axis]) / 2, 1e-300);
-    layout.offset[axis] = (lo[axis] + hi[axis]) / 2;
-    layout.scale[axis] = std::pow(10.0, std::ceil(std::log10(half / (1u << 30))));
+    const double half = std::max((bounds.hi[axis] - bounds.lo[axis]) / 2, 1e-300);
+    plan.offset[axis] = (bounds.lo[axis] + bounds.hi[axis]) / 2;
+    plan.scale[axis] = std::pow(10.0, std::ceil(std::log10(half / (1u << 30))));
   }
 }
 
-void encode_positions(const PointCloud& cloud, LasLayout& layout) {
-  for (std::size_t i = 0; i < cloud.size(); ++i) {
-    for (int axis = 0; axis < 3; ++axis) {
-      const double raw =
-          std::round((cloud.positions[i][axis] - layout.offset[axis]) / layout.scale[axis]);
-      store_le<std::int32_t>(layout.records, i * layout.record_length + 4 * axis,
-                             static_cast<std::int32_t>(raw));
-    }
-  }
-}
-
-void encode_core_field(const PointCloud& cloud, const FieldSpec& spec, LasLayout& layout) {
-  const ScalarField* field = cloud.find_scalar(spec.name);
-  const bool one_return = spec.name == "return_number" || spec.name == "number_of_returns";
-  if (field == nullptr && !one_return) return;  // zero, as the records start
-  for (std::size_t i = 0; i < cloud.size(); ++i) {
-    const double value = field ? field->values[i] : 1.0;  // a single return by default
-    const std::size_t at = i * layout.record_length + spec.offset;
-    if (spec.mask == 0) {
-      encode(layout.records, at, spec.data_type, value);
-      continue;
-    }
-    const auto bits = static_cast<unsigned>(std::isnan(value) ? 0.0 : value) & spec.mask;
-    layout.records[at] =
-        static_cast<char>(static_cast<unsigned char>(layout.records[at]) | (bits << spec.shift));
-  }
-}
-
-LasLayout layout_from_fields(const PointCloud& cloud, std::set<std::string>& field_names) {
-  LasLayout layout;
-  layout.header = std::string(kHeaderSize14, '\0');
-  layout.header.replace(0, 4, "LASF");
-  store_le<std::uint16_t>(layout.header, 6, 0x10);  // global encoding: WKT (formats 6-10)
-  layout.point_format = format_for(cloud);
-  layout.record_length = kMinRecordLength[layout.point_format];
-  layout.records = std::string(cloud.size() * layout.record_length, '\0');
-  choose_scale(cloud, layout);
-  encode_positions(cloud, layout);
-  for (const FieldSpec& spec : core_fields(layout.point_format)) {
-    encode_core_field(cloud, spec, layout);
+/// Records of format 6-8: positions at a scale and offset chosen from `bounds`, the format's
+/// fields from the scalars of the same name (return_number and number_of_returns default to 1).
+void plan_from_fields(const std::vector<FieldInfo>& scalars, const PositionBounds& bounds,
+                      LasPlan& plan, std::set<std::string>& field_names) {
+  plan.header = std::string(kHeaderSize14, '\0');
+  plan.header.replace(0, 4, "LASF");
+  store_le<std::uint16_t>(plan.header, 6, 0x10);  // global encoding: WKT (formats 6-10)
+  plan.point_format = format_for(scalars);
+  plan.base_length = kMinRecordLength[plan.point_format];
+  choose_scale(bounds, plan);
+  for (const FieldSpec& spec : core_fields(plan.point_format)) {
     field_names.insert(spec.name);
+    const int field = find_field(scalars, spec.name);
+    const bool one_return = spec.name == "return_number" || spec.name == "number_of_returns";
+    if (field < 0 && !one_return) continue;  // zero, as the records start
+    int input = -1;                          // a single return by default
+    if (field >= 0) {
+      input = static_cast<int>(plan.inputs.size());
+      plan.inputs.push_back(static_cast<std::size_t>(field));
+    }
+    plan.core.push_back({spec, input});
   }
-  return layout;
-}
-
-/// The cloud's scalars, plus its normals as the float extra bytes nx, ny, nz (LAS has no
-/// normal field).
-std::vector<ScalarField> scalars_with_normals(const PointCloud& cloud) {
-  std::vector<ScalarField> scalars = cloud.scalars;
-  if (!cloud.has_normals()) return scalars;
-  for (int axis = 0; axis < 3; ++axis) {
-    ScalarField normal{std::string("n") + "xyz" [axis],
-                       {},
-                       ScalarType::float32,
-                       std::string("normal ") + "xyz"[axis]};
-    for (const Eigen::Vector3d& n : cloud.normals) normal.values.push_back(n[axis]);
-    scalars.push_back(std::move(normal));
-  }
-  return scalars;
 }
 
 // ---------------------------------------------------------------- the common part
 
-/// Appends the scalars not in `field_names` to every record and describes them.
-void append_extra_bytes(const std::filesystem::path& path, const PointCloud& cloud,
-                        const std::set<std::string>& field_names, LasLayout& layout) {
-  const std::vector<ScalarField> scalars = scalars_with_normals(cloud);
-  std::vector<const ScalarField*> extras;
+/// Appends to every record the scalars, then the normals (float nx, ny, nz: LAS has no normal
+/// field), whose names are not in `field_names`, and describes them.
+void plan_extra_bytes(const std::filesystem::path& path, bool normals,
+                      const std::vector<FieldInfo>& scalars,
+                      const std::set<std::string>& field_names, LasPlan& plan,
+                      std::vector<std::string>& descriptors) {
+  std::vector<FieldInfo> fields = scalars;
+  if (normals) {
+    for (int axis = 0; axis < 3; ++axis) {
+      fields.push_back({std::string("n") + "xyz"[axis], ScalarType::float32,
+                        std::string("normal ") + "xyz"[axis]});
+    }
+  }
   std::size_t added = 0;
-  for (const ScalarField& field : scalars) {
+  for (std::size_t f = 0; f < fields.size(); ++f) {
+    const FieldInfo& field = fields[f];
     if (field_names.count(field.name)) continue;
     if (field.name.empty() || field.name.size() > 32) {
       fail(path, fmt::format("cannot write: extra bytes name {} must have 1-32 characters",
                              quote_token(field.name)));
     }
-    extras.push_back(&field);
-    added += size_of(data_type_of(field.type));
-    layout.descriptors.push_back(
-        make_descriptor(data_type_of(field.type), field.name, field.description));
+    const std::uint8_t type = data_type_of(field.type);
+    plan.extras.push_back({type, plan.inputs.size()});
+    plan.inputs.push_back(f);
+    added += size_of(type);
+    descriptors.push_back(make_descriptor(type, field.name, field.description));
   }
-  if (layout.record_length + added > std::numeric_limits<std::uint16_t>::max()) {
+  if (plan.base_length + added > std::numeric_limits<std::uint16_t>::max()) {
     fail(path, "cannot write: point records longer than 65535 bytes");
   }
-  const std::size_t old_length = layout.record_length;
-  const std::size_t new_length = old_length + added;
-  std::string records(cloud.size() * new_length, '\0');
-  for (std::size_t i = 0; i < cloud.size(); ++i) {
-    records.replace(i * new_length, old_length, layout.records, i * old_length, old_length);
-    std::size_t at = i * new_length + old_length;
-    for (const ScalarField* field : extras) {
-      const std::uint8_t type = data_type_of(field->type);
-      encode(records, at, type, field->values[i]);
-      at += size_of(type);
-    }
-  }
-  layout.records = std::move(records);
-  layout.record_length = new_length;
+  plan.record_length = plan.base_length + added;
 }
 
-std::string extra_bytes_vlr(const std::filesystem::path& path, const LasLayout& layout) {
+std::string extra_bytes_vlr(const std::filesystem::path& path,
+                            const std::vector<std::string>& descriptors) {
   std::string payload;
-  for (const std::string& d : layout.descriptors) payload += d;
+  for (const std::string& d : descriptors) payload += d;
   if (payload.size() > std::numeric_limits<std::uint16_t>::max()) {
     fail(path, "cannot write: too many extra bytes descriptors for one VLR");
   }
@@ -293,27 +246,10 @@ std::string extra_bytes_vlr(const std::filesystem::path& path, const LasLayout& 
   return vlr + payload;
 }
 
-/// Returns per return number 1-15, read from the records.
-std::array<std::uint64_t, 15> count_by_return(const LasLayout& layout) {
-  std::array<std::uint64_t, 15> counts{};
-  const FieldSpec spec = core_fields(layout.point_format)[1];  // return_number
-  const std::string_view records = layout.records;
-  for (std::size_t at = 0; at < records.size(); at += layout.record_length) {
-    const auto number = static_cast<int>(decode_field(records.substr(at), spec));
-    if (number >= 1 && number <= 15) ++counts[number - 1];
-  }
-  return counts;
-}
-
-void fill_bounds(const PointCloud& cloud, std::string& header) {
+void fill_bounds(const PositionBounds& bounds, std::string& header) {
   for (int axis = 0; axis < 3; ++axis) {
-    double lo = cloud.positions[0][axis], hi = lo;
-    for (const Eigen::Vector3d& p : cloud.positions) {
-      lo = std::min(lo, p[axis]);
-      hi = std::max(hi, p[axis]);
-    }
-    store_le<double>(header, kBoundsAt + 16 * axis, hi);
-    store_le<double>(header, kBoundsAt + 16 * axis + 8, lo);
+    store_le<double>(header, kBoundsAt + 16 * axis, bounds.max[axis]);
+    store_le<double>(header, kBoundsAt + 16 * axis + 8, bounds.min[axis]);
   }
 }
 
@@ -330,10 +266,9 @@ void fill_identity(std::string& header) {
   store_le<std::uint16_t>(header, 92, static_cast<std::uint16_t>(utc.tm_year + 1900));
 }
 
-void fill_counts(const LasLayout& layout, std::uint64_t count, std::string& header) {
-  const std::array<std::uint64_t, 15> by_return = count_by_return(layout);
-  const bool legacy =
-      layout.point_format <= 5 && count <= std::numeric_limits<std::uint32_t>::max();
+void fill_counts(int point_format, std::uint64_t count,
+                 const std::array<std::uint64_t, 15>& by_return, std::string& header) {
+  const bool legacy = point_format <= 5 && count <= std::numeric_limits<std::uint32_t>::max();
   // R15: the legacy counts are 0 for formats 6-10 (and past 2^32 points), else they match.
   store_le<std::uint32_t>(header, kLegacyPointCountAt,
                           legacy ? static_cast<std::uint32_t>(count) : 0);
@@ -348,15 +283,15 @@ void fill_counts(const LasLayout& layout, std::uint64_t count, std::string& head
 }
 
 /// Moves the input's waveform and EVLR offsets to where its trailing bytes now start.
-void fill_trailer_offsets(const LasLayout& layout, const std::string& source_header,
-                          std::uint64_t records_end, std::string& header) {
+void fill_trailer_offsets(const LasPlan& plan, std::uint64_t records_end, std::string& header) {
   store_le<std::uint64_t>(header, kWaveformStartAt, 0);
   store_le<std::uint64_t>(header, kFirstEvlrAt, 0);
   store_le<std::uint32_t>(header, kEvlrCountAt, 0);
-  if (layout.evlrs.empty()) return;
+  if (plan.trailer.empty()) return;
+  const std::string& source_header = plan.source_header;
   const auto moved = [&](std::size_t at) {
     const auto old = load_le<std::uint64_t>(source_header, at);
-    return old >= layout.old_records_end ? old - layout.old_records_end + records_end : 0;
+    return old >= plan.source_records_end ? old - plan.source_records_end + records_end : 0;
   };
   store_le<std::uint64_t>(header, kWaveformStartAt, moved(kWaveformStartAt));
   if (source_header.size() >= kHeaderSize14) {
@@ -368,6 +303,105 @@ void fill_trailer_offsets(const LasLayout& layout, const std::string& source_hea
     store_le<std::uint32_t>(header, kEvlrCountAt, 1);
   }
 }
+
+}  // namespace
+
+void PositionBounds::add(const Eigen::Vector3d& p) {
+  if (empty) {
+    lo = hi = p;
+    for (int axis = 0; axis < 3; ++axis) min[axis] = max[axis] = p[axis];
+    empty = false;
+    return;
+  }
+  lo = lo.cwiseMin(p);
+  hi = hi.cwiseMax(p);
+  for (int axis = 0; axis < 3; ++axis) {
+    min[axis] = std::min(min[axis], p[axis]);
+    max[axis] = std::max(max[axis], p[axis]);
+  }
+}
+
+LasPlan make_las_plan(const std::filesystem::path& path, const LasSource* source,
+                      std::uint64_t count, bool normals, const std::vector<FieldInfo>& scalars,
+                      const PositionBounds& bounds) {
+  LasPlan plan;
+  std::vector<std::string> descriptors;
+  std::set<std::string> field_names;
+  if (source != nullptr) {
+    plan_from_source(*source, count, plan, descriptors, field_names);
+  } else {
+    plan_from_fields(scalars, bounds, plan, field_names);
+  }
+  plan_extra_bytes(path, normals, scalars, field_names, plan, descriptors);
+  plan.vlrs += extra_bytes_vlr(path, descriptors);
+  ++plan.vlr_count;
+  if (kHeaderSize14 + plan.vlrs.size() > std::numeric_limits<std::uint32_t>::max()) {
+    fail(path, "cannot write: VLRs too large for a 32-bit offset to point data");
+  }
+  return plan;
+}
+
+void encode_las_record(const LasPlan& plan, std::string_view base, const Eigen::Vector3d& position,
+                       const double* values, char* out) {
+  if (plan.from_source) {
+    std::memcpy(out, base.data(), plan.base_length);
+  } else {
+    std::memset(out, 0, plan.base_length);
+    for (int axis = 0; axis < 3; ++axis) {
+      const double raw = std::round((position[axis] - plan.offset[axis]) / plan.scale[axis]);
+      store_le<std::int32_t>(out + 4 * axis, static_cast<std::int32_t>(raw));
+    }
+  }
+  for (const LasPlan::CoreFill& fill : plan.core) {
+    const double value = fill.input >= 0 ? values[fill.input] : 1.0;
+    char* at = out + fill.spec.offset;
+    if (fill.spec.mask == 0) {
+      encode(at, fill.spec.data_type, value);
+      continue;
+    }
+    const auto bits = static_cast<unsigned>(std::isnan(value) ? 0.0 : value) & fill.spec.mask;
+    *at = static_cast<char>(static_cast<unsigned char>(*at) | (bits << fill.spec.shift));
+  }
+  char* at = out + plan.base_length;
+  for (const LasPlan::ExtraFill& extra : plan.extras) {
+    encode(at, extra.data_type, values[extra.input]);
+    at += size_of(extra.data_type);
+  }
+}
+
+void count_returns(int point_format, std::string_view records, std::size_t record_length,
+                   std::array<std::uint64_t, 15>& by_return) {
+  const FieldSpec spec = core_fields(point_format)[1];  // return_number
+  for (std::size_t at = 0; at < records.size(); at += record_length) {
+    const auto number = static_cast<int>(decode_field(records.substr(at), spec));
+    if (number >= 1 && number <= 15) ++by_return[number - 1];
+  }
+}
+
+std::string las_head(const LasPlan& plan, std::uint64_t count, const PositionBounds& bounds,
+                     const std::array<std::uint64_t, 15>& by_return) {
+  const std::uint64_t point_data_offset = kHeaderSize14 + plan.vlrs.size();
+  std::string header = plan.header;
+  fill_identity(header);
+  store_le<std::uint16_t>(header, kHeaderSizeAt, kHeaderSize14);
+  store_le<std::uint32_t>(header, kPointDataOffsetAt,
+                          static_cast<std::uint32_t>(point_data_offset));
+  store_le<std::uint32_t>(header, kVlrCountAt, plan.vlr_count);
+  header[kPointFormatAt] = static_cast<char>(plan.point_format);
+  store_le<std::uint16_t>(header, kRecordLengthAt, static_cast<std::uint16_t>(plan.record_length));
+  fill_counts(plan.point_format, count, by_return, header);
+  for (std::size_t axis = 0; axis < 3; ++axis) {
+    store_le<double>(header, kScaleAt + 8 * axis, plan.scale[axis]);
+    store_le<double>(header, kOffsetAt + 8 * axis, plan.offset[axis]);
+  }
+  fill_bounds(bounds, header);
+  fill_trailer_offsets(plan, point_data_offset + count * plan.record_length, header);
+  return header + plan.vlrs;
+}
+
+}  // namespace las
+
+namespace {
 
 void validate_las(const std::filesystem::path& path, const PointCloud& cloud) {
   if (cloud.positions.empty()) fail(path, "cannot write: no points");
@@ -391,36 +425,37 @@ void validate_las(const std::filesystem::path& path, const PointCloud& cloud) {
 }  // namespace
 
 void write_las_file(const std::filesystem::path& path, const PointCloud& cloud) {
+  using namespace las;
   validate_las(path, cloud);
   const bool from_source =
       cloud.las && cloud.las->records.size() == cloud.size() * cloud.las->record_length;
-  std::set<std::string> field_names;
-  LasLayout layout = from_source ? layout_from_source(*cloud.las, field_names)
-                                 : layout_from_fields(cloud, field_names);
-  append_extra_bytes(path, cloud, field_names, layout);
-  const std::string eb_vlr = extra_bytes_vlr(path, layout);
-  const std::uint64_t point_data_offset = kHeaderSize14 + layout.vlrs.size() + eb_vlr.size();
-  if (point_data_offset > std::numeric_limits<std::uint32_t>::max()) {
-    fail(path, "cannot write: VLRs too large for a 32-bit offset to point data");
+  PositionBounds bounds;
+  for (const Eigen::Vector3d& p : cloud.positions) bounds.add(p);
+  std::vector<FieldInfo> scalars;
+  for (const ScalarField& field : cloud.scalars) {
+    scalars.push_back({field.name, field.type, field.description});
   }
-  std::string& header = layout.header;
-  fill_identity(header);
-  store_le<std::uint16_t>(header, kHeaderSizeAt, kHeaderSize14);
-  store_le<std::uint32_t>(header, kPointDataOffsetAt,
-                          static_cast<std::uint32_t>(point_data_offset));
-  store_le<std::uint32_t>(header, kVlrCountAt, layout.vlr_count + 1);
-  header[kPointFormatAt] = static_cast<char>(layout.point_format);
-  store_le<std::uint16_t>(header, kRecordLengthAt,
-                          static_cast<std::uint16_t>(layout.record_length));
-  fill_counts(layout, cloud.size(), header);
-  for (std::size_t axis = 0; axis < 3; ++axis) {
-    store_le<double>(header, kScaleAt + 8 * axis, layout.scale[axis]);
-    store_le<double>(header, kOffsetAt + 8 * axis, layout.offset[axis]);
+  const LasPlan plan = make_las_plan(path, from_source ? cloud.las.get() : nullptr, cloud.size(),
+                                     cloud.has_normals(), scalars, bounds);
+  std::string records(cloud.size() * plan.record_length, '\0');
+  std::vector<double> values(plan.inputs.size());
+  const std::size_t source_length = from_source ? cloud.las->record_length : 0;
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    for (std::size_t v = 0; v < plan.inputs.size(); ++v) {
+      const std::size_t input = plan.inputs[v];
+      values[v] = input < scalars.size() ? cloud.scalars[input].values[i]
+                                         : cloud.normals[i][input - scalars.size()];
+    }
+    const std::string_view base =
+        from_source ? std::string_view(cloud.las->records).substr(i * source_length, source_length)
+                    : std::string_view();
+    encode_las_record(plan, base, cloud.positions[i], values.data(),
+                      records.data() + i * plan.record_length);
   }
-  fill_bounds(cloud, header);
-  fill_trailer_offsets(layout, from_source ? cloud.las->header : std::string(),
-                       point_data_offset + layout.records.size(), header);
-  write_file_atomically(path, {header, layout.vlrs, eb_vlr, layout.records, layout.evlrs});
+  std::array<std::uint64_t, 15> by_return{};
+  count_returns(plan.point_format, records, plan.record_length, by_return);
+  write_file_atomically(path,
+                        {las_head(plan, cloud.size(), bounds, by_return), records, plan.trailer});
 }
 
 }  // namespace vbnoise::io::detail
