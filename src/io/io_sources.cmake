@@ -11,4 +11,5 @@ set(VBNOISE_IO_SOURCES
   src/io/las_format.cpp
   src/io/las_writer.cpp
   src/io/pcd.cpp
+  src/io/point_stream.cpp
 )

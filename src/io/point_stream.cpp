@@ -1,0 +1,598 @@
+// Streamed reading of binary PLY and uncompressed LAS (point_stream.hpp): the header is parsed by
+// the readers' own parsers, records are read with pread and decoded by the readers' own
+// decoders, and output records are encoded by the writers' own per-record encoders, so that
+// every byte equals the in-memory path's.
+#include "vbnoise/io/point_stream.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <bit>
+#include <cerrno>
+#include <cstring>
+#include <stdexcept>
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "formats.hpp"
+#include "las_format.hpp"
+#include "ply_format.hpp"
+
+namespace vbnoise::io {
+namespace detail {
+
+/// One binary PLY value of a record: where it is and its type.
+struct PlyValueAt {
+  std::size_t offset = 0;           // in the record
+  PlyType type = PlyType::Float32;  // as declared
+};
+
+/// The open file and what its header says.
+struct StreamSource {
+  std::filesystem::path path;
+  int fd = -1;                     // open for reading, closed by the destructor
+  std::uint64_t file_size = 0;     // bytes, when opened
+  bool las = false;                // LAS, else binary PLY
+  std::uint64_t count = 0;         // points
+  std::uint64_t data_offset = 0;   // first byte of the first record
+  std::size_t record_size = 0;     // bytes per record
+  std::vector<FieldInfo> scalars;  // as read_point_cloud names and types them
+  bool normals = false;            // PLY nx, ny, nz
+  // PLY
+  bool swap = false;                      // the file's byte order is not the machine's
+  std::array<PlyValueAt, 3> position{};   // x, y, z
+  std::array<PlyValueAt, 3> normal{};     // nx, ny, nz when `normals`
+  std::vector<PlyValueAt> scalar_values;  // one per scalar
+  // LAS
+  las::LasHeader header;              // the public header block, parsed
+  std::vector<las::FieldSpec> specs;  // one per scalar
+  std::string prefix;                 // the header block and the VLRs, verbatim
+
+  StreamSource() = default;
+  StreamSource(const StreamSource&) = delete;
+  StreamSource& operator=(const StreamSource&) = delete;
+  ~StreamSource() {
+    if (fd >= 0) ::close(fd);
+  }
+
+  const char* point_word() const { return las ? "point" : "vertex"; }
+
+  /// The position of point `index`, whose record is at `record`; IoError when not finite.
+  Eigen::Vector3d position_of(const char* record, std::uint64_t index) const {
+    Eigen::Vector3d p;
+    if (las) {
+      p = las::decode_position(std::string_view(record, record_size), header);
+    } else {
+      for (int axis = 0; axis < 3; ++axis) {
+        p[axis] = decode_ply_scalar(record + position[axis].offset, position[axis].type, swap);
+      }
+    }
+    if (!p.allFinite())
+      fail(path, fmt::format("non-finite coordinate at {} {}", point_word(), index));
+    return p;
+  }
+
+  Eigen::Vector3d normal_of(const char* record) const {
+    Eigen::Vector3d n;
+    for (int axis = 0; axis < 3; ++axis) {
+      n[axis] = decode_ply_scalar(record + normal[axis].offset, normal[axis].type, swap);
+    }
+    return n;
+  }
+
+  double scalar_of(const char* record, std::size_t field) const {
+    if (las) return las::decode_field(std::string_view(record, record_size), specs[field]);
+    return decode_ply_scalar(record + scalar_values[field].offset, scalar_values[field].type, swap);
+  }
+
+  /// Bytes [offset, offset + size) of the file, fewer at its end; IoError on a read error.
+  std::size_t read_at(std::uint64_t offset, std::size_t size, char* out) const {
+    std::size_t got = 0;
+    while (got < size) {
+      const ssize_t n = ::pread(fd, out + got, size - got, static_cast<off_t>(offset + got));
+      if (n < 0 && errno == EINTR) continue;
+      if (n < 0) fail(path, fmt::format("read error: {}", std::strerror(errno)));
+      if (n == 0) break;
+      got += static_cast<std::size_t>(n);
+    }
+    return got;
+  }
+
+  void check_range(std::uint64_t begin, std::size_t count_read) const {
+    if (begin > count || count_read > count - begin) {
+      throw std::out_of_range(fmt::format("{}: points [{}, {}) past the {} points", path.string(),
+                                          begin, begin + count_read, count));
+    }
+  }
+
+  void read_records(std::uint64_t begin, std::size_t n, std::string& bytes) const {
+    check_range(begin, n);
+    bytes.resize(n * record_size);
+    const std::size_t got = read_at(data_offset + begin * record_size, bytes.size(), bytes.data());
+    if (got < bytes.size()) {
+      const std::uint64_t at = begin + got / record_size;
+      fail(path,
+           las ? fmt::format("truncated point data at point {} (the header declares {})", at, count)
+               : fmt::format("truncated binary body at vertex {} (the header declares {})", at,
+                             count));
+    }
+  }
+};
+
+std::shared_ptr<const StreamSource> source_of(const PointStream& stream) {
+  return stream.source_;
+}
+
+namespace {
+
+[[noreturn]] void not_streamable(const std::filesystem::path& path, const std::string& why) {
+  fail(path, "cannot read in ranges: " + why);
+}
+
+void open_file(StreamSource& source) {
+  const std::filesystem::path& path = source.path;
+  std::error_code error;
+  const auto status = std::filesystem::status(path, error);
+  if (status.type() == std::filesystem::file_type::not_found) fail(path, "no such file");
+  if (std::filesystem::is_directory(status)) fail(path, "cannot open: is a directory");
+  source.fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (source.fd < 0) fail(path, fmt::format("cannot open: {}", std::strerror(errno)));
+  struct stat info {};
+  if (::fstat(source.fd, &info) != 0 || !S_ISREG(info.st_mode)) {
+    not_streamable(path, "not a regular file");
+  }
+  source.file_size = static_cast<std::uint64_t>(info.st_size);
+  if (source.file_size == 0) fail(path, "empty file, contains no points");
+}
+
+/// The file's first bytes up to and including the end_header line (or all of them, up to
+/// 64 MiB, when there is none: the parser then says what is wrong).
+std::string read_ply_header_bytes(const StreamSource& source) {
+  constexpr std::size_t kChunk = 1 << 16;
+  constexpr std::size_t kLimit = std::size_t{1} << 26;
+  std::string bytes;
+  std::size_t line_start = 0;
+  std::vector<std::string_view> tokens;
+  while (bytes.size() < kLimit) {
+    const std::size_t old_size = bytes.size();
+    bytes.resize(old_size + kChunk);
+    bytes.resize(old_size + source.read_at(old_size, kChunk, bytes.data() + old_size));
+    const bool at_end = bytes.size() < old_size + kChunk;
+    for (std::size_t end; (end = bytes.find('\n', line_start)) != std::string::npos;) {
+      split_blanks(std::string_view(bytes).substr(line_start, end - line_start), tokens);
+      line_start = end + 1;
+      if (!tokens.empty() && tokens[0] == "end_header") {
+        bytes.resize(line_start);
+        return bytes;
+      }
+    }
+    if (at_end) break;
+  }
+  return bytes;
+}
+
+void open_ply(StreamSource& source) {
+  const std::filesystem::path& path = source.path;
+  const std::string bytes = read_ply_header_bytes(source);
+  const PlyHeader header = parse_ply_header(path, bytes);
+  if (header.format == PlyFormat::Ascii) {
+    not_streamable(path, "an ascii PLY (only binary PLY records have a fixed size)");
+  }
+  check_ply_counts_fit(path, header, source.file_size - header.body_offset);
+  const int vertex_index = find_ply_element(header, "vertex");
+  if (vertex_index < 0) fail(path, "no vertex element");
+  const PlyElement& vertex = header.elements[vertex_index];
+  require_ply_coordinates(path, vertex);
+  for (const PlyProperty& property : vertex.properties) {
+    if (property.is_list) {
+      not_streamable(path, fmt::format("the vertex element has the list property {} (records of "
+                                       "varying size)",
+                                       property.name));
+    }
+  }
+  std::uint64_t offset = header.body_offset;
+  for (int e = 0; e < vertex_index; ++e) {
+    const PlyElement& element = header.elements[e];
+    if (element.properties.empty()) continue;  // nothing is stored, whatever the count says
+    if (element.has_lists()) {
+      not_streamable(path, fmt::format("the element {} before the vertices has a list property "
+                                       "(instances of varying size)",
+                                       element.name));
+    }
+    offset += element.count * element.min_binary_size();
+  }
+  if (vertex.count == 0) fail(path, "contains no points");
+
+  std::vector<std::size_t> at(vertex.properties.size());
+  std::size_t record = 0;
+  for (std::size_t p = 0; p < vertex.properties.size(); ++p) {
+    at[p] = record;
+    record += ply_type_size(vertex.properties[p].type);
+  }
+  auto value_at = [&](int p) { return PlyValueAt{at[p], vertex.properties[p].type}; };
+  const PlyVertexFields fields = ply_vertex_fields(vertex);
+  for (int axis = 0; axis < 3; ++axis) source.position[axis] = value_at(fields.position[axis]);
+  source.normals = fields.normal[0] >= 0;
+  if (source.normals) {
+    for (int axis = 0; axis < 3; ++axis) source.normal[axis] = value_at(fields.normal[axis]);
+  }
+  for (const int p : fields.scalars) {
+    // PlyType and ScalarType list the eight types in the same order.
+    source.scalars.push_back(
+        {vertex.properties[p].name, static_cast<ScalarType>(vertex.properties[p].type)});
+    source.scalar_values.push_back(value_at(p));
+  }
+  source.swap =
+      (header.format == PlyFormat::BinaryBigEndian) != (std::endian::native == std::endian::big);
+  source.count = vertex.count;
+  source.data_offset = offset;
+  source.record_size = record;
+}
+
+void open_las(StreamSource& source) {
+  const std::filesystem::path& path = source.path;
+  // The header block and the VLRs: at least 375 bytes, or up to the point data (parse_header).
+  std::string& prefix = source.prefix;
+  prefix.resize(std::min<std::uint64_t>(source.file_size, las::kHeaderSize14));
+  prefix.resize(source.read_at(0, prefix.size(), prefix.data()));
+  if (prefix.size() >= las::kPointDataOffsetAt + 4) {
+    const std::uint64_t data_offset = las::load_le<std::uint32_t>(prefix, las::kPointDataOffsetAt);
+    if (data_offset > prefix.size() && data_offset <= source.file_size) {
+      const std::size_t old_size = prefix.size();
+      prefix.resize(data_offset);
+      prefix.resize(old_size +
+                    source.read_at(old_size, data_offset - old_size, prefix.data() + old_size));
+    }
+  }
+  source.header = las::parse_header(path, prefix, source.file_size);
+  las::check_point_count(path, source.header, source.file_size);
+  source.specs = las::record_fields(prefix, source.header);
+  for (const las::FieldSpec& spec : source.specs) {
+    source.scalars.push_back({spec.name, las::scalar_type_of(spec)});
+  }
+  prefix.resize(source.header.point_data_offset);
+  source.las = true;
+  source.count = source.header.point_count;
+  source.data_offset = source.header.point_data_offset;
+  source.record_size = source.header.record_length;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------- output
+
+/// Where an output scalar's values come from.
+struct OutputField {
+  enum class From { input, sigma, lattice };
+  FieldInfo info;  // name, type, description written
+  From from = From::input;
+  std::size_t input = 0;  // the input scalar, for From::input
+};
+
+/// What encode_records needs: the input, the output's fields and the writer's record layout.
+struct StreamEncoder {
+  std::shared_ptr<const StreamSource> source;  // the input
+  std::filesystem::path output;                // for messages
+  bool las = false;                            // LAS output, else PLY
+  bool lattice = false;                        // lattice values are given
+  std::vector<OutputField> fields;             // the output cloud's scalars, in order
+  PlyRecordLayout ply;                         // PLY output: the record
+  las::LasPlan plan;                           // LAS output: the plan
+};
+
+namespace {
+
+/// The scalars of `vbnoise estimate`'s output (see estimate_output) for input scalars `input`.
+std::vector<OutputField> estimate_output_fields(const std::vector<FieldInfo>& input, bool las,
+                                                bool lattice, bool quality) {
+  using From = OutputField::From;
+  std::vector<OutputField> fields;
+  for (std::size_t k = 0; k < input.size(); ++k) {
+    const std::string& name = input[k].name;
+    // A PLY output replaces an earlier estimate's fields (an output read again).
+    const bool replaced = name == "scalar_sigma" || name == "scalar_lattice" || name == "quality";
+    if (las || !replaced) fields.push_back({input[k], From::input, k});
+  }
+  if (las) {
+    fields.push_back({{"sigma", ScalarType::float64, "noise sigma (CRS units)"}, From::sigma});
+    if (lattice) {
+      fields.push_back({{"lattice", ScalarType::float32, "VB lattice side m (1)"}, From::lattice});
+    }
+    return fields;
+  }
+  fields.push_back({{"scalar_sigma", ScalarType::float32}, From::sigma});
+  if (lattice) fields.push_back({{"scalar_lattice", ScalarType::float32}, From::lattice});
+  if (quality) fields.push_back({{"quality", ScalarType::float32}, From::sigma});
+  return fields;
+}
+
+std::vector<FieldInfo> infos(const std::vector<OutputField>& fields) {
+  std::vector<FieldInfo> result;
+  for (const OutputField& field : fields) result.push_back(field.info);
+  return result;
+}
+
+bool is_las_path(const std::filesystem::path& path) {
+  return to_lower(path.extension().string()) == ".las";
+}
+
+void check_values(const char* what, std::size_t given, std::size_t expected) {
+  if (given != expected) {
+    throw std::invalid_argument(
+        fmt::format("encode_records: {} {} values for {} records", given, what, expected));
+  }
+}
+
+}  // namespace
+}  // namespace detail
+
+// ---------------------------------------------------------------- PointStream
+
+PointStream::PointStream(const std::filesystem::path& path) {
+  auto source = std::make_shared<detail::StreamSource>();
+  source->path = path;
+  const std::string extension = detail::to_lower(path.extension().string());
+  if (extension == ".laz") {
+    detail::fail(path, "compressed LAZ is not supported (decompress it to LAS)");
+  }
+  if (extension != ".ply" && extension != ".las") {
+    detail::not_streamable(
+        path, fmt::format("only binary PLY and uncompressed LAS can be ({} is read whole by "
+                          "read_point_cloud)",
+                          detail::quote_token(path.extension().string())));
+  }
+  detail::open_file(*source);
+  if (extension == ".ply") {
+    detail::open_ply(*source);
+  } else {
+    detail::open_las(*source);
+  }
+  source_ = std::move(source);
+}
+
+bool PointStream::streamable(const std::filesystem::path& path) {
+  try {
+    PointStream stream(path);
+    return true;
+  } catch (const IoError&) {
+    return false;
+  }
+}
+
+const std::filesystem::path& PointStream::path() const {
+  return source_->path;
+}
+std::uint64_t PointStream::size() const {
+  return source_->count;
+}
+bool PointStream::has_normals() const {
+  return source_->normals;
+}
+std::size_t PointStream::record_size() const {
+  return source_->record_size;
+}
+
+std::uint64_t PointStream::record_offset(std::uint64_t i) const {
+  return source_->data_offset + i * source_->record_size;
+}
+
+std::vector<ScalarField> PointStream::scalar_fields() const {
+  std::vector<ScalarField> fields;
+  for (const detail::FieldInfo& info : source_->scalars) {
+    fields.push_back({info.name, {}, info.type, info.description});
+  }
+  return fields;
+}
+
+void PointStream::read_records(std::uint64_t begin, std::size_t count, std::string& bytes) const {
+  source_->read_records(begin, count, bytes);
+}
+
+void PointStream::read(std::uint64_t begin, std::size_t count,
+                       std::vector<Eigen::Vector3d>& positions,
+                       std::vector<Eigen::Vector3d>& normals) const {
+  const detail::StreamSource& source = *source_;
+  std::string bytes;
+  source.read_records(begin, count, bytes);
+  positions.resize(count);
+  normals.resize(source.normals ? count : 0);
+  for (std::size_t i = 0; i < count; ++i) {
+    const char* record = bytes.data() + i * source.record_size;
+    positions[i] = source.position_of(record, begin + i);
+    if (source.normals) normals[i] = source.normal_of(record);
+  }
+}
+
+void PointStream::read_scalar(std::size_t field, std::uint64_t begin, std::size_t count,
+                              std::vector<double>& values) const {
+  const detail::StreamSource& source = *source_;
+  if (field >= source.scalars.size()) {
+    throw std::out_of_range(fmt::format("{}: no scalar field {} ({} fields)", source.path.string(),
+                                        field, source.scalars.size()));
+  }
+  std::string bytes;
+  source.read_records(begin, count, bytes);
+  values.resize(count);
+  for (std::size_t i = 0; i < count; ++i) {
+    values[i] = source.scalar_of(bytes.data() + i * source.record_size, field);
+  }
+}
+
+// ---------------------------------------------------------------- output
+
+PointCloud estimate_output(const PointCloud& input, std::span<const double> sigma,
+                           std::span<const double> lattice, const std::filesystem::path& output,
+                           bool quality) {
+  using From = detail::OutputField::From;
+  const bool las = detail::is_las_path(output);
+  std::vector<detail::FieldInfo> input_fields;
+  for (const ScalarField& field : input.scalars) {
+    input_fields.push_back({field.name, field.type, field.description});
+  }
+  PointCloud out;
+  out.positions = input.positions;
+  out.normals = input.normals;
+  if (las) out.las = input.las;
+  for (const detail::OutputField& field :
+       detail::estimate_output_fields(input_fields, las, !lattice.empty(), quality)) {
+    ScalarField scalar{field.info.name, {}, field.info.type, field.info.description};
+    if (field.from == From::input) {
+      scalar.values = input.scalars[field.input].values;
+    } else {
+      const std::span<const double> values = field.from == From::sigma ? sigma : lattice;
+      scalar.values.assign(values.begin(), values.end());
+    }
+    out.scalars.push_back(std::move(scalar));
+  }
+  return out;
+}
+
+StreamOutputLayout stream_output_layout(const PointStream& input,
+                                        const std::filesystem::path& output,
+                                        const StreamOutputOptions& options, std::size_t chunk) {
+  if (chunk == 0) throw std::invalid_argument("stream_output_layout: chunk must be positive");
+  const std::string extension = detail::to_lower(output.extension().string());
+  if (extension != ".ply" && extension != ".las") {
+    detail::fail(output, fmt::format("cannot write {} (supported: .ply .las)",
+                                     detail::quote_token(output.extension().string())));
+  }
+  auto encoder = std::make_shared<detail::StreamEncoder>();
+  encoder->source = detail::source_of(input);
+  const detail::StreamSource& source = *encoder->source;
+  encoder->output = output;
+  encoder->las = extension == ".las";
+  encoder->lattice = options.lattice;
+  encoder->fields = detail::estimate_output_fields(source.scalars, encoder->las, options.lattice,
+                                                   options.quality);
+  StreamOutputLayout layout;
+  layout.count = source.count;
+  if (!encoder->las) {
+    detail::PlyRecordLayout& ply = encoder->ply;
+    ply.normals = source.normals;
+    ply.scalars = detail::infos(encoder->fields);
+    for (std::size_t i = 0; i < ply.scalars.size(); ++i) {
+      detail::check_ply_scalar_name(output, ply.scalars, i);
+    }
+    layout.header = detail::ply_header(ply, source.count);
+    layout.record_size = detail::ply_record_size(ply);
+    layout.encoder = std::move(encoder);
+    return layout;
+  }
+  // LAS: write_las puts the bounds of the positions and the counts per return number of the
+  // records written in the header, so they are computed here by a streamed pass in point order,
+  // with the writer's own folds (las::PositionBounds, las::count_returns): the input header's
+  // bounds and counts need not be the writer's.
+  std::shared_ptr<LasSource> las_source;
+  if (source.las) {
+    const std::uint64_t records_end = source.data_offset + source.count * source.record_size;
+    las_source = detail::las::make_source(source.prefix, source.header, {}, [&] {
+      std::string trailer(source.file_size - records_end, '\0');
+      trailer.resize(source.read_at(records_end, trailer.size(), trailer.data()));
+      return trailer;
+    });
+  }
+  detail::las::PositionBounds bounds;
+  std::array<std::uint64_t, 15> by_return{};
+  std::string records;
+  for (std::uint64_t begin = 0; begin < source.count; begin += chunk) {
+    const auto n = static_cast<std::size_t>(std::min<std::uint64_t>(chunk, source.count - begin));
+    source.read_records(begin, n, records);
+    for (std::size_t i = 0; i < n; ++i) {
+      bounds.add(source.position_of(records.data() + i * source.record_size, begin + i));
+    }
+    // The records written start with the input's: their return numbers are the input's.
+    if (source.las) {
+      detail::las::count_returns(source.header.point_format, records, source.record_size,
+                                 by_return);
+    }
+  }
+  encoder->plan = detail::las::make_las_plan(output, las_source.get(), source.count, source.normals,
+                                             detail::infos(encoder->fields), bounds);
+  layout.record_size = encoder->plan.record_length;
+  layout.trailer = encoder->plan.trailer;
+  layout.encoder = encoder;
+  if (!source.las) {  // records made anew: count on them, as written
+    std::string encoded;
+    std::vector<double> zeros(std::min<std::uint64_t>(chunk, source.count), 0.0);
+    for (std::uint64_t begin = 0; begin < source.count; begin += chunk) {
+      const auto n = static_cast<std::size_t>(std::min<std::uint64_t>(chunk, source.count - begin));
+      source.read_records(begin, n, records);
+      const std::span<const double> values(zeros.data(), n);
+      encode_records(layout, begin, records, values,
+                     options.lattice ? values : std::span<const double>(), encoded);
+      detail::las::count_returns(encoder->plan.point_format, encoded, layout.record_size,
+                                 by_return);
+    }
+  }
+  layout.header = detail::las::las_head(encoder->plan, source.count, bounds, by_return);
+  return layout;
+}
+
+void encode_records(const StreamOutputLayout& layout, std::uint64_t begin,
+                    std::string_view input_records, std::span<const double> sigma,
+                    std::span<const double> lattice, std::string& out) {
+  using From = detail::OutputField::From;
+  if (!layout.encoder) throw std::invalid_argument("encode_records: a layout without an encoder");
+  const detail::StreamEncoder& encoder = *layout.encoder;
+  const detail::StreamSource& source = *encoder.source;
+  if (input_records.size() % source.record_size != 0) {
+    throw std::invalid_argument(fmt::format("encode_records: {} bytes are not whole records of {}",
+                                            input_records.size(), source.record_size));
+  }
+  const std::size_t n = input_records.size() / source.record_size;
+  detail::check_values("sigma", sigma.size(), n);
+  detail::check_values("lattice", lattice.size(), encoder.lattice ? n : 0);
+  out.resize(n * layout.record_size);
+  const std::vector<detail::OutputField>& fields = encoder.fields;
+  const std::size_t value_count = encoder.las ? encoder.plan.inputs.size() : fields.size();
+  std::vector<double> values(value_count);
+  const Eigen::Vector3d no_normal = Eigen::Vector3d::Zero();
+  for (std::size_t i = 0; i < n; ++i) {
+    const char* record = input_records.data() + i * source.record_size;
+    const Eigen::Vector3d position = source.position_of(record, begin + i);
+    const Eigen::Vector3d normal = source.normals ? source.normal_of(record) : no_normal;
+    auto value = [&](std::size_t f) {
+      const detail::OutputField& field = fields[f];
+      if (field.from == From::sigma) return sigma[i];
+      if (field.from == From::lattice) return lattice[i];
+      return source.scalar_of(record, field.input);
+    };
+    char* at = out.data() + i * layout.record_size;
+    if (!encoder.las) {
+      for (std::size_t f = 0; f < fields.size(); ++f) values[f] = value(f);
+      detail::encode_ply_record(at, encoder.ply, position, normal, values.data());
+      continue;
+    }
+    for (std::size_t v = 0; v < value_count; ++v) {
+      const std::size_t input = encoder.plan.inputs[v];  // a field, or a normal coordinate
+      values[v] = input < fields.size() ? value(input) : normal[input - fields.size()];
+    }
+    detail::las::encode_las_record(encoder.plan, std::string_view(record, source.record_size),
+                                   position, values.data(), at);
+  }
+}
+
+void write_stream_output(const std::filesystem::path& output, const PointStream& input,
+                         const StreamOutputOptions& options, const StreamValues& values,
+                         std::size_t chunk) {
+  const StreamOutputLayout layout = stream_output_layout(input, output, options, chunk);
+  detail::AtomicFileWriter file(output);
+  file.write(layout.header);
+  std::string records, encoded;
+  std::vector<double> sigma, lattice;
+  for (std::uint64_t begin = 0; begin < layout.count; begin += chunk) {
+    const auto n = static_cast<std::size_t>(std::min<std::uint64_t>(chunk, layout.count - begin));
+    input.read_records(begin, n, records);
+    sigma.clear();
+    lattice.clear();
+    values(begin, n, sigma, lattice);
+    encode_records(layout, begin, records, sigma, lattice, encoded);
+    file.write(encoded);
+  }
+  file.write(layout.trailer);
+  file.commit();
+}
+
+}  // namespace vbnoise::io
