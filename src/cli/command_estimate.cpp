@@ -14,6 +14,7 @@
 #include "progress_bar.hpp"
 #include "vbnoise/estimate.hpp"
 #include "vbnoise/io/point_io.hpp"
+#include "vbnoise/io/point_stream.hpp"
 #include "vbnoise/point_selection.hpp"
 #include "vbnoise/summary.hpp"
 
@@ -55,31 +56,6 @@ std::string fits_csv(const PointCloud& cloud, const NoiseEstimate& e) {
   return csv;
 }
 
-/// The input's scalars without those named `replaced` (an estimate's output read again).
-std::vector<ScalarField> kept_scalars(const PointCloud& input,
-                                      std::initializer_list<std::string_view> replaced) {
-  std::vector<ScalarField> kept;
-  for (const ScalarField& field : input.scalars) {
-    if (std::find(replaced.begin(), replaced.end(), field.name) == replaced.end()) {
-      kept.push_back(field);
-    }
-  }
-  return kept;
-}
-
-/// PLY: every input vertex property, then scalar_sigma, scalar_lattice (vb) and, with
-/// --quality, `quality` (what MeshLab shows), all float.
-PointCloud ply_output(const PointCloud& input, const NoiseEstimate& e, bool quality) {
-  PointCloud out;
-  out.positions = input.positions;
-  out.normals = input.normals;
-  out.scalars = kept_scalars(input, {"scalar_sigma", "scalar_lattice", "quality"});
-  out.scalars.push_back({"scalar_sigma", e.sigma});
-  if (!e.lattice.empty()) out.scalars.push_back({"scalar_lattice", e.lattice});
-  if (quality) out.scalars.push_back({"quality", e.sigma});
-  return out;
-}
-
 /// Distances between points farther apart than this overflow when squared (1e150^2 = 1e300 of
 /// the double range's 1.8e308), and the k-d tree and the fits would see infinities.
 constexpr double kMaxExtent = 1e150;
@@ -97,17 +73,6 @@ void check_extent(const std::string& input, const PointCloud& cloud) {
                     "squared distances fit in a double",
                     input, extent, kMaxExtent));
   }
-}
-
-/// LAS: the input (its records kept when it is LAS; normals become nx ny nz) plus the
-/// extra-bytes dimensions sigma (double, input units) and lattice (float, vb).
-PointCloud las_output(const PointCloud& input, const NoiseEstimate& e) {
-  PointCloud out = input;
-  out.scalars.push_back({"sigma", e.sigma, ScalarType::float64, "noise sigma (CRS units)"});
-  if (!e.lattice.empty()) {
-    out.scalars.push_back({"lattice", e.lattice, ScalarType::float32, "VB lattice side m (1)"});
-  }
-  return out;
 }
 
 bool is_las(const std::string& path) {
@@ -187,10 +152,14 @@ int run_estimate(const EstimateArgs& args) {
   throw_if_interrupted();
 
   start = Clock::now();
+  // PLY: the input's vertex properties + scalar_sigma (+ scalar_lattice, quality); LAS: the
+  // input's records + the extra bytes sigma (+ lattice). io::write_stream_output writes the same.
+  const PointCloud output =
+      io::estimate_output(cloud, estimate.sigma, estimate.lattice, args.output, args.quality);
   if (is_las(args.output)) {
-    io::write_las(args.output, las_output(cloud, estimate));
+    io::write_las(args.output, output);
   } else {
-    io::write_ply(args.output, ply_output(cloud, estimate, args.quality));
+    io::write_ply(args.output, output);
   }
   if (!args.fits_csv.empty()) io::write_file_atomically(args.fits_csv, {fits_csv(cloud, estimate)});
   const double write_s = seconds_since(start);
