@@ -81,6 +81,7 @@ add_executable(vbnoise_cli
   src/cli/main.cpp
   src/cli/command_fit.cpp
   src/cli/command_estimate.cpp
+  src/cli/estimate_args.cpp
   src/cli/command_generate.cpp
   src/cli/progress_bar.cpp
   src/cli/interrupt.cpp

@@ -93,6 +93,11 @@ NoiseEstimate estimate_noise_tiled(std::span<const Eigen::Vector3d> positions,
   r = {};
   r.tiles = counts.size();
   r.tile_size = grid.cell * double(grid.cells_per_tile);
+  if (counts.size() == 1) {
+    // One tile: the untiled run itself (vb's merge order included).
+    r.largest_tile = positions.size();
+    return estimate_noise(positions, normals, options);
+  }
 
   NoiseEstimate result;
   std::map<CellKey, std::vector<SharedFit>, KeyLess> inbox;

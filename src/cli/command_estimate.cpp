@@ -10,6 +10,7 @@
 #include <string>
 
 #include "commands.hpp"
+#include "estimate_args.hpp"
 #include "interrupt.hpp"
 #include "progress_bar.hpp"
 #include "vbnoise/estimate.hpp"
@@ -20,24 +21,6 @@
 
 namespace vbnoise::cli {
 namespace {
-
-struct EstimateArgs {
-  std::string input;                               // point cloud file
-  std::string output;                              // .ply (scalar_sigma ...) or .las (extra bytes)
-  std::string method = "diff";                     // diff | vb | plane | jet2 | jet4
-  int k = 100;                                     // neighbours per fit radius
-  int threads = 0;                                 // 0 = all cores
-  std::string normals = "auto";                    // auto | given | pca
-  std::string selection = "first-increase";        // lattice selection rule
-  int diff_neighbours = DiffOptions{}.neighbours;  // diff: members predicting each member
-  int diff_degree = DiffOptions{}.degree;          // diff: 1 plane, 2 quadric
-  std::string fits_csv;                            // optional per-fit table
-  std::string json;                                // optional machine-readable summary
-  std::string classes;                             // "2,6": estimate on these classes only
-  bool quality = false;                            // PLY: sigma also as the vertex `quality`
-  bool quiet = false;                              // no progress, no summary
-  bool progress = false;  // progress bar even when stderr is not a terminal
-};
 
 using Clock = std::chrono::steady_clock;
 
@@ -100,18 +83,9 @@ int usage_error(const std::string& message) {
 
 int run_estimate(const EstimateArgs& args) {
   EstimateOptions options;
-  if (!parse_noise_method(args.method, options.method)) {
-    return usage_error("unknown --method '" + args.method + "'");
-  }
-  options.k = args.k;
-  options.threads = args.threads;
-  options.diff.neighbours = args.diff_neighbours;
-  options.diff.degree = args.diff_degree;
-  if (!parse_normal_source(args.normals, options.normals)) {
-    return usage_error("unknown --normals '" + args.normals + "'");
-  }
-  if (!parse_selection_rule(args.selection, options.fit.selection)) {
-    return usage_error("unknown --selection '" + args.selection + "'");
+  TileOptions tiles;
+  if (const std::string error = parse_estimate_args(args, options, tiles); !error.empty()) {
+    return usage_error(error);
   }
   const std::string extension = std::filesystem::path(args.output).extension().string();
   if (extension != ".ply" && !is_las(args.output)) {
@@ -142,7 +116,7 @@ int run_estimate(const EstimateArgs& args) {
   NoiseEstimate estimate;
   try {
     estimate = keep.empty()
-                   ? estimate_noise(cloud.positions, cloud.normals, options)
+                   ? estimate_noise_tiled(cloud.positions, cloud.normals, options, tiles)
                    : estimate_noise_selected(cloud.positions, cloud.normals, keep, options);
   } catch (const std::invalid_argument& error) {
     bar.finish();
@@ -182,49 +156,7 @@ int run_estimate(const EstimateArgs& args) {
 Command add_estimate_command(CLI::App& app) {
   auto args = std::make_shared<EstimateArgs>();
   CLI::App* cmd = app.add_subcommand("estimate", "Estimate the noise sigma at every point");
-  cmd->add_option(
-         "INPUT", args->input,
-         "Point cloud: .ply .xyz .txt .csv .pts .pwn .asc .xyzn .xyzrgb .off .las .pcd, or a "
-         ".conf scan set")
-      ->required();
-  cmd->add_option("-o,--output", args->output,
-                  "Output, by extension: .ply (the input's vertex properties + scalar_sigma, "
-                  "and scalar_lattice for vb) or .las (LAS 1.4: every input record kept + extra "
-                  "bytes sigma, and lattice for vb)")
-      ->required();
-  cmd->add_option("--method", args->method,
-                  "diff (default: leave-one-out local plane differences, docs/method-notes.md) | "
-                  "vb (the paper's VB B-spline fits) | a simple peer for comparison: plane "
-                  "(residual deviation to a least-squares plane, like CloudCompare's Roughness), "
-                  "jet2 | jet4 (to a degree-2 | degree-4 height field, like CGAL's jet "
-                  "fitting), over the same k neighbours")
-      ->check(CLI::IsMember({"diff", "vb", "plane", "jet2", "jet4"}));
-  cmd->add_option("--k", args->k, "Neighbours that set each fit's radius (default 100)")
-      ->check(CLI::Range(1, 100000));
-  cmd->add_option("--threads", args->threads,
-                  "Worker threads, 0 = all cores (default 0); "
-                  "the output does not depend on it")
-      ->check(CLI::Range(0, 1024));
-  cmd->add_option("--normals", args->normals, "Tangent planes: auto | given | pca (default auto)")
-      ->check(CLI::IsMember({"auto", "given", "pca"}));
-  cmd->add_option("--selection", args->selection,
-                  "Lattice selection: first-increase | exhaustive (default first-increase)")
-      ->check(CLI::IsMember({"first-increase", "exhaustive"}));
-  cmd->add_option("--diff-neighbours", args->diff_neighbours,
-                  "diff: tangentially nearest neighbours that predict each point (default 10)")
-      ->check(CLI::Range(3, 1000));
-  cmd->add_option("--diff-degree", args->diff_degree,
-                  "diff: degree of the predicting polynomial, 1 plane | 2 quadric (default 1)")
-      ->check(CLI::Range(1, 2));
-  cmd->add_option("--fits", args->fits_csv, "Write one CSV row per local fit");
-  cmd->add_option("--json", args->json, "Write the summary as JSON");
-  cmd->add_option("--classes", args->classes,
-                  "Estimate on the points of these classification codes only, e.g. 2,6 "
-                  "(LAS input); the others keep their records and get NaN");
-  cmd->add_flag("--quality", args->quality,
-                "PLY output: sigma also as the vertex property `quality` (MeshLab)");
-  cmd->add_flag("--quiet", args->quiet, "No progress bar and no summary");
-  cmd->add_flag("--progress", args->progress, "Show the progress bar even off a terminal");
+  add_estimate_options(*cmd, *args);
   return {cmd, [args] { return run_estimate(*args); }};
 }
 

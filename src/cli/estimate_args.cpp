@@ -1,0 +1,91 @@
+#include "estimate_args.hpp"
+
+#include <charconv>
+#include <cmath>
+
+namespace vbnoise::cli {
+
+void add_estimate_options(CLI::App& cmd, EstimateArgs& args) {
+  cmd.add_option(
+         "INPUT", args.input,
+         "Point cloud: .ply .xyz .txt .csv .pts .pwn .asc .xyzn .xyzrgb .off .las .pcd, or a "
+         ".conf scan set")
+      ->required();
+  cmd.add_option("-o,--output", args.output,
+                 "Output, by extension: .ply (the input's vertex properties + scalar_sigma, "
+                 "and scalar_lattice for vb) or .las (LAS 1.4: every input record kept + extra "
+                 "bytes sigma, and lattice for vb)")
+      ->required();
+  cmd.add_option("--method", args.method,
+                 "diff (default: leave-one-out local plane differences, docs/method-notes.md) | "
+                 "vb (the paper's VB B-spline fits) | a simple peer for comparison: plane "
+                 "(residual deviation to a least-squares plane, like CloudCompare's Roughness), "
+                 "jet2 | jet4 (to a degree-2 | degree-4 height field, like CGAL's jet "
+                 "fitting), over the same k neighbours")
+      ->check(CLI::IsMember({"diff", "vb", "plane", "jet2", "jet4"}));
+  cmd.add_option("--k", args.k, "Neighbours that set each fit's radius (default 100)")
+      ->check(CLI::Range(1, 100000));
+  cmd.add_option("--threads", args.threads,
+                 "Worker threads, 0 = all cores (default 0); "
+                 "the output does not depend on it")
+      ->check(CLI::Range(0, 1024));
+  cmd.add_option("--normals", args.normals, "Tangent planes: auto | given | pca (default auto)")
+      ->check(CLI::IsMember({"auto", "given", "pca"}));
+  cmd.add_option("--selection", args.selection,
+                 "Lattice selection: first-increase | exhaustive (default first-increase)")
+      ->check(CLI::IsMember({"first-increase", "exhaustive"}));
+  cmd.add_option("--diff-neighbours", args.diff_neighbours,
+                 "diff: tangentially nearest neighbours that predict each point (default 10)")
+      ->check(CLI::Range(3, 1000));
+  cmd.add_option("--diff-degree", args.diff_degree,
+                 "diff: degree of the predicting polynomial, 1 plane | 2 quadric (default 1)")
+      ->check(CLI::Range(1, 2));
+  cmd.add_option("--fits", args.fits_csv, "Write one CSV row per local fit");
+  cmd.add_option("--json", args.json, "Write the summary as JSON");
+  cmd.add_option("--classes", args.classes,
+                 "Estimate on the points of these classification codes only, e.g. 2,6 "
+                 "(LAS input); the others keep their records and get NaN");
+  cmd.add_flag("--quality", args.quality,
+               "PLY output: sigma also as the vertex property `quality` (MeshLab)");
+  cmd.add_flag("--quiet", args.quiet, "No progress bar and no summary");
+  cmd.add_flag("--progress", args.progress, "Show the progress bar even off a terminal");
+  cmd.add_option("--tile-size", args.tile_size,
+                 "Side of a tile's core in input units, auto (about 2 million points per tile) "
+                 "or none (the whole cloud at once); default auto. Tiles never change the "
+                 "result of diff and the peers; vb's sweeps run per tile");
+  cmd.add_option("--temp-dir", args.temp_dir,
+                 "Folder for the tile files of an out-of-core run (binary PLY or LAS input cut "
+                 "into several tiles); default: the output's folder");
+}
+
+std::string parse_estimate_args(const EstimateArgs& args, EstimateOptions& options,
+                                TileOptions& tiles) {
+  if (!parse_noise_method(args.method, options.method)) {
+    return "unknown --method '" + args.method + "'";
+  }
+  options.k = args.k;
+  options.threads = args.threads;
+  options.diff.neighbours = args.diff_neighbours;
+  options.diff.degree = args.diff_degree;
+  if (!parse_normal_source(args.normals, options.normals)) {
+    return "unknown --normals '" + args.normals + "'";
+  }
+  if (!parse_selection_rule(args.selection, options.fit.selection)) {
+    return "unknown --selection '" + args.selection + "'";
+  }
+  tiles = {};
+  if (args.tile_size == "none") {
+    tiles.tile_size = std::numeric_limits<double>::infinity();
+  } else if (args.tile_size != "auto") {
+    double size = 0.0;
+    const char* end = args.tile_size.data() + args.tile_size.size();
+    const auto [at, error] = std::from_chars(args.tile_size.data(), end, size);
+    if (error != std::errc() || at != end || !(size > 0.0) || !std::isfinite(size)) {
+      return "--tile-size takes a positive length, auto or none, not '" + args.tile_size + "'";
+    }
+    tiles.tile_size = size;
+  }
+  return {};
+}
+
+}  // namespace vbnoise::cli
