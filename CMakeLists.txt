@@ -57,6 +57,7 @@ add_library(vbnoise
   src/grid_schedule.cpp
   src/tile_fits.cpp
   src/tiling.cpp
+  src/out_of_core.cpp
   src/merge.cpp
   src/estimate.cpp
   src/peers.cpp

@@ -3,6 +3,7 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 
+#include <algorithm>
 #include <cmath>
 
 namespace vbnoise {
@@ -22,6 +23,16 @@ Eigen::Matrix3d neighbour_covariance(std::span<const Eigen::Vector3d> points,
     covariance += q * q.transpose();
   }
   return covariance / static_cast<double>(neighbours.size());
+}
+
+/// |v| without overflow for huge components, in plain scalar arithmetic: Eigen's stableNorm
+/// groups its sums by the vector's address alignment, so the same normal stored elsewhere (in a
+/// tile's copy) could get a length one ulp apart, and a tiled run would differ.
+double scaled_length(const Eigen::Vector3d& v) {
+  const double largest = std::max({std::abs(v.x()), std::abs(v.y()), std::abs(v.z())});
+  if (!(largest > 0.0) || !std::isfinite(largest)) return largest;
+  const double x = v.x() / largest, y = v.y() / largest, z = v.z() / largest;
+  return largest * std::sqrt(x * x + y * y + z * z);
 }
 
 /// Any unit vector orthogonal to the unit vector n.
@@ -61,7 +72,7 @@ LocalFrame local_frame(std::span<const Eigen::Vector3d> points,
   const Eigen::Matrix3d covariance = neighbour_covariance(points, neighbours, centre);
   Eigen::Vector3d normal;
   Eigen::Vector3d tangent;
-  const double given_length = given_normal != nullptr ? given_normal->stableNorm() : 0.0;
+  const double given_length = given_normal != nullptr ? scaled_length(*given_normal) : 0.0;
   if (std::isfinite(given_length) && given_length > 0.0) {
     normal = *given_normal / given_length;
     tangent = major_tangent(covariance, normal);

@@ -87,6 +87,19 @@ INSTANTIATE_TEST_SUITE_P(Local, TiledMethod,
                                            NoiseMethod::plane),
                          [](const auto& info) { return std::string(to_string(info.param)); });
 
+TEST(Tiling, GivenNormalsTooEqualTheUntiledRun) {
+  const Points points = scene(12000, 7);
+  Points normals;
+  for (const Eigen::Vector3d& p : points) normals.push_back(p.normalized());
+  const NoiseEstimate whole = estimate_noise(points, normals);
+  ASSERT_TRUE(whole.normals_given);
+  TileOptions tiles;
+  tiles.tile_size = 0.5;
+  const NoiseEstimate tiled = estimate_noise_tiled(points, normals, {}, tiles);
+  EXPECT_TRUE(same_bits(tiled.sigma, whole.sigma));
+  EXPECT_TRUE(same_records(tiled.fits, whole.fits));
+}
+
 TEST(Tiling, ANarrowFirstHaloIsWidenedUntilExact) {
   const Points points = scene(8000, 4);
   const NoiseEstimate whole = estimate_noise(points, {});

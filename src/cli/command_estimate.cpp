@@ -16,6 +16,7 @@
 #include "vbnoise/estimate.hpp"
 #include "vbnoise/io/point_io.hpp"
 #include "vbnoise/io/point_stream.hpp"
+#include "vbnoise/out_of_core.hpp"
 #include "vbnoise/point_selection.hpp"
 #include "vbnoise/summary.hpp"
 
@@ -76,6 +77,59 @@ std::vector<bool> class_selection(const EstimateArgs& args, const PointCloud& cl
   return select_classes(classification->values, classes);
 }
 
+/// Binary PLY and LAS inputs beyond one tile are estimated out of core: read in chunks, never
+/// whole. --classes and --fits need the whole cloud, so they run in memory.
+bool use_out_of_core(const EstimateArgs& args, const TileOptions& tiles) {
+  if (!args.classes.empty() || !args.fits_csv.empty() || std::isinf(tiles.tile_size)) return false;
+  if (!io::PointStream::streamable(args.input)) return false;
+  return tiles.tile_size > 0.0 || io::PointStream(args.input).size() > tiles.auto_points;
+}
+
+/// The values of the input's point_source_id field (LAS), or empty.
+std::vector<double> point_sources(const io::PointStream& input) {
+  const std::vector<ScalarField> fields = input.scalar_fields();
+  for (std::size_t f = 0; f < fields.size(); ++f) {
+    if (fields[f].name != "point_source_id") continue;
+    std::vector<double> values;
+    input.read_scalar(f, 0, static_cast<std::size_t>(input.size()), values);
+    return values;
+  }
+  return {};
+}
+
+int run_out_of_core(const EstimateArgs& args, const EstimateOptions& options,
+                    const TileOptions& tiles, ProgressBar& bar) {
+  const io::PointStream input(args.input);
+  OutOfCoreOptions files;
+  files.temp_dir = args.temp_dir.empty() ? std::filesystem::absolute(args.output).parent_path()
+                                         : std::filesystem::path(args.temp_dir);
+  files.output.quality = args.quality;
+  OutOfCoreRun run;
+  try {
+    run = estimate_out_of_core(input, args.output, options, tiles, files);
+  } catch (const std::invalid_argument& error) {
+    bar.finish();
+    throw io::IoError(args.input + ": " + error.what());
+  }
+  bar.finish();
+  throw_if_interrupted();
+  const std::size_t n = static_cast<std::size_t>(input.size());
+  SummaryContext context{args.input, args.output, args.method,         args.k, n, n,
+                         run.read_s, run.write_s, point_sources(input)};
+  if (!args.json.empty()) {
+    io::write_file_atomically(args.json, {summary_json(run.estimate, context), "\n"});
+  }
+  if (!args.quiet) {
+    fmt::print("{}", summary_text(run.estimate, context));
+    fmt::print(
+        "tiles:              {} of {:.6g} (out of core), {} halos widened, largest {} "
+        "points, {:.3g} GB of tile files\n",
+        run.tiling.tiles, run.tiling.tile_size, run.tiling.widened, run.tiling.largest_tile,
+        double(run.temp_bytes) * 1e-9);
+  }
+  return kExitOk;
+}
+
 int usage_error(const std::string& message) {
   fmt::print(stderr, "vbnoise estimate: error: {}\n", message);
   return kExitUsage;
@@ -107,6 +161,7 @@ int run_estimate(const EstimateArgs& args) {
     return received_signal() == 0;  // false cancels the run at this report
   };
 
+  if (use_out_of_core(args, tiles)) return run_out_of_core(args, options, tiles, bar);
   auto start = Clock::now();
   const PointCloud cloud = io::read_point_cloud(args.input);
   const double read_s = seconds_since(start);

@@ -1,0 +1,461 @@
+#include "vbnoise/out_of_core.hpp"
+
+#include <fcntl.h>
+#include <fmt/core.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <map>
+#include <random>
+#include <stdexcept>
+
+#include "vbnoise/io/point_io.hpp"
+
+namespace vbnoise {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+struct KeyLess {
+  bool operator()(const CellKey& a, const CellKey& b) const {
+    for (int axis = 0; axis < 3; ++axis) {
+      if (a[axis] != b[axis]) return a[axis] < b[axis];
+    }
+    return false;
+  }
+};
+
+/// A folder that is removed with everything in it when this goes out of scope.
+class TempFolder {
+ public:
+  explicit TempFolder(const std::filesystem::path& parent) {
+    std::random_device device;
+    for (int attempt = 0; attempt < 100; ++attempt) {
+      path_ = parent / fmt::format("vbnoise-tiles-{}-{:08x}", ::getpid(), device());
+      std::error_code error;
+      if (std::filesystem::create_directory(path_, error)) return;
+      if (error && error != std::errc::file_exists) {
+        throw io::IoError(
+            fmt::format("{}: cannot make the tile folder: {}", parent.string(), error.message()));
+      }
+    }
+    throw io::IoError(parent.string() + ": cannot make a fresh tile folder");
+  }
+  ~TempFolder() {
+    std::error_code ignored;
+    std::filesystem::remove_all(path_, ignored);
+  }
+  TempFolder(const TempFolder&) = delete;
+  TempFolder& operator=(const TempFolder&) = delete;
+  const std::filesystem::path& path() const { return path_; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+/// Appends `bytes` to `path`; counts the bytes written.
+void append(const std::filesystem::path& path, std::string_view bytes, std::uint64_t& written) {
+  if (bytes.empty()) return;
+  std::FILE* file = std::fopen(path.c_str(), "ab");
+  const bool ok =
+      file != nullptr && std::fwrite(bytes.data(), 1, bytes.size(), file) == bytes.size();
+  const bool closed = file != nullptr && std::fclose(file) == 0;
+  if (!ok || !closed) {
+    throw io::IoError(fmt::format("{}: write error: {}", path.string(), std::strerror(errno)));
+  }
+  written += bytes.size();
+}
+
+std::string read_whole(const std::filesystem::path& path) {
+  std::string bytes;
+  std::FILE* file = std::fopen(path.c_str(), "rb");
+  if (file == nullptr) return bytes;  // never written: empty
+  char buffer[1 << 16];
+  std::size_t got;
+  while ((got = std::fread(buffer, 1, sizeof buffer, file)) > 0) bytes.append(buffer, got);
+  const bool failed = std::ferror(file);
+  std::fclose(file);
+  if (failed) throw io::IoError(path.string() + ": read error");
+  return bytes;
+}
+
+template <class T>
+void put(std::string& out, const T& value) {
+  out.append(reinterpret_cast<const char*>(&value), sizeof value);
+}
+template <class T>
+T take(std::string_view& in) {
+  T value;
+  std::memcpy(&value, in.data(), sizeof value);
+  in.remove_prefix(sizeof value);
+  return value;
+}
+
+/// One point of a tile file: id, recentred position, normal (when the input has them).
+void put_point(std::string& out, std::uint64_t id, const Eigen::Vector3d& p,
+               const Eigen::Vector3d* normal) {
+  put(out, id);
+  out.append(reinterpret_cast<const char*>(p.data()), 3 * sizeof(double));
+  if (normal) out.append(reinterpret_cast<const char*>(normal->data()), 3 * sizeof(double));
+}
+
+void put_fit(std::string& out, const SharedFit& fit) {
+  put(out, fit.centre_id);
+  out.append(reinterpret_cast<const char*>(fit.centre.data()), 3 * sizeof(double));
+  put(out, fit.radius);
+  put(out, fit.sigma);
+  put(out, fit.m);
+  put(out, static_cast<std::int32_t>(fit.status));
+  put(out, static_cast<std::uint64_t>(fit.members.size()));
+  out.append(reinterpret_cast<const char*>(fit.members.data()),
+             fit.members.size() * sizeof(std::uint64_t));
+}
+
+std::vector<SharedFit> take_fits(std::string_view in) {
+  std::vector<SharedFit> fits;
+  while (!in.empty()) {
+    SharedFit fit;
+    fit.centre_id = take<std::uint64_t>(in);
+    for (int axis = 0; axis < 3; ++axis) fit.centre[axis] = take<double>(in);
+    fit.radius = take<double>(in);
+    fit.sigma = take<double>(in);
+    fit.m = take<double>(in);
+    fit.status = static_cast<FitStatus>(take<std::int32_t>(in));
+    fit.members.resize(take<std::uint64_t>(in));
+    std::memcpy(fit.members.data(), in.data(), fit.members.size() * sizeof(std::uint64_t));
+    in.remove_prefix(fit.members.size() * sizeof(std::uint64_t));
+    fits.push_back(std::move(fit));
+  }
+  return fits;
+}
+
+/// The files of one run and what the tiles hold.
+class TileFiles {
+ public:
+  TileFiles(const std::filesystem::path& folder, bool normals)
+      : folder_(folder), normals_(normals) {}
+
+  std::filesystem::path points(const CellKey& key) const { return name(key, "points"); }
+  std::filesystem::path sums(const CellKey& key) const { return name(key, "sums"); }
+  std::filesystem::path inbox(const CellKey& key) const { return name(key, "inbox"); }
+  std::size_t point_bytes() const { return normals_ ? 56 : 32; }
+
+  /// Buffers a point for the file of `key`; flushes large buffers.
+  void add_point(const CellKey& key, std::uint64_t id, const Eigen::Vector3d& p,
+                 const Eigen::Vector3d* normal) {
+    std::string& buffer = buffers_[key];
+    put_point(buffer, id, p, normal);
+    if (buffer.size() >= (1u << 16)) flush(key, buffer);
+  }
+  void flush_all() {
+    for (auto& [key, buffer] : buffers_) flush(key, buffer);
+  }
+  /// Points of the file of `key` (in id order, as binned), those `keep` accepts.
+  template <class Keep>
+  void read_points(const CellKey& key, TilePoints& tile, const Keep& keep) const {
+    const std::string bytes = read_whole(points(key));
+    std::string_view in(bytes);
+    while (!in.empty()) {
+      const std::uint64_t id = take<std::uint64_t>(in);
+      Eigen::Vector3d p;
+      for (int axis = 0; axis < 3; ++axis) p[axis] = take<double>(in);
+      Eigen::Vector3d n = Eigen::Vector3d::Zero();
+      if (normals_) {
+        for (int axis = 0; axis < 3; ++axis) n[axis] = take<double>(in);
+      }
+      if (!keep(p)) continue;
+      tile.ids.push_back(id);
+      tile.positions.push_back(p);
+      if (normals_) tile.normals.push_back(n);
+    }
+  }
+  std::uint64_t written = 0;
+
+ private:
+  std::filesystem::path name(const CellKey& key, const char* what) const {
+    return folder_ / fmt::format("{}_{}_{}.{}", key[0], key[1], key[2], what);
+  }
+  void flush(const CellKey& key, std::string& buffer) {
+    append(points(key), buffer, written);
+    buffer.clear();
+  }
+  std::filesystem::path folder_;
+  bool normals_;
+  std::map<CellKey, std::string, KeyLess> buffers_;
+};
+
+/// Sorts a tile's points by id (they come from several files when the halo was widened).
+void sort_by_id(TilePoints& tile) {
+  std::vector<std::size_t> order(tile.ids.size());
+  for (std::size_t j = 0; j < order.size(); ++j) order[j] = j;
+  std::sort(order.begin(), order.end(), [&](auto a, auto b) { return tile.ids[a] < tile.ids[b]; });
+  TilePoints sorted;
+  sorted.loaded = tile.loaded;
+  for (std::size_t j : order) {
+    sorted.ids.push_back(tile.ids[j]);
+    sorted.positions.push_back(tile.positions[j]);
+    if (!tile.normals.empty()) sorted.normals.push_back(tile.normals[j]);
+  }
+  tile = std::move(sorted);
+}
+
+/// The points of tile `key` within `halo`: its own file (core and first halo), or, for a wider
+/// halo, the cores of every tile file the widened box reaches.
+TilePoints load_tile(const TileFiles& files, const TileGrid& grid, const CellKey& key, double halo,
+                     double first, const Box& cloud_box,
+                     const std::map<CellKey, std::size_t, KeyLess>& cores) {
+  TilePoints tile;
+  tile.loaded = grid.core(key, halo);
+  const Box loaded = tile.loaded;
+  if (halo <= first) {
+    files.read_points(key, tile, [&](const Eigen::Vector3d& p) { return loaded.contains(p); });
+  } else {
+    for (const auto& [other, count] : cores) {
+      const Box box = grid.core(other);
+      const bool reaches = (box.lo.array() <= loaded.hi.array()).all() &&
+                           (box.hi.array() >= loaded.lo.array()).all();
+      if (!reaches) continue;
+      const CellKey owner = other;
+      files.read_points(other, tile, [&](const Eigen::Vector3d& p) {
+        return loaded.contains(p) && (grid.tile_of(p) == owner).all();
+      });
+    }
+    sort_by_id(tile);
+  }
+  for (const Eigen::Vector3d& p : tile.positions) {
+    tile.core.push_back((grid.tile_of(p) == key).all() ? 1 : 0);
+  }
+  if ((loaded.lo.array() < cloud_box.lo.array()).all() &&
+      (loaded.hi.array() > cloud_box.hi.array()).all()) {
+    tile.loaded = Box{};  // a halo past the whole cloud misses nothing
+  }
+  return tile;
+}
+
+/// Writes `values[j]` at position ids[j] of a file of doubles.
+void scatter_doubles(int fd, const std::filesystem::path& path, std::span<const std::uint64_t> ids,
+                     std::span<const double> values) {
+  for (std::size_t j = 0; j < ids.size(); ++j) {
+    if (::pwrite(fd, &values[j], sizeof(double), static_cast<off_t>(ids[j] * sizeof(double))) !=
+        static_cast<ssize_t>(sizeof(double))) {
+      throw io::IoError(fmt::format("{}: write error: {}", path.string(), std::strerror(errno)));
+    }
+  }
+}
+
+}  // namespace
+
+StreamBox stream_box(const io::PointStream& input, std::size_t chunk) {
+  StreamBox box;
+  box.count = input.size();
+  std::vector<Eigen::Vector3d> positions, normals;
+  box.lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+  box.hi = -box.lo;
+  for (std::uint64_t begin = 0; begin < box.count; begin += chunk) {
+    const std::size_t count =
+        static_cast<std::size_t>(std::min<std::uint64_t>(chunk, box.count - begin));
+    input.read(begin, count, positions, normals);
+    for (const Eigen::Vector3d& p : positions) {
+      box.lo = box.lo.cwiseMin(p);
+      box.hi = box.hi.cwiseMax(p);
+    }
+  }
+  return box;
+}
+
+OutOfCoreRun estimate_out_of_core(const io::PointStream& input, const std::filesystem::path& output,
+                                  const EstimateOptions& options, const TileOptions& tiles,
+                                  const OutOfCoreOptions& files_options) {
+  OutOfCoreRun run;
+  NoiseEstimate& result = run.estimate;
+  const std::size_t chunk = std::max<std::size_t>(1, files_options.chunk);
+  auto start = Clock::now();
+  const StreamBox box = stream_box(input, chunk);
+  if (box.count < static_cast<std::uint64_t>(options.k) + 1) {
+    throw std::invalid_argument(
+        fmt::format("{} points: at least k + 1 = {} are needed", box.count, options.k + 1));
+  }
+  if (!box.lo.allFinite() || !box.hi.allFinite()) {
+    throw std::invalid_argument("a coordinate is NaN or infinite");
+  }
+  if (box.lo == box.hi) throw std::invalid_argument("all points coincide");
+  const GlobalFrame frame = global_frame(box.lo, box.hi, box.count, options.k);
+  const TileGrid grid = tile_grid(frame, tiles, options.k);
+  const double first = first_halo(frame, tiles);
+  const Box cloud_box{box.lo - frame.middle, box.hi - frame.middle};
+  const bool with_normals =
+      input.has_normals() && is_scheduled(options.method) && options.normals != NormalSource::pca;
+  if (options.normals == NormalSource::given && !input.has_normals()) {
+    throw std::invalid_argument("normals were requested but the input has none");
+  }
+
+  // Pass 2: every point into its tile's file and those of the tiles whose first halo holds it.
+  TempFolder folder(files_options.temp_dir);
+  TileFiles files(folder.path(), with_normals);
+  std::map<CellKey, std::size_t, KeyLess> cores;  // points per tile core
+  const double side = grid.cell * double(grid.cells_per_tile);
+  const std::int64_t reach = static_cast<std::int64_t>(std::ceil(first / side));
+  {
+    std::vector<Eigen::Vector3d> positions, normals;
+    for (std::uint64_t begin = 0; begin < box.count; begin += chunk) {
+      const std::size_t count =
+          static_cast<std::size_t>(std::min<std::uint64_t>(chunk, box.count - begin));
+      input.read(begin, count, positions, normals);
+      for (std::size_t j = 0; j < count; ++j) {
+        const Eigen::Vector3d p = positions[j] - frame.middle;
+        const Eigen::Vector3d* normal = with_normals ? &normals[j] : nullptr;
+        const CellKey home = grid.tile_of(p);
+        ++cores[home];
+        for (std::int64_t dx = -reach; dx <= reach; ++dx) {
+          for (std::int64_t dy = -reach; dy <= reach; ++dy) {
+            for (std::int64_t dz = -reach; dz <= reach; ++dz) {
+              const CellKey key = home + CellKey(dx, dy, dz);
+              if ((key == home).all() || grid.core(key, first).contains(p)) {
+                files.add_point(key, begin + j, p, normal);
+              }
+            }
+          }
+        }
+      }
+    }
+    files.flush_all();
+  }
+  run.read_s = seconds_since(start);
+  run.tiling.tiles = cores.size();
+  run.tiling.tile_size = side;
+
+  // Phase one, tile by tile.
+  start = Clock::now();
+  SpacingSum spacing;
+  std::size_t index = 0;
+  EstimateOptions tile_options = options;
+  const std::filesystem::path sigma_path = folder.path() / "sigma";
+  const std::filesystem::path lattice_path = folder.path() / "lattice";
+  const int sigma_fd = ::open(sigma_path.c_str(), O_RDWR | O_CREAT | O_TRUNC, 0600);
+  const int lattice_fd = ::open(lattice_path.c_str(), O_RDWR | O_CREAT | O_TRUNC, 0600);
+  if (sigma_fd < 0 || lattice_fd < 0) throw io::IoError(sigma_path.string() + ": cannot create");
+  struct Closer {
+    int a, b;
+    ~Closer() {
+      ::close(a);
+      ::close(b);
+    }
+  } closer{sigma_fd, lattice_fd};
+  for (const auto& [key, count] : cores) {
+    if (options.progress) {
+      tile_options.progress = [&, index](std::string_view, double fraction) {
+        return options.progress("tiles", (double(index) + fraction) / double(2 * cores.size()));
+      };
+    }
+    double halo = first;
+    TilePoints tile;
+    TileFits fits;
+    while (true) {
+      tile = load_tile(files, grid, key, halo, first, cloud_box, cores);
+      fits = tile_fits(tile, frame, tile_options);
+      if (fits.cancelled) {
+        result.cancelled = true;
+        return run;
+      }
+      if (fits.escaped == 0) break;
+      halo *= 2.0;
+      ++run.tiling.widened;
+    }
+    run.tiling.widest_halo = std::max(run.tiling.widest_halo, halo);
+    run.tiling.largest_tile = std::max(run.tiling.largest_tile, tile.ids.size());
+    spacing.add(fits.spacing);
+    result.normals_given = fits.normals_given;
+    for (FitRecord record : fits.records) {
+      record.centre = static_cast<std::uint32_t>(tile.ids[record.centre]);
+      result.fits.push_back(record);
+    }
+    std::map<CellKey, std::string, KeyLess> outgoing;
+    for (const ExportedFit& fit : exported_fits(tile, fits, grid))
+      put_fit(outgoing[fit.tile], fit.fit);
+    for (const auto& [destination, bytes] : outgoing) {
+      append(files.inbox(destination), bytes, files.written);
+    }
+    if (is_scheduled(options.method)) {
+      std::string sums;
+      for (std::size_t i = 0; i < tile.ids.size(); ++i) {
+        if (tile.core[i]) put(sums, fits.sums[i]);
+      }
+      append(files.sums(key), sums, files.written);
+    } else {
+      const TileResult done = finish_tile(tile, frame, fits, options);
+      scatter_doubles(sigma_fd, sigma_path, done.ids, done.sigma);
+    }
+    ++index;
+  }
+
+  // Phase two: the shared fits into each core, then sigma per point.
+  if (is_scheduled(options.method)) {
+    for (const auto& [key, count] : cores) {
+      if (options.progress &&
+          !options.progress("tiles", double(index++) / double(2 * cores.size()))) {
+        result.cancelled = true;
+        return run;
+      }
+      TilePoints tile;
+      tile.loaded = grid.core(key);
+      const CellKey owner = key;
+      files.read_points(key, tile,
+                        [&](const Eigen::Vector3d& p) { return (grid.tile_of(p) == owner).all(); });
+      tile.core.assign(tile.ids.size(), 1);
+      TileFits fits;
+      const std::string sums = read_whole(files.sums(key));
+      fits.sums.resize(tile.ids.size());
+      std::memcpy(static_cast<void*>(fits.sums.data()), sums.data(),
+                  std::min(sums.size(), fits.sums.size() * sizeof(MergeSums)));
+      const std::string inbox = read_whole(files.inbox(key));
+      const std::vector<SharedFit> imported = take_fits(inbox);
+      add_imported(tile, frame, imported, fits.sums);
+      const TileResult done = finish_tile(tile, frame, fits, options);
+      scatter_doubles(sigma_fd, sigma_path, done.ids, done.sigma);
+      if (!done.lattice.empty()) scatter_doubles(lattice_fd, lattice_path, done.ids, done.lattice);
+      result.without_estimate += done.without_estimate;
+    }
+  }
+  result.times.fits = seconds_since(start);
+  result.mean_spacing = spacing.mean(frame.unit);
+  std::sort(result.fits.begin(), result.fits.end(),
+            [](const FitRecord& a, const FitRecord& b) { return a.centre < b.centre; });
+
+  // The output, streamed in input order; sigma kept for the summary (8 bytes a point).
+  start = Clock::now();
+  result.sigma.resize(box.count);
+  if (::pread(sigma_fd, result.sigma.data(), box.count * sizeof(double), 0) !=
+      static_cast<ssize_t>(box.count * sizeof(double))) {
+    throw io::IoError(sigma_path.string() + ": read error");
+  }
+  const bool vb = options.method == NoiseMethod::vb;
+  io::StreamOutputOptions output_options = files_options.output;
+  output_options.lattice = vb;
+  io::write_stream_output(
+      output, input, output_options,
+      [&](std::uint64_t begin, std::size_t count, std::vector<double>& sigma,
+          std::vector<double>& lattice) {
+        sigma.assign(result.sigma.begin() + begin, result.sigma.begin() + begin + count);
+        lattice.clear();
+        if (!vb) return;
+        lattice.resize(count);
+        if (::pread(lattice_fd, lattice.data(), count * sizeof(double),
+                    static_cast<off_t>(begin * sizeof(double))) !=
+            static_cast<ssize_t>(count * sizeof(double))) {
+          throw io::IoError(lattice_path.string() + ": read error");
+        }
+      },
+      chunk);
+  run.write_s = seconds_since(start);
+  run.temp_bytes = files.written + 8 * box.count * (vb ? 2 : 1);
+  return run;
+}
+
+}  // namespace vbnoise

@@ -1,0 +1,143 @@
+// `vbnoise estimate --tile-size`: out of core for binary PLY and LAS, in memory for the other
+// formats; for diff and the peers the output is the untiled one byte for byte.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <fmt/core.h>
+
+#include <fstream>
+
+#include "test_support.hpp"
+#include "vbnoise/io/point_io.hpp"
+
+namespace vbnoise::test {
+namespace {
+
+using ::testing::HasSubstr;
+
+std::filesystem::path generated_torus(const TempDir& dir, bool normals) {
+  const auto path = dir / (normals ? "torus_n.ply" : "torus.ply");
+  std::vector<std::string> args{"generate", "torus",  "-o",    path.string(), "--points",
+                                "20000",    "--ramp", "0.5:2", "--seed",      "3"};
+  if (normals) args.push_back("--normals");
+  const CliResult result = run_cli(args);
+  EXPECT_EQ(result.exit_code, 0) << result.err;
+  return path;
+}
+
+/// Files left in `dir` whose name starts with `prefix`.
+int count_prefixed(const std::filesystem::path& dir, const std::string& prefix) {
+  int count = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    count += entry.path().filename().string().rfind(prefix, 0) == 0;
+  }
+  return count;
+}
+
+/// Empty when the files hold the same bytes, else where they first differ.
+std::string difference(const std::filesystem::path& a, const std::filesystem::path& b) {
+  const std::string x = read_file(a), y = read_file(b);
+  if (x == y) return {};
+  std::size_t at = 0;
+  while (at < x.size() && at < y.size() && x[at] == y[at]) ++at;
+  return fmt::format("{} ({} bytes) and {} ({} bytes) differ from byte {}", a.string(), x.size(),
+                     b.string(), y.size(), at);
+}
+
+class TiledOutput : public ::testing::TestWithParam<std::tuple<std::string, std::string>> {};
+
+TEST_P(TiledOutput, OutOfCoreEqualsUntiledByteForByte) {
+  const auto [method, extension] = GetParam();
+  TempDir dir;
+  for (bool normals : {false, true}) {
+    const auto input = generated_torus(dir, normals);
+    const auto whole = dir / ("whole" + extension), tiled = dir / ("tiled" + extension);
+    CliResult result = run_cli({"estimate", input.string(), "-o", whole.string(), "--method",
+                                method, "--tile-size", "none", "--quiet"});
+    ASSERT_EQ(result.exit_code, 0) << result.err;
+    result = run_cli({"estimate", input.string(), "-o", tiled.string(), "--method", method,
+                      "--tile-size", "0.3", "--threads", "1"});
+    ASSERT_EQ(result.exit_code, 0) << result.err;
+    EXPECT_THAT(result.out, HasSubstr("(out of core)"));
+    EXPECT_EQ(difference(tiled, whole), "") << method << extension << " normals " << normals;
+    EXPECT_EQ(count_prefixed(dir.path(), "vbnoise-tiles-"), 0);  // the tile files are gone
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Methods, TiledOutput,
+                         ::testing::Combine(::testing::Values("diff", "plane"),
+                                            ::testing::Values(".ply", ".las")),
+                         [](const auto& info) {
+                           return std::get<0>(info.param) + std::get<1>(info.param).substr(1);
+                         });
+
+TEST(CliTiles, LasInputOutOfCoreEqualsUntiled) {
+  TempDir dir;
+  const auto ply = generated_torus(dir, false);
+  const auto las = dir / "torus.las";
+  ASSERT_EQ(run_cli({"estimate", ply.string(), "-o", las.string(), "--quiet"}).exit_code, 0);
+  const auto whole = dir / "whole.las", tiled = dir / "tiled.las";
+  ASSERT_EQ(run_cli({"estimate", las.string(), "-o", whole.string(), "--tile-size", "none",
+                     "--quiet", "--method", "jet2"})
+                .exit_code,
+            0);
+  const CliResult result = run_cli(
+      {"estimate", las.string(), "-o", tiled.string(), "--tile-size", "0.25", "--method", "jet2"});
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  EXPECT_THAT(result.out, HasSubstr("(out of core)"));
+  EXPECT_EQ(difference(tiled, whole), "");
+}
+
+TEST(CliTiles, TextInputIsTiledInMemoryWithTheSameResult) {
+  TempDir dir;
+  const auto ply = generated_torus(dir, false);
+  const PointCloud cloud = io::read_point_cloud(ply);
+  const auto xyz = dir / "torus.xyz";
+  std::ofstream text(xyz);
+  for (const Eigen::Vector3d& p : cloud.positions) {
+    text << fmt::format("{:.17g} {:.17g} {:.17g}\n", p.x(), p.y(), p.z());
+  }
+  text.close();
+  const auto whole = dir / "whole.ply", tiled = dir / "tiled.ply";
+  ASSERT_EQ(
+      run_cli({"estimate", xyz.string(), "-o", whole.string(), "--tile-size", "none", "--quiet"})
+          .exit_code,
+      0);
+  const CliResult result =
+      run_cli({"estimate", xyz.string(), "-o", tiled.string(), "--tile-size", "0.3"});
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  EXPECT_THAT(result.out, ::testing::Not(HasSubstr("(out of core)")));
+  EXPECT_EQ(difference(tiled, whole), "");
+}
+
+TEST(CliTiles, VbRunsPerTile) {
+  TempDir dir;
+  const auto input = generated_torus(dir, false);
+  const auto tiled = dir / "vb.ply";
+  const CliResult result = run_cli({"estimate", input.string(), "-o", tiled.string(), "--method",
+                                    "vb", "--tile-size", "0.5", "--quiet"});
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  const PointCloud out = io::read_point_cloud(tiled);
+  ASSERT_NE(out.find_scalar("scalar_lattice"), nullptr);
+  std::size_t finite = 0;
+  for (double sigma : out.find_scalar("scalar_sigma")->values) finite += std::isfinite(sigma);
+  EXPECT_GT(finite, out.size() - 20);
+}
+
+TEST(CliTiles, BadTileOptionsAreClearErrors) {
+  TempDir dir;
+  const auto input = generated_torus(dir, false);
+  const auto output = dir / "out.ply";
+  CliResult result =
+      run_cli({"estimate", input.string(), "-o", output.string(), "--tile-size", "-1"});
+  EXPECT_EQ(result.exit_code, 2);
+  EXPECT_THAT(result.err, HasSubstr("--tile-size takes a positive length"));
+  result = run_cli({"estimate", input.string(), "-o", output.string(), "--tile-size", "0.3",
+                    "--temp-dir", (dir / "missing").string()});
+  EXPECT_EQ(result.exit_code, 1);
+  EXPECT_THAT(result.err, HasSubstr("missing"));
+  EXPECT_FALSE(std::filesystem::exists(output));
+}
+
+}  // namespace
+}  // namespace vbnoise::test
