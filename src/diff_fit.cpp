@@ -42,6 +42,7 @@ struct Grid {
   std::vector<int> order;   // member indices grouped by cell
   std::vector<int> column;  // cell column of each member
   std::vector<int> row;     // cell row of each member
+  std::vector<double> x, y;  // (x, y) of order[k] at k: the search reads them contiguously
 };
 
 /// About four members a cell: the ten nearest then lie mostly within the 3 x 3 cells.
@@ -81,6 +82,12 @@ Grid bucket(std::span<const Eigen::Vector3d> points) {
   g.order.resize(n);
   std::vector<int> next(g.start.begin(), g.start.end() - 1);
   for (int i = 0; i < n; ++i) g.order[next[g.row[i] * g.columns + g.column[i]]++] = i;
+  g.x.resize(n);
+  g.y.resize(n);
+  for (int k = 0; k < n; ++k) {
+    g.x[k] = points[g.order[k]].x();
+    g.y[k] = points[g.order[k]].y();
+  }
   return g;
 }
 
@@ -94,9 +101,10 @@ void tangential_nearest(std::span<const Eigen::Vector3d> points, const Grid& g,
   best.clear();  // kept sorted, nearest first; its capacity is reused from call to call
   const Eigen::Vector3d& q = points[self];
   const auto full = [&] { return static_cast<int>(best.size()) == count; };
-  const auto offer = [&](int i) {
+  const auto offer = [&](int k) {
+    const int i = g.order[k];
     if (i == self || excluded[i]) return;
-    const double dx = points[i].x() - q.x(), dy = points[i].y() - q.y();
+    const double dx = g.x[k] - q.x(), dy = g.y[k] - q.y();
     const Candidate c{dx * dx + dy * dy, i};
     if (full()) {
       if (!(c < best.back())) return;
@@ -107,7 +115,7 @@ void tangential_nearest(std::span<const Eigen::Vector3d> points, const Grid& g,
   const auto visit = [&](int column, int row) {
     if (column < 0 || row < 0 || column >= g.columns || row >= g.rows) return;
     const int c = row * g.columns + column;
-    for (int k = g.start[c]; k < g.start[c + 1]; ++k) offer(g.order[k]);
+    for (int k = g.start[c]; k < g.start[c + 1]; ++k) offer(k);
   };
   const int cx = g.column[self], cy = g.row[self];
   const int rings = std::max(g.columns, g.rows);
@@ -346,31 +354,66 @@ struct Residuals {
   std::vector<int> owner;                // the point of each residual
 };
 
-Residuals predict_all(const Predictions& c, std::span<const char> excluded) {
-  Residuals out;
-  std::vector<Candidate> candidates;
-  for (int self = 0; self < static_cast<int>(c.points.size()); ++self) {
-    const double tangential = std::hypot(c.points[self].x(), c.points[self].y());
-    const double phi = bell_weight(tangential, c.weight_radius);
-    if (phi <= 0.0) continue;
-    int count = c.neighbours;
+/// One member's prediction: its pseudo-residuals and the candidates it was made from.
+struct Prediction {
+  PseudoResiduals e;                 // NaN raw when not well posed (or not predicted)
+  double phi = 0.0;                  // bell weight of the member
+  std::vector<int> candidates;       // the final candidates (after any widening)
+};
+
+/// The prediction of member `self` from its nearest members not `excluded`.
+void predict(const Predictions& c, std::span<const char> excluded, int self,
+             std::vector<Candidate>& candidates, Prediction& out) {
+  out.e = {};
+  out.candidates.clear();
+  int count = c.neighbours;
+  tangential_nearest(c.points, c.grid, excluded, self, count, candidates);
+  for (int doubling = 0; doubling < kMaxDoublings &&
+                         static_cast<int>(candidates.size()) == count &&
+                         !areal(c.points, self, candidates);
+       ++doubling) {
+    count *= 2;
     tangential_nearest(c.points, c.grid, excluded, self, count, candidates);
-    for (int doubling = 0;
-         doubling < kMaxDoublings && static_cast<int>(candidates.size()) == count &&
-         !areal(c.points, self, candidates);
-         ++doubling) {
-      count *= 2;
-      tangential_nearest(c.points, c.grid, excluded, self, count, candidates);
+  }
+  for (const Candidate& candidate : candidates) out.candidates.push_back(candidate.second);
+  if (static_cast<int>(candidates.size()) < c.neighbours || !areal(c.points, self, candidates)) {
+    return;
+  }
+  out.e = c.terms == 6
+              ? pseudo_residuals<6>(c.points, c.trend, c.slope_squared, self, candidates)
+              : pseudo_residuals<3>(c.points, c.trend, c.slope_squared, self, candidates);
+}
+
+/// Predicts every member with a bell weight, or, with `previous`, only those whose candidates
+/// include a newly excluded point: the others would search and fit exactly as before (their
+/// nearest non-excluded members are unchanged), so their predictions are kept.
+void predict_all(const Predictions& c, std::span<const char> excluded,
+                 std::vector<Prediction>& predictions, bool again) {
+  std::vector<Candidate> candidates;
+  predictions.resize(c.points.size());
+  for (int self = 0; self < static_cast<int>(c.points.size()); ++self) {
+    Prediction& p = predictions[self];
+    if (!again) {
+      const double tangential = std::hypot(c.points[self].x(), c.points[self].y());
+      p.phi = bell_weight(tangential, c.weight_radius);
     }
-    if (static_cast<int>(candidates.size()) < c.neighbours || !areal(c.points, self, candidates)) {
+    if (p.phi <= 0.0) continue;
+    if (again && std::none_of(p.candidates.begin(), p.candidates.end(),
+                              [&](int i) { return excluded[i] != 0; })) {
       continue;
     }
-    const PseudoResiduals e =
-        c.terms == 6 ? pseudo_residuals<6>(c.points, c.trend, c.slope_squared, self, candidates)
-                     : pseudo_residuals<3>(c.points, c.trend, c.slope_squared, self, candidates);
-    if (std::isnan(e.raw)) continue;
-    out.raw.push_back({e.raw, phi});
-    if (!c.trend.empty()) out.detrended.push_back({e.detrended, phi});
+    predict(c, excluded, self, candidates, p);
+  }
+}
+
+/// The well-posed pseudo-residuals, in member order, with their bell weights.
+Residuals collect(const Predictions& c, std::span<const Prediction> predictions) {
+  Residuals out;
+  for (int self = 0; self < static_cast<int>(predictions.size()); ++self) {
+    const Prediction& p = predictions[self];
+    if (p.phi <= 0.0 || std::isnan(p.e.raw)) continue;
+    out.raw.push_back({p.e.raw, p.phi});
+    if (!c.trend.empty()) out.detrended.push_back({p.e.detrended, p.phi});
     out.owner.push_back(self);
   }
   return out;
@@ -416,7 +459,9 @@ DiffFit fit_differences(std::span<const Eigen::Vector3d> points, double r,
       terms,
       options.weight_radius * r};
   std::vector<char> excluded(points.size(), 0);
-  Residuals e = predict_all(context, excluded);
+  std::vector<Prediction> predictions;
+  predict_all(context, excluded, predictions, false);
+  Residuals e = collect(context, predictions);
   fit.residuals = static_cast<int>(e.raw.size());
   if (e.raw.empty()) return fail(FitStatus::degenerate_footprint);
   double variance = pooled(e, options.trim);
@@ -431,7 +476,8 @@ DiffFit fit_differences(std::span<const Eigen::Vector3d> points, double r,
       }
     }
     if (any) {
-      Residuals again = predict_all(context, excluded);
+      predict_all(context, excluded, predictions, true);
+      const Residuals again = collect(context, predictions);
       if (!again.raw.empty()) variance = pooled(again, options.trim);
     }
   }
