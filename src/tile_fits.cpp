@@ -31,7 +31,7 @@ GlobalFrame global_frame(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, s
   radius = std::max(radius, largest * 1e-9);
   if (!(radius > 0.0)) radius = 1.0;  // every point coincides: one cell
   frame.radius = radius;
-  frame.cell = 0.8 * radius;
+  frame.cell = radius;
   // Distances are at most sqrt(3) largest < 2^(e + 1); 2^62 units per 2^e leave room for 2^40
   // points in 128 bits.
   frame.unit = largest > 0.0 ? std::ldexp(1.0, std::ilogb(largest) - 62) : 1.0;

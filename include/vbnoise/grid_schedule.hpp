@@ -15,12 +15,13 @@ namespace vbnoise {
 
 /// Options of grid_schedule.
 struct GridScheduleOptions {
-  FitInputOptions input;     // how each centre's neighbourhood is chosen
-  double cell = 0.0;         // side of the top cells (> 0), same units as the points
-  double leaf_reach = 0.75;  // a cell is a leaf when all its points are members of its centre's
-                             // fit within leaf_reach r of the centre (so each gets a bell weight
-                             // of at least bell(leaf_reach r, r) = 0.03 from it)
-  int max_depth = 12;        // subdivisions of a top cell at most
+  FitInputOptions input;    // how each centre's neighbourhood is chosen
+  double cell = 0.0;        // side of the top cells (> 0), same units as the points
+  double leaf_reach = 0.9;  // a cell is a leaf when all its points are members of its centre's
+                            // fit within leaf_reach r of the centre (so each gets a bell weight
+                            // of at least bell(leaf_reach r, r) = 0.002 from it, and more from
+                            // the neighbouring cells' fits)
+  int max_depth = 12;       // subdivisions of a top cell at most
 };
 
 /// The fits, in schedule order (by increasing centre index), and their coverage.

@@ -27,7 +27,7 @@ struct GlobalFrame {
 
 /// The frame of a cloud with bounding box [lo, hi] and `count` points, fits of k neighbours.
 /// r is guessed from the box's surface, (2/3)(xy + yz + zx), as if the points covered that
-/// area evenly (a line's length when it is flat); the top cell is 0.8 r. A poor guess costs
+/// area evenly (a line's length when it is flat); the top cell is r. A poor guess costs
 /// time (more or deeper cells), never exactness: each cell adapts to its own r.
 GlobalFrame global_frame(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, std::uint64_t count,
                          int k);
