@@ -196,9 +196,8 @@ Schedule grid_schedule(const PointIndex& index, std::span<const Eigen::Vector3d>
     schedule.escaped += escaped[c];
     for (FitInput& input : fits[c]) schedule.fits.push_back(std::move(input));
   }
-  // Schedule order is centre order, which no tiling changes (a centre is one cell's point).
-  std::sort(schedule.fits.begin(), schedule.fits.end(),
-            [](const FitInput& a, const FitInput& b) { return a.centre < b.centre; });
+  // Left in cell order, which is spatial: the fits then run over neighbouring points one after
+  // the other, whatever the input order (tile_fits sorts their outcomes by centre).
   for (const FitInput& input : schedule.fits) {
     const Eigen::Vector3d& centre = points[input.centre];
     for (std::uint32_t i : input.members) {

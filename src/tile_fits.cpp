@@ -186,8 +186,10 @@ TileFits tile_fits(const TilePoints& tile, const GlobalFrame& frame,
   result.cancelled = !run_fits(tile.positions, schedule.fits, options, result.records);
   result.inputs = std::move(schedule.fits);
   if (result.cancelled) return result;
-  if (options.method == NoiseMethod::vb) {
-    // Merge order is centre order in every tile (the sweeps' own order is not tile-wide).
+  add_own(tile, frame, result);  // in the fits' own order (spatial for the grid): sums are exact
+  {
+    // Centre order in every tile: the grid's cell order and the sweeps' order are not
+    // tile-wide (the sums are exact in any order; the fit records are listed by centre).
     std::vector<std::size_t> order(result.inputs.size());
     for (std::size_t j = 0; j < order.size(); ++j) order[j] = j;
     std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
@@ -202,7 +204,6 @@ TileFits tile_fits(const TilePoints& tile, const GlobalFrame& frame,
     result.inputs = std::move(inputs);
     result.records = std::move(records);
   }
-  add_own(tile, frame, result);
   return result;
 }
 

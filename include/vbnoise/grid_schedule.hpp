@@ -24,7 +24,7 @@ struct GridScheduleOptions {
   int max_depth = 12;       // subdivisions of a top cell at most
 };
 
-/// The fits, in schedule order (by increasing centre index), and their coverage.
+/// The fits, in cell order (top cells by key, then their octants: spatial), and their coverage.
 /// `owned`: empty, or one flag per point; only the top cells of flagged points are scheduled
 /// (a tile schedules its core's cells). `loaded`: the region whose points the index holds; a
 /// neighbourhood (its sqrt(3) r ball) that leaves it may miss points, and is counted in
