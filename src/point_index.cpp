@@ -29,14 +29,18 @@ using KdTree = nanoflann::KDTreeSingleIndexAdaptor<
     nanoflann::L2_Simple_Adaptor<double, SpanAdaptor, double, std::uint32_t>, SpanAdaptor, 3,
     std::uint32_t>;
 
-/// Sorts the pairs (indices[j], squared_distances[j]) by distance, then by index.
-void sort_by_distance_then_index(std::vector<std::uint32_t>& indices,
-                                 std::vector<double>& squared_distances) {
+/// Keeps the `kept` first of the pairs (indices[j], squared_distances[j]) by distance, then by
+/// index, in that order. A partial sort: a block of duplicates can tie thousands of points.
+void keep_nearest_by_index(std::vector<std::uint32_t>& indices,
+                           std::vector<double>& squared_distances, std::size_t kept) {
   thread_local std::vector<std::pair<double, std::uint32_t>> pairs;
   pairs.resize(indices.size());
   for (std::size_t j = 0; j < indices.size(); ++j) pairs[j] = {squared_distances[j], indices[j]};
-  std::sort(pairs.begin(), pairs.end());
-  for (std::size_t j = 0; j < indices.size(); ++j) {
+  kept = std::min(kept, pairs.size());
+  std::partial_sort(pairs.begin(), pairs.begin() + static_cast<std::ptrdiff_t>(kept), pairs.end());
+  indices.resize(kept);
+  squared_distances.resize(kept);
+  for (std::size_t j = 0; j < kept; ++j) {
     squared_distances[j] = pairs[j].first;
     indices[j] = pairs[j].second;
   }
@@ -83,9 +87,7 @@ void PointIndex::k_nearest(const Eigen::Vector3d& query, int k, std::vector<std:
       squared_distances[j] = items[j].second;
     }
   }
-  sort_by_distance_then_index(indices, squared_distances);
-  indices.resize(kept);
-  squared_distances.resize(kept);
+  keep_nearest_by_index(indices, squared_distances, kept);
 }
 
 void PointIndex::within_radius(const Eigen::Vector3d& query, double radius,
