@@ -181,17 +181,18 @@ int main(int argc, char** argv) {
   const Figures half = row("diff 1/2, 2 threads", {"diff", 2, 2});
 
   const auto n_log_n = [](double n) { return n * std::log(n); };
-  fmt::print("\nspeedup 1 -> 2 threads: diff {:.2f}x, vb {:.2f}x\n",
+  fmt::print("\nspeedup 1 -> 2 threads: diff {:.2f}x (target >= 1.8), vb {:.2f}x\n",
              diff1.at("total") / diff2.at("total"), vb1.at("total") / vb2.at("total"));
+  fmt::print("diff end to end, 2 threads: {:.2f} s (target <= 1.5 s)\n", diff2.at("total"));
   fmt::print("diff time / plane time (2 threads): {:.2f}  (target <= 1); vb {:.2f}, jet4 {:.2f}\n",
              diff2.at("total") / plane2.at("total"), vb2.at("total") / plane2.at("total"),
              jet4.at("total") / plane2.at("total"));
   fmt::print("total, 2 threads: diff {:.2f} s, vb {:.2f} s, plane {:.2f} s (paper 299 s)\n",
              diff2.at("total"), vb2.at("total"), plane2.at("total"));
   fmt::print(
-      "schedule, diff 2 threads: {:.0f} neighbourhoods computed ahead, {:.0f} of them "
-      "wasted, {:.0f} centres computed in order\n",
-      diff2.at("precomputed"), diff2.at("wasted"), diff2.at("in_order"));
+      "schedule, vb 2 threads: {:.0f} neighbourhoods computed ahead, {:.0f} of them "
+      "wasted, {:.0f} centres computed in order (diff: the grid, no sweeps)\n",
+      vb2.at("precomputed"), vb2.at("wasted"), vb2.at("in_order"));
   fmt::print("peak RSS, 2 threads: diff {:.0f} MB, vb {:.0f} MB\n", diff2.at("rss_mb"),
              vb2.at("rss_mb"));
   // The subsamples are cut after reading the full scans, so the scaling leaves the read out.
