@@ -2,7 +2,7 @@
 # only; the top level adds -fsanitize=fuzzer-no-link,address,undefined everywhere). Run them
 # with scripts/fuzz.sh; dict/ holds the format keywords, make_seeds.cpp the seed corpora.
 set(VBNOISE_FUZZERS fuzz_ply fuzz_text fuzz_off fuzz_las fuzz_pcd fuzz_pcd_lzf fuzz_conf
-    fuzz_estimate)
+    fuzz_estimate fuzz_point_stream)
 foreach(name IN LISTS VBNOISE_FUZZERS)
   add_executable(${name} ${name}.cpp)
   # formats.hpp: the readers' byte-level entry points, so that no file is needed.

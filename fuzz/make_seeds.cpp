@@ -9,6 +9,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -249,6 +250,20 @@ void estimate_seeds(const fs::path& dir) {
   write(dir / "two_clusters_float64", clusters);
 }
 
+/// The stream harness's seeds: the binary PLY and the LAS seeds, behind the byte that picks
+/// the extension (even: .ply, odd: .las).
+void stream_seeds(const fs::path& ply, const fs::path& las, const fs::path& dir) {
+  fs::create_directories(dir);
+  for (const auto& [from, prefix] : {std::pair{ply, '\0'}, std::pair{las, '\1'}}) {
+    for (const auto& entry : fs::directory_iterator(from)) {
+      std::ifstream in(entry.path(), std::ios::binary);
+      std::stringstream bytes;
+      bytes << in.rdbuf();
+      write(dir / entry.path().filename(), std::string(1, prefix) + bytes.str());
+    }
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -264,5 +279,6 @@ int main(int argc, char** argv) {
   pcd_seeds(out / "fuzz_pcd", out / "fuzz_pcd_lzf");
   conf_seeds(out / "fuzz_conf");
   estimate_seeds(out / "fuzz_estimate");
+  stream_seeds(out / "fuzz_ply", out / "fuzz_las", out / "fuzz_point_stream");
   return 0;
 }

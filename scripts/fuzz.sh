@@ -21,7 +21,8 @@ symbolizer="$(command -v llvm-symbolizer-14 || command -v llvm-symbolizer || tru
 [ -z "$symbolizer" ] || export ASAN_SYMBOLIZER_PATH="$symbolizer"
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 
-harnesses=(fuzz_ply fuzz_text fuzz_off fuzz_las fuzz_pcd fuzz_pcd_lzf fuzz_conf fuzz_estimate)
+harnesses=(fuzz_ply fuzz_text fuzz_off fuzz_las fuzz_pcd fuzz_pcd_lzf fuzz_conf fuzz_estimate
+  fuzz_point_stream)
 failed=()
 printf '%-14s %12s %10s %8s\n' harness executions exec/s corpus
 for h in "${harnesses[@]}"; do
