@@ -13,6 +13,7 @@ option(VBNOISE_BUILD_BENCH "Build the Google Benchmark micro-benchmarks" ON)
 option(VBNOISE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(VBNOISE_BUILD_FUZZERS "Build the libFuzzer harnesses in fuzz/ (needs clang)" OFF)
 option(VBNOISE_BUILD_PYTHON "Build the Python module (pybind11) and its pytest tests" ON)
+option(VBNOISE_BUILD_MPI "Build vbnoise-mpi when an MPI implementation is found" ON)
 
 add_compile_options(-Wall -Wextra)
 if(VBNOISE_SANITIZE)
@@ -92,6 +93,32 @@ add_executable(vbnoise_cli
 )
 set_target_properties(vbnoise_cli PROPERTIES OUTPUT_NAME vbnoise)
 target_link_libraries(vbnoise_cli PRIVATE vbnoise CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)
+
+# vbnoise-mpi: the estimate across the ranks of an MPI job (src/mpi/). Without MPI the rest builds
+# and its test skips.
+if(VBNOISE_BUILD_MPI)
+  find_package(MPI COMPONENTS CXX)
+endif()
+if(VBNOISE_BUILD_MPI AND MPI_CXX_FOUND)
+  add_executable(vbnoise_mpi
+    src/mpi/main.cpp
+    src/mpi/mpi_estimate.cpp
+    src/mpi/distributed_tiles.cpp
+    src/mpi/tile_assignment.cpp
+    src/mpi/messages.cpp
+    src/mpi/exchange.cpp
+    src/mpi/collective_step.cpp
+    src/mpi/parallel_write.cpp
+    src/cli/estimate_args.cpp
+  )
+  set_target_properties(vbnoise_mpi PROPERTIES OUTPUT_NAME vbnoise-mpi)
+  target_include_directories(vbnoise_mpi PRIVATE src/cli)
+  target_link_libraries(vbnoise_mpi PRIVATE vbnoise MPI::MPI_CXX CLI11::CLI11 fmt::fmt)
+  install(TARGETS vbnoise_mpi RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+else()
+  message(STATUS "vbnoise-mpi is not built: no MPI found (Debian: libopenmpi-dev openmpi-bin) "
+                 "or VBNOISE_BUILD_MPI is OFF")
+endif()
 
 if(VBNOISE_BUILD_TESTS OR VBNOISE_BUILD_BENCH)
   # The paper's dense VB iteration: a test oracle, never linked into the product.
