@@ -12,6 +12,7 @@ packages=(
   clang libclang-rt-14-dev  # the fuzz harnesses (scripts/fuzz.sh): clang 14 and its libFuzzer
   pybind11-dev python3-dev python3-numpy python3-pytest  # the Python module and its tests
   python3-matplotlib  # scripts/validate.py
+  libopenmpi-dev openmpi-bin  # vbnoise-mpi and its test (skipped without them)
 )
 
 missing=()

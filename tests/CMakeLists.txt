@@ -39,6 +39,22 @@ target_link_libraries(test_cli_las PRIVATE nlohmann_json::nlohmann_json)
 target_link_libraries(test_cli_estimate PRIVATE nlohmann_json::nlohmann_json fmt::fmt)
 target_link_libraries(test_cli_fit PRIVATE fmt::fmt)
 
+# vbnoise-mpi against vbnoise estimate, through mpirun; skipped (with the reason) without MPI.
+# Its MPI-free parts (tile assignment, messages) are compiled in and tested either way.
+vbnoise_add_test(test_mpi_estimate test_mpi_estimate.cpp
+                 ${CMAKE_SOURCE_DIR}/src/mpi/tile_assignment.cpp
+                 ${CMAKE_SOURCE_DIR}/src/mpi/messages.cpp)
+target_include_directories(test_mpi_estimate PRIVATE ${CMAKE_SOURCE_DIR}/src/mpi)
+target_link_libraries(test_mpi_estimate PRIVATE nlohmann_json::nlohmann_json)
+add_dependencies(test_mpi_estimate vbnoise_cli)
+if(TARGET vbnoise_mpi)
+  add_dependencies(test_mpi_estimate vbnoise_mpi)
+  target_compile_definitions(test_mpi_estimate PRIVATE
+    VBNOISE_MPI_CLI="$<TARGET_FILE:vbnoise_mpi>" VBNOISE_MPIEXEC="${MPIEXEC_EXECUTABLE}")
+else()
+  target_compile_definitions(test_mpi_estimate PRIVATE VBNOISE_MPI_CLI="" VBNOISE_MPIEXEC="")
+endif()
+
 # Validation tools: mesh sampling, estimate-vs-truth metrics, rendering, and their CLI.
 vbnoise_add_test(test_mesh_sampling test_mesh_sampling.cpp)
 vbnoise_add_test(test_compare test_compare.cpp)
