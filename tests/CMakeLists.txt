@@ -45,6 +45,8 @@ vbnoise_add_test(test_mpi_estimate test_mpi_estimate.cpp
                  ${CMAKE_SOURCE_DIR}/src/mpi/tile_assignment.cpp
                  ${CMAKE_SOURCE_DIR}/src/mpi/messages.cpp)
 target_include_directories(test_mpi_estimate PRIVATE ${CMAKE_SOURCE_DIR}/src/mpi)
+target_compile_definitions(test_mpi_estimate PRIVATE
+  VBNOISE_MPI_LSAN_SUPPRESSIONS="${CMAKE_CURRENT_SOURCE_DIR}/mpi_lsan.supp")
 target_link_libraries(test_mpi_estimate PRIVATE nlohmann_json::nlohmann_json)
 add_dependencies(test_mpi_estimate vbnoise_cli)
 if(TARGET vbnoise_mpi)

@@ -34,7 +34,12 @@ std::string quote(const std::string& arg) {
 CliResult run_mpi(int ranks, const std::vector<std::string>& args) {
   TempDir capture;
   // Root in containers, more ranks than the 2 cores of the test machine.
-  std::string command = "OMPI_MCA_rmaps_base_oversubscribe=1 exec ";
+  // Sanitized builds: Open MPI's own leaks are not vbnoise's (mpi_lsan.supp); the suppressions
+  // match only with full stacks, as Open MPI's plugins have no frame pointers.
+  std::string command = "OMPI_MCA_rmaps_base_oversubscribe=1 LSAN_OPTIONS=suppressions=";
+  command.append(quote(VBNOISE_MPI_LSAN_SUPPRESSIONS));
+  command.append("${LSAN_OPTIONS:+:$LSAN_OPTIONS} ");
+  command.append("ASAN_OPTIONS=${ASAN_OPTIONS:+$ASAN_OPTIONS:}fast_unwind_on_malloc=0 exec ");
   command.append(quote(VBNOISE_MPIEXEC)).append(" --oversubscribe --allow-run-as-root -np ");
   command.append(std::to_string(ranks)).append(" ").append(quote(VBNOISE_MPI_CLI));
   for (const std::string& arg : args) command.append(" ").append(quote(arg));
@@ -243,6 +248,28 @@ TEST(MpiEstimate, BadInputFailsEveryRankAndWritesNothing) {
   EXPECT_EQ(small.exit_code, 1) << small.err;
   EXPECT_NE(small.err.find("at least k + 1 = 101"), std::string::npos) << small.err;
 
+  // Only the last rank reads the bad point: it says so, and every rank stops.
+  {
+    std::string ply =
+        "ply\nformat binary_little_endian 1.0\nelement vertex 3000\nproperty double x\n"
+        "property double y\nproperty double z\nend_header\n";
+    std::mt19937_64 rng(2);
+    std::normal_distribution<double> gauss(0.0, 1.0);
+    for (int i = 0; i < 3 * 3000; ++i) {
+      const double v = i == 3 * 3000 - 1 ? std::nan("") : gauss(rng);
+      ply.append(reinterpret_cast<const char*>(&v), sizeof v);
+    }
+    write_text(dir / "nan.ply", ply);
+  }
+  const CliResult nan = run_mpi(3, {"estimate", (dir / "nan.ply").string(), "-o", out});
+  EXPECT_EQ(nan.exit_code, 1) << nan.err;
+  EXPECT_NE(nan.err.find("non-finite coordinate at vertex 2999"), std::string::npos) << nan.err;
+
+  const CliResult folder =
+      run_mpi(2, {"estimate", (dir / "small.ply").string(), "-o", (dir / "no/out.ply").string()});
+  EXPECT_EQ(folder.exit_code, 1) << folder.err;
+  EXPECT_NE(folder.err.find("does not exist"), std::string::npos) << folder.err;
+
   const CliResult classes =
       run_mpi(2, {"estimate", (dir / "small.ply").string(), "-o", out, "--classes", "2"});
   EXPECT_EQ(classes.exit_code, 2) << classes.err;
@@ -251,7 +278,8 @@ TEST(MpiEstimate, BadInputFailsEveryRankAndWritesNothing) {
   // Nothing left behind: no output, no temporary.
   for (const auto& entry : std::filesystem::directory_iterator(dir.path())) {
     const std::string name = entry.path().filename().string();
-    EXPECT_TRUE(name == "in.xyz" || name == "small.ply") << "left behind: " << name;
+    EXPECT_TRUE(name == "in.xyz" || name == "small.ply" || name == "nan.ply")
+        << "left behind: " << name;
   }
 }
 
