@@ -41,6 +41,7 @@ struct Run {
 /// Runs argv as a child process; wall time, its peak RSS and its stdout.
 Run run(const std::vector<std::string>& argv) {
   const fs::path capture = fs::temp_directory_path() / fmt::format("bench_scale_{}.out", getpid());
+  std::fflush(stdout);  // else the child inherits unwritten output and prints it again
   const auto start = Clock::now();
   const pid_t pid = fork();
   if (pid == 0) {
