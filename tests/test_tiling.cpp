@@ -40,7 +40,9 @@ Points scene(int count, std::uint64_t seed) {
 }
 
 bool same_bits(const std::vector<double>& a, const std::vector<double>& b) {
-  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
+  // memcmp of an empty vector's null data() is undefined, so sizes first.
+  return a.size() == b.size() &&
+         (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0);
 }
 
 bool same_records(const std::vector<FitRecord>& a, const std::vector<FitRecord>& b) {
