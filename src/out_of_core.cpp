@@ -23,15 +23,6 @@ double seconds_since(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
 }
 
-struct KeyLess {
-  bool operator()(const CellKey& a, const CellKey& b) const {
-    for (int axis = 0; axis < 3; ++axis) {
-      if (a[axis] != b[axis]) return a[axis] < b[axis];
-    }
-    return false;
-  }
-};
-
 /// A folder that is removed with everything in it when this goes out of scope.
 class TempFolder {
  public:
@@ -188,7 +179,7 @@ class TileFiles {
   }
   std::filesystem::path folder_;
   bool normals_;
-  std::map<CellKey, std::string, KeyLess> buffers_;
+  std::map<CellKey, std::string, CellKeyLess> buffers_;
 };
 
 /// Sorts a tile's points by id (they come from several files when the halo was widened).
@@ -210,7 +201,7 @@ void sort_by_id(TilePoints& tile) {
 /// halo, the cores of every tile file the widened box reaches.
 TilePoints load_tile(const TileFiles& files, const TileGrid& grid, const CellKey& key, double halo,
                      double first, const Box& cloud_box,
-                     const std::map<CellKey, std::size_t, KeyLess>& cores) {
+                     const std::map<CellKey, std::size_t, CellKeyLess>& cores) {
   TilePoints tile;
   tile.loaded = grid.core(key, halo);
   const Box loaded = tile.loaded;
@@ -299,7 +290,7 @@ OutOfCoreRun estimate_out_of_core(const io::PointStream& input, const std::files
   // Pass 2: every point into its tile's file and those of the tiles whose first halo holds it.
   TempFolder folder(files_options.temp_dir);
   TileFiles files(folder.path(), with_normals);
-  std::map<CellKey, std::size_t, KeyLess> cores;  // points per tile core
+  std::map<CellKey, std::size_t, CellKeyLess> cores;  // points per tile core
   const double side = grid.cell * double(grid.cells_per_tile);
   const std::int64_t reach = static_cast<std::int64_t>(std::ceil(first / side));
   {
@@ -376,7 +367,7 @@ OutOfCoreRun estimate_out_of_core(const io::PointStream& input, const std::files
       record.centre = static_cast<std::uint32_t>(tile.ids[record.centre]);
       result.fits.push_back(record);
     }
-    std::map<CellKey, std::string, KeyLess> outgoing;
+    std::map<CellKey, std::string, CellKeyLess> outgoing;
     for (const ExportedFit& fit : exported_fits(tile, fits, grid))
       put_fit(outgoing[fit.tile], fit.fit);
     for (const auto& [destination, bytes] : outgoing) {

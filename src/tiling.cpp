@@ -29,15 +29,6 @@ double first_halo(const GlobalFrame& frame, const TileOptions& options) {
 
 namespace {
 
-struct KeyLess {
-  bool operator()(const CellKey& a, const CellKey& b) const {
-    for (int axis = 0; axis < 3; ++axis) {
-      if (a[axis] != b[axis]) return a[axis] < b[axis];
-    }
-    return false;
-  }
-};
-
 /// A tile after phase one: what phase two needs.
 struct DoneTile {
   TilePoints points;
@@ -83,7 +74,7 @@ NoiseEstimate estimate_noise_tiled(std::span<const Eigen::Vector3d> positions,
   const TileGrid grid = tile_grid(frame, tiles, options.k);
   std::vector<Eigen::Vector3d> recentred(positions.size());
   Box cloud_box{lo - frame.middle, hi - frame.middle};
-  std::map<CellKey, std::size_t, KeyLess> counts;
+  std::map<CellKey, std::size_t, CellKeyLess> counts;
   for (std::size_t i = 0; i < positions.size(); ++i) {
     recentred[i] = positions[i] - frame.middle;
     ++counts[grid.tile_of(recentred[i])];
@@ -100,7 +91,7 @@ NoiseEstimate estimate_noise_tiled(std::span<const Eigen::Vector3d> positions,
   }
 
   NoiseEstimate result;
-  std::map<CellKey, std::vector<SharedFit>, KeyLess> inbox;
+  std::map<CellKey, std::vector<SharedFit>, CellKeyLess> inbox;
   std::vector<std::pair<CellKey, DoneTile>> done;
   EstimateOptions tile_options = options;
   std::size_t index = 0;

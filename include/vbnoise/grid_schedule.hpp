@@ -40,6 +40,16 @@ Schedule grid_schedule(const PointIndex& index, std::span<const Eigen::Vector3d>
 /// Integer coordinates of a cube of a grid.
 using CellKey = Eigen::Array<std::int64_t, 3, 1>;
 
+/// Lexicographic order of keys (x, then y, then z), for ordered maps of cells and tiles.
+struct CellKeyLess {
+  bool operator()(const CellKey& a, const CellKey& b) const {
+    for (int axis = 0; axis < 3; ++axis) {
+      if (a[axis] != b[axis]) return a[axis] < b[axis];
+    }
+    return false;
+  }
+};
+
 /// The top cell of a point: floor(p / cell) per axis.
 CellKey top_cell(const Eigen::Vector3d& p, double cell);
 

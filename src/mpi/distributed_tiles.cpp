@@ -21,22 +21,13 @@ std::uint64_t share_begin(std::uint64_t count, int ranks, int r) {
 
 namespace {
 
-struct KeyLess {
-  bool operator()(const CellKey& a, const CellKey& b) const {
-    for (int axis = 0; axis < 3; ++axis) {
-      if (a[axis] != b[axis]) return a[axis] < b[axis];
-    }
-    return false;
-  }
-};
-
 /// The tiles of the run, the same on every rank: key order, core point counts, ranks, halos.
 struct TileTable {
   std::vector<CellKey> keys;
   std::vector<std::uint64_t> counts;
   std::vector<int> owner;
   std::vector<double> halo;  // the halo each tile has now
-  std::map<CellKey, std::size_t, KeyLess> index;
+  std::map<CellKey, std::size_t, CellKeyLess> index;
 };
 
 /// What the run agrees on.
@@ -61,7 +52,7 @@ struct OwnTile {
 /// The tile list: each rank's (key, count) pairs, gathered and merged by key.
 TileTable tile_table(const LocalPoints& local, const Run& run,
                      std::vector<Eigen::Vector3d>& recentred) {
-  std::map<CellKey, std::uint64_t, KeyLess> counts;
+  std::map<CellKey, std::uint64_t, CellKeyLess> counts;
   recentred.resize(local.positions.size());
   for (std::size_t i = 0; i < local.positions.size(); ++i) {
     recentred[i] = local.positions[i] - run.frame.middle;
