@@ -38,10 +38,10 @@ using Candidate = std::pair<double, int>;  // (squared tangential distance, inde
 struct Grid {
   double x0 = 0.0, y0 = 0.0, cell = 1.0;  // lower corner and cell side
   int columns = 1, rows = 1;
-  std::vector<int> start;   // members of cell c: order[start[c] .. start[c + 1])
-  std::vector<int> order;   // member indices grouped by cell
-  std::vector<int> column;  // cell column of each member
-  std::vector<int> row;     // cell row of each member
+  std::vector<int> start;    // members of cell c: order[start[c] .. start[c + 1])
+  std::vector<int> order;    // member indices grouped by cell
+  std::vector<int> column;   // cell column of each member
+  std::vector<int> row;      // cell row of each member
   std::vector<double> x, y;  // (x, y) of order[k] at k: the search reads them contiguously
 };
 
@@ -106,11 +106,15 @@ void tangential_nearest(std::span<const Eigen::Vector3d> points, const Grid& g,
     if (i == self || excluded[i]) return;
     const double dx = g.x[k] - q.x(), dy = g.y[k] - q.y();
     const Candidate c{dx * dx + dy * dy, i};
+    std::size_t j = best.size();  // insertion from the back: most candidates go there or out
     if (full()) {
       if (!(c < best.back())) return;
-      best.pop_back();
+      --j;
+    } else {
+      best.emplace_back();
     }
-    best.insert(std::upper_bound(best.begin(), best.end(), c), c);
+    for (; j > 0 && c < best[j - 1]; --j) best[j] = best[j - 1];
+    best[j] = c;
   };
   const auto visit = [&](int column, int row) {
     if (column < 0 || row < 0 || column >= g.columns || row >= g.rows) return;
@@ -118,6 +122,26 @@ void tangential_nearest(std::span<const Eigen::Vector3d> points, const Grid& g,
     for (int k = g.start[c]; k < g.start[c + 1]; ++k) offer(k);
   };
   const int cx = g.column[self], cy = g.row[self];
+  // q's offsets from the lower and upper sides of its own cell: with them, the distance from q
+  // to any cell is known without visiting it.
+  const double below_x = q.x() - (g.x0 + cx * g.cell), below_y = q.y() - (g.y0 + cy * g.cell);
+  const double above_x = g.cell - below_x, above_y = g.cell - below_y;
+  // Shortened by a hair, so that rounding in the cell of a point never prunes it wrongly.
+  const double margin = 1e-9 * g.cell;
+  const auto gap = [&](int d, double below, double above) {
+    if (d == 0) return 0.0;
+    const double whole = d > 0 ? above + (d - 1) * g.cell : below + (-d - 1) * g.cell;
+    return std::max(0.0, whole - margin);
+  };
+  // A cell all of whose points are farther than the count-th best cannot improve it (a point
+  // at the same distance and a lower index could, hence the strict comparison).
+  const auto visit_near = [&](int dx, int dy) {
+    if (full()) {
+      const double gx = gap(dx, below_x, above_x), gy = gap(dy, below_y, above_y);
+      if (gx * gx + gy * gy > best.back().first) return;
+    }
+    visit(cx + dx, cy + dy);
+  };
   const int rings = std::max(g.columns, g.rows);
   for (int ring = 0; ring < rings; ++ring) {
     // A point of this ring or beyond is more than ring - 1 whole cells away in x or in y.
@@ -128,12 +152,12 @@ void tangential_nearest(std::span<const Eigen::Vector3d> points, const Grid& g,
       continue;
     }
     for (int d = -ring; d <= ring; ++d) {
-      visit(cx + d, cy - ring);
-      visit(cx + d, cy + ring);
+      visit_near(d, -ring);
+      visit_near(d, ring);
     }
     for (int d = -ring + 1; d <= ring - 1; ++d) {
-      visit(cx - ring, cy + d);
-      visit(cx + ring, cy + d);
+      visit_near(-ring, d);
+      visit_near(ring, d);
     }
   }
 }
@@ -166,6 +190,16 @@ Eigen::Matrix<double, Terms, 1> terms(double u, double v) {
     t << 1.0, u, v, u * u, u * v, v * v;
   }
   return t;
+}
+
+/// normal += t t^T on the lower triangle, the products Eigen's rankUpdate forms, without the
+/// overhead of its general kernel, which took a twentieth of the run on 3 x 3 matrices.
+template <int Terms>
+void add_outer_product(Eigen::Matrix<double, Terms, Terms>& normal,
+                       const Eigen::Matrix<double, Terms, 1>& t) {
+  for (int column = 0; column < Terms; ++column) {
+    for (int row = column; row < Terms; ++row) normal(row, column) += t(column) * t(row);
+  }
 }
 
 /// The two pseudo-residuals of one point: of the heights as they are, and of the heights
@@ -202,7 +236,7 @@ PseudoResiduals pseudo_residuals(std::span<const Eigen::Vector3d> points,
   for (const Candidate& c : candidates) {
     const Eigen::Vector3d& p = points[c.second];
     const Vector t = terms<Terms>((p.x() - q.x()) * scale, (p.y() - q.y()) * scale);
-    normal.template selfadjointView<Eigen::Lower>().rankUpdate(t);
+    add_outer_product<Terms>(normal, t);
     rhs += t * (p.z() - q.z());  // heights relative to z_q: the prediction is then the error
     if (!trend.empty()) rhs_detrended += t * (p.z() - trend[c.second] - q.z() + trend[self]);
   }
@@ -302,7 +336,7 @@ Trend quadric_trend(std::span<const Eigen::Vector3d> points, double r) {
   Vector6 rhs = Vector6::Zero();
   for (const Eigen::Vector3d& p : points) {
     const Vector6 t = terms<6>(p.x() / r, p.y() / r);
-    normal.selfadjointView<Eigen::Lower>().rankUpdate(t);
+    add_outer_product<6>(normal, t);
     rhs += t * p.z();
   }
   const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> solver(normal.selfadjointView<Eigen::Lower>());
@@ -356,9 +390,9 @@ struct Residuals {
 
 /// One member's prediction: its pseudo-residuals and the candidates it was made from.
 struct Prediction {
-  PseudoResiduals e;                 // NaN raw when not well posed (or not predicted)
-  double phi = 0.0;                  // bell weight of the member
-  std::vector<int> candidates;       // the final candidates (after any widening)
+  PseudoResiduals e;            // NaN raw when not well posed (or not predicted)
+  double phi = 0.0;             // bell weight of the member
+  std::vector<int> candidates;  // the final candidates (after any widening)
 };
 
 /// The prediction of member `self` from its nearest members not `excluded`.
@@ -368,8 +402,7 @@ void predict(const Predictions& c, std::span<const char> excluded, int self,
   out.candidates.clear();
   int count = c.neighbours;
   tangential_nearest(c.points, c.grid, excluded, self, count, candidates);
-  for (int doubling = 0; doubling < kMaxDoublings &&
-                         static_cast<int>(candidates.size()) == count &&
+  for (int doubling = 0; doubling < kMaxDoublings && static_cast<int>(candidates.size()) == count &&
                          !areal(c.points, self, candidates);
        ++doubling) {
     count *= 2;
@@ -379,21 +412,21 @@ void predict(const Predictions& c, std::span<const char> excluded, int self,
   if (static_cast<int>(candidates.size()) < c.neighbours || !areal(c.points, self, candidates)) {
     return;
   }
-  out.e = c.terms == 6
-              ? pseudo_residuals<6>(c.points, c.trend, c.slope_squared, self, candidates)
-              : pseudo_residuals<3>(c.points, c.trend, c.slope_squared, self, candidates);
+  out.e = c.terms == 6 ? pseudo_residuals<6>(c.points, c.trend, c.slope_squared, self, candidates)
+                       : pseudo_residuals<3>(c.points, c.trend, c.slope_squared, self, candidates);
 }
 
 /// Predicts every member with a bell weight, or, with `previous`, only those whose candidates
 /// include a newly excluded point: the others would search and fit exactly as before (their
 /// nearest non-excluded members are unchanged), so their predictions are kept.
 void predict_all(const Predictions& c, std::span<const char> excluded,
-                 std::vector<Prediction>& predictions, bool again) {
+                 std::span<Prediction> predictions, bool again) {
   std::vector<Candidate> candidates;
-  predictions.resize(c.points.size());
   for (int self = 0; self < static_cast<int>(c.points.size()); ++self) {
     Prediction& p = predictions[self];
     if (!again) {
+      p.e = {};
+      p.candidates.clear();
       const double tangential = std::hypot(c.points[self].x(), c.points[self].y());
       p.phi = bell_weight(tangential, c.weight_radius);
     }
@@ -459,7 +492,11 @@ DiffFit fit_differences(std::span<const Eigen::Vector3d> points, double r,
       terms,
       options.weight_radius * r};
   std::vector<char> excluded(points.size(), 0);
-  std::vector<Prediction> predictions;
+  // One store of predictions per thread, reused from fit to fit: the candidate lists of a few
+  // hundred members a fit, allocated afresh, made a tenth of the run time in malloc and free.
+  thread_local std::vector<Prediction> store;
+  if (store.size() < points.size()) store.resize(points.size());
+  const std::span<Prediction> predictions(store.data(), points.size());
   predict_all(context, excluded, predictions, false);
   Residuals e = collect(context, predictions);
   fit.residuals = static_cast<int>(e.raw.size());
