@@ -3,6 +3,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
 #include <tbb/task_arena.h>
 
 #include <algorithm>
@@ -140,7 +141,8 @@ TopCells group_by_top_cell(std::span<const Eigen::Vector3d> points,
     }
     return a.second < b.second;
   };
-  std::sort(keyed.begin(), keyed.end(), less);
+  // A total order (the indices differ): any sort gives the same result, so a parallel one.
+  tbb::parallel_sort(keyed.begin(), keyed.end(), less);
   TopCells cells;
   cells.order.reserve(keyed.size());
   for (std::size_t j = 0; j < keyed.size(); ++j) {
@@ -162,13 +164,12 @@ Schedule grid_schedule(const PointIndex& index, std::span<const Eigen::Vector3d>
                        int threads) {
   const auto points = index.points();
   Schedule schedule;
-  schedule.coverage.assign(points.size(), 0.0);
   cancelled = false;
-  TopCells cells = group_by_top_cell(points, owned, options.cell);
+  tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
+  TopCells cells = arena.execute([&] { return group_by_top_cell(points, owned, options.cell); });
   const std::size_t count = cells.keys.size();
   std::vector<std::vector<FitInput>> fits(count);
   std::vector<std::size_t> escaped(count, 0);
-  tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
   tbb::enumerable_thread_specific<CellSplitter> splitters(
       [&] { return CellSplitter(index, normals, options, loaded); });
   constexpr std::size_t kBatch = 1024;  // top cells per progress report
@@ -198,12 +199,6 @@ Schedule grid_schedule(const PointIndex& index, std::span<const Eigen::Vector3d>
   }
   // Left in cell order, which is spatial: the fits then run over neighbouring points one after
   // the other, whatever the input order (tile_fits sorts their outcomes by centre).
-  for (const FitInput& input : schedule.fits) {
-    const Eigen::Vector3d& centre = points[input.centre];
-    for (std::uint32_t i : input.members) {
-      schedule.coverage[i] += bell_weight((points[i] - centre).norm(), input.radius);
-    }
-  }
   return schedule;
 }
 

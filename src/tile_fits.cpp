@@ -6,6 +6,7 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -137,19 +138,35 @@ std::int64_t floor_div(std::int64_t a, std::int64_t b) {
 
 namespace {
 
-void add_own(const TilePoints& tile, const GlobalFrame& frame, TileFits& fits) {
+/// The own fits' terms at the core points, summed. The sums are integers, exact in any order,
+/// so the fits add theirs in parallel; a spin lock per point guards its sums (serial, this
+/// took a tenth of the run at 2 threads).
+void add_own(const TilePoints& tile, const GlobalFrame& frame, tbb::task_arena& arena,
+             TileFits& fits) {
   fits.sums.assign(tile.positions.size(), MergeSums{});
+  std::vector<std::atomic_flag> locks(tile.positions.size());  // clear when constructed
   const auto& points = tile.positions;
-  for (std::size_t j = 0; j < fits.inputs.size(); ++j) {
-    const FitInput& input = fits.inputs[j];
-    const FitRecord& record = fits.records[j];
-    const Eigen::Vector3d& centre = points[input.centre];
-    for (std::uint32_t i : input.members) {
-      if (!tile.core[i]) continue;
-      fits.sums[i].add(bell_weight((points[i] - centre).norm(), record.radius), record.status,
-                       record.sigma, record.m, frame.unit);
-    }
-  }
+  arena.execute([&] {
+    tbb::parallel_for(
+        tbb::blocked_range<std::size_t>(0, fits.inputs.size(), 64),
+        [&](const tbb::blocked_range<std::size_t>& range) {
+          for (std::size_t j = range.begin(); j != range.end(); ++j) {
+            const FitInput& input = fits.inputs[j];
+            const FitRecord& record = fits.records[j];
+            const Eigen::Vector3d& centre = points[input.centre];
+            for (std::uint32_t i : input.members) {
+              if (!tile.core[i]) continue;
+              const MergeSums terms =
+                  MergeSums::of(bell_weight((points[i] - centre).norm(), record.radius),
+                                record.status, record.sigma, record.m, frame.unit);
+              while (locks[i].test_and_set(std::memory_order_acquire)) {
+              }
+              fits.sums[i].add(terms);
+              locks[i].clear(std::memory_order_release);
+            }
+          }
+        });
+  });
 }
 
 }  // namespace
@@ -186,7 +203,7 @@ TileFits tile_fits(const TilePoints& tile, const GlobalFrame& frame,
   result.cancelled = !run_fits(tile.positions, schedule.fits, options, result.records);
   result.inputs = std::move(schedule.fits);
   if (result.cancelled) return result;
-  add_own(tile, frame, result);  // in the fits' own order (spatial for the grid): sums are exact
+  add_own(tile, frame, arena, result);
   {
     // Centre order in every tile: the grid's cell order and the sweeps' order are not
     // tile-wide (the sums are exact in any order; the fit records are listed by centre).
@@ -207,13 +224,25 @@ TileFits tile_fits(const TilePoints& tile, const GlobalFrame& frame,
   return result;
 }
 
+MergeSums MergeSums::of(double phi, FitStatus status, double sigma_fit, double m, double unit) {
+  MergeSums terms;
+  terms.coverage = fixed(phi, kWeightUnit);
+  if (status != FitStatus::ok) return terms;
+  terms.weight = terms.coverage;
+  terms.sigma = fixed(phi * sigma_fit, unit);  // Eq. 27-29
+  terms.lattice = fixed(phi * m, kLatticeUnit);
+  return terms;
+}
+
+void MergeSums::add(const MergeSums& terms) {
+  coverage += terms.coverage;
+  weight += terms.weight;
+  sigma += terms.sigma;
+  lattice += terms.lattice;
+}
+
 void MergeSums::add(double phi, FitStatus status, double sigma_fit, double m, double unit) {
-  const __int128 w = fixed(phi, kWeightUnit);
-  coverage += w;
-  if (status != FitStatus::ok) return;
-  weight += w;
-  sigma += fixed(phi * sigma_fit, unit);  // Eq. 27-29
-  lattice += fixed(phi * m, kLatticeUnit);
+  add(of(phi, status, sigma_fit, m, unit));
 }
 
 CellKey TileGrid::tile_of(const Eigen::Vector3d& p) const {

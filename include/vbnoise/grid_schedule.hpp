@@ -24,7 +24,8 @@ struct GridScheduleOptions {
   int max_depth = 12;       // subdivisions of a top cell at most
 };
 
-/// The fits, in cell order (top cells by key, then their octants: spatial), and their coverage.
+/// The fits, in cell order (top cells by key, then their octants: spatial). Schedule::coverage
+/// is left empty: the merge (tile_fits) adds the bells of the fits with their results.
 /// `owned`: empty, or one flag per point; only the top cells of flagged points are scheduled
 /// (a tile schedules its core's cells). `loaded`: the region whose points the index holds; a
 /// neighbourhood (its sqrt(3) r ball) that leaves it may miss points, and is counted in

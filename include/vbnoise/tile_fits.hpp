@@ -72,7 +72,11 @@ struct MergeSums {
   __int128 weight = 0;    // sum of phi over the fits that gave an estimate, units of 2^-62
   __int128 lattice = 0;   // sum of phi m (vb), units of 2^-56
   __int128 coverage = 0;  // sum of phi over every fit (L of Eq. 28), units of 2^-62
-  /// Adds a fit's bell weight phi at the point.
+  /// The terms one fit with bell weight phi at the point adds.
+  static MergeSums of(double phi, FitStatus status, double sigma_fit, double m, double unit);
+  /// Adds another point's or fit's sums: integer additions, exact in any order.
+  void add(const MergeSums& terms);
+  /// Adds a fit's bell weight phi at the point: add(of(...)).
   void add(double phi, FitStatus status, double sigma_fit, double m, double unit);
 };
 
