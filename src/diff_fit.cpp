@@ -151,13 +151,16 @@ void tangential_nearest(std::span<const Eigen::Vector3d> points, const Grid& g,
       visit(cx, cy);
       continue;
     }
-    for (int d = -ring; d <= ring; ++d) {
-      visit_near(d, -ring);
-      visit_near(d, ring);
-    }
-    for (int d = -ring + 1; d <= ring - 1; ++d) {
-      visit_near(-ring, d);
-      visit_near(ring, d);
+    // From the middles of the ring's four sides out to its corners, nearest cells first: the
+    // list fills with near points early, and the farther cells are then mostly skipped.
+    for (int d = 0; d <= ring; ++d) {
+      for (const int side : {-ring, ring}) {
+        visit_near(d, side);
+        if (d != 0) visit_near(-d, side);
+        if (d == ring) continue;  // the corners are in the rows
+        visit_near(side, d);
+        if (d != 0) visit_near(side, -d);
+      }
     }
   }
 }

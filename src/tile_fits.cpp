@@ -147,25 +147,24 @@ void add_own(const TilePoints& tile, const GlobalFrame& frame, tbb::task_arena& 
   std::vector<std::atomic_flag> locks(tile.positions.size());  // clear when constructed
   const auto& points = tile.positions;
   arena.execute([&] {
-    tbb::parallel_for(
-        tbb::blocked_range<std::size_t>(0, fits.inputs.size(), 64),
-        [&](const tbb::blocked_range<std::size_t>& range) {
-          for (std::size_t j = range.begin(); j != range.end(); ++j) {
-            const FitInput& input = fits.inputs[j];
-            const FitRecord& record = fits.records[j];
-            const Eigen::Vector3d& centre = points[input.centre];
-            for (std::uint32_t i : input.members) {
-              if (!tile.core[i]) continue;
-              const MergeSums terms =
-                  MergeSums::of(bell_weight((points[i] - centre).norm(), record.radius),
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, fits.inputs.size(), 64),
+                      [&](const tbb::blocked_range<std::size_t>& range) {
+                        for (std::size_t j = range.begin(); j != range.end(); ++j) {
+                          const FitInput& input = fits.inputs[j];
+                          const FitRecord& record = fits.records[j];
+                          const Eigen::Vector3d& centre = points[input.centre];
+                          for (std::uint32_t i : input.members) {
+                            if (!tile.core[i]) continue;
+                            const MergeSums terms = MergeSums::of(
+                                bell_weight((points[i] - centre).norm(), record.radius),
                                 record.status, record.sigma, record.m, frame.unit);
-              while (locks[i].test_and_set(std::memory_order_acquire)) {
-              }
-              fits.sums[i].add(terms);
-              locks[i].clear(std::memory_order_release);
-            }
-          }
-        });
+                            while (locks[i].test_and_set(std::memory_order_acquire)) {
+                            }
+                            fits.sums[i].add(terms);
+                            locks[i].clear(std::memory_order_release);
+                          }
+                        }
+                      });
   });
 }
 
