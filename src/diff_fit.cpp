@@ -43,7 +43,36 @@ struct Grid {
   std::vector<int> column;   // cell column of each member
   std::vector<int> row;      // cell row of each member
   std::vector<double> x, y;  // (x, y) of order[k] at k: the search reads them contiguously
+  std::vector<int> twins;    // members at exactly the (x, y) of each member, itself included
 };
+
+/// Cells of more members than this count their twins; in the others every member has none.
+constexpr int kCrowdedCell = 16;
+
+/// Counts, in each crowded cell, the members that share each member's (x, y) exactly.
+void count_twins(Grid& g) {
+  g.twins.assign(g.order.size(), 1);
+  std::vector<int> run;
+  for (std::size_t c = 0; c + 1 < g.start.size(); ++c) {
+    if (g.start[c + 1] - g.start[c] <= kCrowdedCell) continue;
+    run.resize(g.start[c + 1] - g.start[c]);
+    for (std::size_t j = 0; j < run.size(); ++j) run[j] = g.start[c] + static_cast<int>(j);
+    std::sort(run.begin(), run.end(), [&](int a, int b) {
+      return g.x[a] != g.x[b] ? g.x[a] < g.x[b] : g.y[a] < g.y[b];
+    });
+    for (std::size_t first = 0; first < run.size();) {
+      std::size_t last = first + 1;
+      while (last < run.size() && g.x[run[last]] == g.x[run[first]] &&
+             g.y[run[last]] == g.y[run[first]]) {
+        ++last;
+      }
+      for (std::size_t j = first; j < last; ++j) {
+        g.twins[g.order[run[j]]] = static_cast<int>(last - first);
+      }
+      first = last;
+    }
+  }
+}
 
 /// About four members a cell: the ten nearest then lie mostly within the 3 x 3 cells.
 constexpr double kMembersPerCell = 4.0;
@@ -88,6 +117,7 @@ Grid bucket(std::span<const Eigen::Vector3d> points) {
     g.x[k] = points[g.order[k]].x();
     g.y[k] = points[g.order[k]].y();
   }
+  count_twins(g);
   return g;
 }
 
@@ -403,6 +433,11 @@ void predict(const Predictions& c, std::span<const char> excluded, int self,
              std::vector<Candidate>& candidates, Prediction& out) {
   out.e = {};
   out.candidates.clear();
+  // With more twins than the widest search takes, every candidate would sit at q's (x, y):
+  // never an area, so no prediction. Skipping the searches gives the same result (a twin
+  // never gets a pseudo-residual, so never becomes excluded, so the candidates that the second
+  // pass checks do not matter), and keeps a block of duplicates from costing its size squared.
+  if (c.grid.twins[self] - 1 >= (c.neighbours << kMaxDoublings)) return;
   int count = c.neighbours;
   tangential_nearest(c.points, c.grid, excluded, self, count, candidates);
   for (int doubling = 0; doubling < kMaxDoublings && static_cast<int>(candidates.size()) == count &&
