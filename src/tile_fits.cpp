@@ -3,6 +3,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
+#include <tbb/parallel_sort.h>
 #include <tbb/task_arena.h>
 
 #include <algorithm>
@@ -41,10 +42,34 @@ GlobalFrame global_frame(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, s
 
 namespace {
 
+/// 1 for each point that another point coincides with exactly. A k-d tree query from inside a
+/// block of m duplicates visits all m (they tie), so m queries would cost m^2; these points'
+/// nearest-neighbour distance is 0 without a query.
+std::vector<std::uint8_t> coincident_points(std::span<const Eigen::Vector3d> points,
+                                            tbb::task_arena& arena) {
+  std::vector<std::uint32_t> order(points.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<std::uint32_t>(i);
+  const auto less = [&](std::uint32_t a, std::uint32_t b) {
+    const Eigen::Vector3d &p = points[a], &q = points[b];
+    if (p.x() != q.x()) return p.x() < q.x();
+    if (p.y() != q.y()) return p.y() < q.y();
+    if (p.z() != q.z()) return p.z() < q.z();
+    return a < b;
+  };
+  arena.execute([&] { tbb::parallel_sort(order.begin(), order.end(), less); });
+  std::vector<std::uint8_t> coincident(points.size(), 0);
+  for (std::size_t j = 1; j < order.size(); ++j) {
+    if (points[order[j]] == points[order[j - 1]])
+      coincident[order[j]] = coincident[order[j - 1]] = 1;
+  }
+  return coincident;
+}
+
 /// Nearest-neighbour distances of the core points, summed exactly.
 SpacingSum core_spacing(const PointIndex& index, const TilePoints& tile, double unit,
                         tbb::task_arena& arena, std::size_t& escaped) {
   const auto points = index.points();
+  const std::vector<std::uint8_t> coincident = coincident_points(points, arena);
   struct Partial {
     SpacingSum sum;
     std::size_t escaped = 0;
@@ -57,8 +82,11 @@ SpacingSum core_spacing(const PointIndex& index, const TilePoints& tile, double 
           std::vector<double> distances;
           for (std::size_t i = range.begin(); i != range.end(); ++i) {
             if (!tile.core[i]) continue;
-            index.k_nearest(points[i], 2, indices, distances);
-            const double distance = std::sqrt(distances.back());
+            double distance = 0.0;
+            if (!coincident[i]) {
+              index.k_nearest(points[i], 2, indices, distances);
+              distance = std::sqrt(distances.back());
+            }
             if (!tile.loaded.holds_ball(points[i], distance)) ++partial.escaped;
             partial.sum.units += static_cast<__int128>(std::llround(distance / unit));
             ++partial.sum.count;

@@ -85,8 +85,8 @@ TEST(GeometryExtremes, DensitiesDifferingBy1000xEachGetTheirNoise) {
 }
 
 TEST(GeometryExtremes, ManyDuplicatesOfOnePointGetNaNTheSurfaceAnEstimate) {
-  // 10^4 copies of one point on a noisy square. (10^6 copies did not finish in 8 CPU minutes:
-  // the time grows about as n^1.5 in the duplicates; see docs/reliability.md.)
+  // 10^4 copies of one point on a noisy square (10^6 take about 13 s with 2 threads; see
+  // docs/reliability.md).
   std::mt19937 random(4);
   std::vector<Eigen::Vector3d> points;
   add_noisy_square(points, 3000, 0.0, 1.0, 0.002, random);
