@@ -3,6 +3,7 @@
 #include <fmt/core.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
 #include <tbb/task_arena.h>
 
 #include <chrono>
@@ -126,21 +127,38 @@ NoiseEstimate estimate_as_one_tile(std::span<const Eigen::Vector3d> positions,
                                    const EstimateOptions& options) {
   NoiseEstimate result;
   auto start = Clock::now();
-  Eigen::Vector3d lo = positions.front();
-  Eigen::Vector3d hi = lo;
-  for (const Eigen::Vector3d& p : positions) {
-    lo = lo.cwiseMin(p);
-    hi = hi.cwiseMax(p);
-  }
+  tbb::task_arena arena(options.threads > 0 ? options.threads : tbb::task_arena::automatic);
+  // In parallel, as every pass over the points here: minima and maxima are exact in any order.
+  using Bounds = std::pair<Eigen::Vector3d, Eigen::Vector3d>;
+  const auto [lo, hi] = arena.execute([&] {
+    return tbb::parallel_reduce(
+        tbb::blocked_range<std::size_t>(0, positions.size(), 4096),
+        Bounds{positions.front(), positions.front()},
+        [&](const tbb::blocked_range<std::size_t>& range, Bounds box) {
+          for (std::size_t i = range.begin(); i != range.end(); ++i) {
+            box.first = box.first.cwiseMin(positions[i]);
+            box.second = box.second.cwiseMax(positions[i]);
+          }
+          return box;
+        },
+        [](const Bounds& a, const Bounds& b) {
+          return Bounds{a.first.cwiseMin(b.first), a.second.cwiseMax(b.second)};
+        });
+  });
   if (lo == hi) throw std::invalid_argument("all points coincide");
   const GlobalFrame frame = global_frame(lo, hi, positions.size(), options.k);
   TilePoints tile;
   tile.ids.resize(positions.size());
   tile.positions.resize(positions.size());
-  for (std::size_t i = 0; i < positions.size(); ++i) {
-    tile.ids[i] = i;
-    tile.positions[i] = positions[i] - frame.middle;
-  }
+  arena.execute([&] {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, positions.size(), 4096),
+                      [&](const tbb::blocked_range<std::size_t>& range) {
+                        for (std::size_t i = range.begin(); i != range.end(); ++i) {
+                          tile.ids[i] = i;
+                          tile.positions[i] = positions[i] - frame.middle;
+                        }
+                      });
+  });
   tile.normals.assign(normals.begin(), normals.end());
   tile.core.assign(positions.size(), 1);
   result.times.index = seconds_since(start);

@@ -343,22 +343,42 @@ TileResult finish_tile(const TilePoints& tile, const GlobalFrame& frame, const T
   TileResult result;
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const bool scheduled = is_scheduled(options.method);
+  const bool vb = options.method == NoiseMethod::vb;
+  std::vector<std::size_t> core;  // tile indices of the core points, in order
   for (std::size_t i = 0; i < tile.ids.size(); ++i) {
-    if (!tile.core[i]) continue;
-    result.ids.push_back(tile.ids[i]);
-    if (!scheduled) {
-      result.sigma.push_back(fits.peer_sigma[i]);
-      continue;
-    }
-    const MergeSums& sum = fits.sums[i];
-    result.coverage.push_back(unfixed(sum.coverage, kWeightUnit));
-    const bool estimated = sum.weight > 0;
-    const double weight = unfixed(sum.weight, kWeightUnit);
-    result.sigma.push_back(estimated ? unfixed(sum.sigma, frame.unit) / weight : nan);
-    if (options.method == NoiseMethod::vb) {
-      result.lattice.push_back(estimated ? unfixed(sum.lattice, kLatticeUnit) / weight : nan);
-    }
-    if (!estimated) ++result.without_estimate;
+    if (tile.core[i]) core.push_back(i);
+  }
+  result.ids.resize(core.size());
+  result.sigma.resize(core.size());
+  if (scheduled) result.coverage.resize(core.size());
+  if (vb) result.lattice.resize(core.size());
+  // Each point's values are its own: filled in parallel (serial, this was a hundredth of the
+  // bunny at 2 threads).
+  tbb::task_arena arena(options.threads > 0 ? options.threads : tbb::task_arena::automatic);
+  arena.execute([&] {
+    tbb::parallel_for(
+        tbb::blocked_range<std::size_t>(0, core.size(), 4096),
+        [&](const tbb::blocked_range<std::size_t>& range) {
+          for (std::size_t j = range.begin(); j != range.end(); ++j) {
+            const std::size_t i = core[j];
+            result.ids[j] = tile.ids[i];
+            if (!scheduled) {
+              result.sigma[j] = fits.peer_sigma[i];
+              continue;
+            }
+            const MergeSums& sum = fits.sums[i];
+            result.coverage[j] = unfixed(sum.coverage, kWeightUnit);
+            const bool estimated = sum.weight > 0;
+            const double weight = unfixed(sum.weight, kWeightUnit);
+            result.sigma[j] = estimated ? unfixed(sum.sigma, frame.unit) / weight : nan;
+            if (vb) {
+              result.lattice[j] = estimated ? unfixed(sum.lattice, kLatticeUnit) / weight : nan;
+            }
+          }
+        });
+  });
+  if (scheduled) {
+    for (std::size_t i : core) result.without_estimate += fits.sums[i].weight > 0 ? 0 : 1;
   }
   return result;
 }

@@ -75,14 +75,25 @@ PointCloud read_scan_configuration(const std::filesystem::path& conf) {
   std::vector<double> scan_index;
   bool all_have_normals = true;
   const std::vector<ScanPlacement> placements = read_scan_placements(conf);
-  for (std::size_t s = 0; s < placements.size(); ++s) {
-    if (placements[s].file.extension() == ".conf") {
+  // All scans first, so that the merged arrays are allocated once: growing them scan by scan
+  // took about a tenth of reading the bunny, in copies and page faults.
+  std::vector<PointCloud> scans;
+  std::size_t total = 0;
+  for (const ScanPlacement& placement : placements) {
+    if (placement.file.extension() == ".conf") {
       detail::fail(conf, "a scan set cannot list another scan set (" +
-                             placements[s].file.filename().string() + ")");
+                             placement.file.filename().string() + ")");
     }
-    const PointCloud scan = read_scan(conf, placements[s].file);
+    scans.push_back(read_scan(conf, placement.file));
+    total += scans.back().size();
+    all_have_normals = all_have_normals && scans.back().has_normals();
+  }
+  merged.positions.reserve(total);
+  if (all_have_normals) merged.normals.reserve(total);
+  scan_index.reserve(total);
+  for (std::size_t s = 0; s < placements.size(); ++s) {
+    const PointCloud& scan = scans[s];
     const Eigen::Matrix3d rotation = scan_rotation(placements[s]);
-    all_have_normals = all_have_normals && scan.has_normals();
     for (std::size_t i = 0; i < scan.size(); ++i) {
       merged.positions.push_back(rotation * scan.positions[i] + placements[s].translation);
       if (all_have_normals) merged.normals.push_back(rotation * scan.normals[i]);
