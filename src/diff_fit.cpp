@@ -57,9 +57,8 @@ void count_twins(Grid& g) {
     if (g.start[c + 1] - g.start[c] <= kCrowdedCell) continue;
     run.resize(g.start[c + 1] - g.start[c]);
     for (std::size_t j = 0; j < run.size(); ++j) run[j] = g.start[c] + static_cast<int>(j);
-    std::sort(run.begin(), run.end(), [&](int a, int b) {
-      return g.x[a] != g.x[b] ? g.x[a] < g.x[b] : g.y[a] < g.y[b];
-    });
+    std::sort(run.begin(), run.end(),
+              [&](int a, int b) { return g.x[a] != g.x[b] ? g.x[a] < g.x[b] : g.y[a] < g.y[b]; });
     for (std::size_t first = 0; first < run.size();) {
       std::size_t last = first + 1;
       while (last < run.size() && g.x[run[last]] == g.x[run[first]] &&
@@ -121,21 +120,43 @@ Grid bucket(std::span<const Eigen::Vector3d> points) {
   return g;
 }
 
+/// The members not excluded of the 3 x 3 cells around one cell, gathered contiguously: every
+/// search from that cell's members starts with them, so they are read from the grid once per
+/// cell instead of once per member.
+struct Block {
+  std::vector<double> x, y;
+  std::vector<int> index;
+};
+
+void gather_block(const Grid& g, std::span<const char> excluded, int cx, int cy, Block& block) {
+  block.x.clear();
+  block.y.clear();
+  block.index.clear();
+  const int first = std::max(0, cx - 1), last = std::min(g.columns - 1, cx + 1);
+  for (int row = std::max(0, cy - 1); row <= std::min(g.rows - 1, cy + 1); ++row) {
+    // The three cells of a row are consecutive in the grid's order.
+    for (int k = g.start[row * g.columns + first]; k < g.start[row * g.columns + last + 1]; ++k) {
+      const int i = g.order[k];
+      if (excluded[i]) continue;
+      block.x.push_back(g.x[k]);
+      block.y.push_back(g.y[k]);
+      block.index.push_back(i);
+    }
+  }
+}
+
 /// The `count` points nearest to points[self] in (x, y), itself and the points marked in
 /// `excluded` left out, ties by index (so the visiting order does not matter): the grid's
 /// rings of cells around q's cell, until the ring's distance exceeds the count-th best.
-/// Fewer when fewer are left.
+/// Fewer when fewer are left. `block`, when given, holds rings 0 and 1 (gather_block of q's
+/// cell, with the same `excluded`).
 void tangential_nearest(std::span<const Eigen::Vector3d> points, const Grid& g,
-                        std::span<const char> excluded, int self, int count,
+                        std::span<const char> excluded, const Block* block, int self, int count,
                         std::vector<Candidate>& best) {
   best.clear();  // kept sorted, nearest first; its capacity is reused from call to call
   const Eigen::Vector3d& q = points[self];
   const auto full = [&] { return static_cast<int>(best.size()) == count; };
-  const auto offer = [&](int k) {
-    const int i = g.order[k];
-    if (i == self || excluded[i]) return;
-    const double dx = g.x[k] - q.x(), dy = g.y[k] - q.y();
-    const Candidate c{dx * dx + dy * dy, i};
+  const auto insert = [&](const Candidate& c) {
     std::size_t j = best.size();  // insertion from the back: most candidates go there or out
     if (full()) {
       if (!(c < best.back())) return;
@@ -145,6 +166,12 @@ void tangential_nearest(std::span<const Eigen::Vector3d> points, const Grid& g,
     }
     for (; j > 0 && c < best[j - 1]; --j) best[j] = best[j - 1];
     best[j] = c;
+  };
+  const auto offer = [&](int k) {
+    const int i = g.order[k];
+    if (i == self || excluded[i]) return;
+    const double dx = g.x[k] - q.x(), dy = g.y[k] - q.y();
+    insert({dx * dx + dy * dy, i});
   };
   const auto visit = [&](int column, int row) {
     if (column < 0 || row < 0 || column >= g.columns || row >= g.rows) return;
@@ -172,8 +199,17 @@ void tangential_nearest(std::span<const Eigen::Vector3d> points, const Grid& g,
     }
     visit(cx + dx, cy + dy);
   };
+  int first_ring = 0;
+  if (block != nullptr) {  // rings 0 and 1, gathered: every point offered, none skipped
+    for (std::size_t j = 0; j < block->index.size(); ++j) {
+      if (block->index[j] == self) continue;
+      const double dx = block->x[j] - q.x(), dy = block->y[j] - q.y();
+      insert({dx * dx + dy * dy, block->index[j]});
+    }
+    first_ring = 2;
+  }
   const int rings = std::max(g.columns, g.rows);
-  for (int ring = 0; ring < rings; ++ring) {
+  for (int ring = first_ring; ring < rings; ++ring) {
     // A point of this ring or beyond is more than ring - 1 whole cells away in x or in y.
     const double reach = (ring - 1) * g.cell;
     if (ring > 1 && full() && reach * reach > best.back().first) break;
@@ -429,7 +465,7 @@ struct Prediction {
 };
 
 /// The prediction of member `self` from its nearest members not `excluded`.
-void predict(const Predictions& c, std::span<const char> excluded, int self,
+void predict(const Predictions& c, std::span<const char> excluded, const Block& block, int self,
              std::vector<Candidate>& candidates, Prediction& out) {
   out.e = {};
   out.candidates.clear();
@@ -439,12 +475,12 @@ void predict(const Predictions& c, std::span<const char> excluded, int self,
   // pass checks do not matter), and keeps a block of duplicates from costing its size squared.
   if (c.grid.twins[self] - 1 >= (c.neighbours << kMaxDoublings)) return;
   int count = c.neighbours;
-  tangential_nearest(c.points, c.grid, excluded, self, count, candidates);
+  tangential_nearest(c.points, c.grid, excluded, &block, self, count, candidates);
   for (int doubling = 0; doubling < kMaxDoublings && static_cast<int>(candidates.size()) == count &&
                          !areal(c.points, self, candidates);
        ++doubling) {
     count *= 2;
-    tangential_nearest(c.points, c.grid, excluded, self, count, candidates);
+    tangential_nearest(c.points, c.grid, excluded, nullptr, self, count, candidates);
   }
   for (const Candidate& candidate : candidates) out.candidates.push_back(candidate.second);
   if (static_cast<int>(candidates.size()) < c.neighbours || !areal(c.points, self, candidates)) {
@@ -460,20 +496,32 @@ void predict(const Predictions& c, std::span<const char> excluded, int self,
 void predict_all(const Predictions& c, std::span<const char> excluded,
                  std::span<Prediction> predictions, bool again) {
   std::vector<Candidate> candidates;
-  for (int self = 0; self < static_cast<int>(c.points.size()); ++self) {
-    Prediction& p = predictions[self];
-    if (!again) {
-      p.e = {};
-      p.candidates.clear();
-      const double tangential = std::hypot(c.points[self].x(), c.points[self].y());
-      p.phi = bell_weight(tangential, c.weight_radius);
+  Block block;
+  const Grid& g = c.grid;
+  // Cell by cell, so that a cell's members share the gathered 3 x 3 block (the predictions
+  // are independent: their order does not matter).
+  for (int cell = 0; cell + 1 < static_cast<int>(g.start.size()); ++cell) {
+    bool gathered = false;
+    for (int k = g.start[cell]; k < g.start[cell + 1]; ++k) {
+      const int self = g.order[k];
+      Prediction& p = predictions[self];
+      if (!again) {
+        p.e = {};
+        p.candidates.clear();
+        const double tangential = std::hypot(c.points[self].x(), c.points[self].y());
+        p.phi = bell_weight(tangential, c.weight_radius);
+      }
+      if (p.phi <= 0.0) continue;
+      if (again && std::none_of(p.candidates.begin(), p.candidates.end(),
+                                [&](int i) { return excluded[i] != 0; })) {
+        continue;
+      }
+      if (!gathered) {
+        gather_block(g, excluded, cell % g.columns, cell / g.columns, block);
+        gathered = true;
+      }
+      predict(c, excluded, block, self, candidates, p);
     }
-    if (p.phi <= 0.0) continue;
-    if (again && std::none_of(p.candidates.begin(), p.candidates.end(),
-                              [&](int i) { return excluded[i] != 0; })) {
-      continue;
-    }
-    predict(c, excluded, self, candidates, p);
   }
 }
 
