@@ -43,11 +43,14 @@ struct Grid {
   std::vector<int> column;   // cell column of each member
   std::vector<int> row;      // cell row of each member
   std::vector<double> x, y;  // (x, y) of order[k] at k: the search reads them contiguously
-  std::vector<int> twins;    // members at exactly the (x, y) of each member, itself included
+  std::vector<int> twins;    // members at exactly its (x, y), itself included (1 outside
+                             // cells of more than kCrowdedCell members, not counted there)
 };
 
-/// Cells of more members than this count their twins; in the others every member has none.
+/// Cells of more members than this count their twins. predict() skips members with at least
+/// neighbours << kMaxDoublings >= 3 * 8 twins, which always lie in such a cell.
 constexpr int kCrowdedCell = 16;
+static_assert((3 << kMaxDoublings) > kCrowdedCell, "twins to skip must lie in counted cells");
 
 /// Counts, in each crowded cell, the members that share each member's (x, y) exactly.
 void count_twins(Grid& g) {
@@ -181,7 +184,9 @@ void tangential_nearest(std::span<const Eigen::Vector3d> points, const Grid& g,
   const int cx = g.column[self], cy = g.row[self];
   // q's offsets from the lower and upper sides of its own cell: with them, the distance from q
   // to any cell is known without visiting it.
-  const double below_x = q.x() - (g.x0 + cx * g.cell), below_y = q.y() - (g.y0 + cy * g.cell);
+  // Computed as the cells were assigned, relative to the grid's corner: the rounding is then
+  // relative to the footprint, not to its distance from the origin.
+  const double below_x = (q.x() - g.x0) - cx * g.cell, below_y = (q.y() - g.y0) - cy * g.cell;
   const double above_x = g.cell - below_x, above_y = g.cell - below_y;
   // Shortened by a hair, so that rounding in the cell of a point never prunes it wrongly.
   const double margin = 1e-9 * g.cell;
@@ -262,7 +267,9 @@ Eigen::Matrix<double, Terms, 1> terms(double u, double v) {
 }
 
 /// normal += t t^T on the lower triangle, the products Eigen's rankUpdate forms, without the
-/// overhead of its general kernel, which took a twentieth of the run on 3 x 3 matrices.
+/// overhead of its general kernel, which took a twentieth of the run on 3 x 3 matrices. (The
+/// same bits as rankUpdate's on the project's build, x86-64 without FMA; a target with fused
+/// multiply-add may round either differently.)
 template <int Terms>
 void add_outer_product(Eigen::Matrix<double, Terms, Terms>& normal,
                        const Eigen::Matrix<double, Terms, 1>& t) {
@@ -490,7 +497,7 @@ void predict(const Predictions& c, std::span<const char> excluded, const Block& 
                        : pseudo_residuals<3>(c.points, c.trend, c.slope_squared, self, candidates);
 }
 
-/// Predicts every member with a bell weight, or, with `previous`, only those whose candidates
+/// Predicts every member with a bell weight, or, `again`, only those whose candidates
 /// include a newly excluded point: the others would search and fit exactly as before (their
 /// nearest non-excluded members are unchanged), so their predictions are kept.
 void predict_all(const Predictions& c, std::span<const char> excluded,

@@ -22,7 +22,8 @@ struct ScheduleOptions {
 /// The centres in the order they were chosen, with their fit inputs, and the coverage.
 struct Schedule {
   std::vector<FitInput> fits;    // schedule order: the merge runs in this order
-  std::vector<double> coverage;  // L per point (Eq. 28), from every scheduled fit
+  std::vector<double> coverage;  // L per point (Eq. 28), from every scheduled fit (sweeps;
+                                 // the grid schedule leaves it empty, the merge computes it)
   std::size_t precomputed = 0;   // neighbourhoods computed ahead, in parallel
   std::size_t wasted = 0;        // of those, points covered before their turn (not centres)
   std::size_t in_order = 0;      // centres predicted covered, computed at their turn (serially)

@@ -85,6 +85,7 @@ PointCloud read_scan_configuration(const std::filesystem::path& conf) {
                              placement.file.filename().string() + ")");
     }
     scans.push_back(read_scan(conf, placement.file));
+    scans.back().scalars = {};  // not merged: only the positions, normals and scan index are
     total += scans.back().size();
     all_have_normals = all_have_normals && scans.back().has_normals();
   }
