@@ -93,7 +93,8 @@ add_executable(vbnoise_cli
   src/cli/command_render.cpp
 )
 set_target_properties(vbnoise_cli PROPERTIES OUTPUT_NAME vbnoise)
-target_link_libraries(vbnoise_cli PRIVATE vbnoise CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)
+target_link_libraries(vbnoise_cli PRIVATE vbnoise CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json
+                      TBB::tbb)
 
 # vbnoise-mpi: the estimate across the ranks of an MPI job (src/mpi/). Without MPI the rest builds
 # and its test skips.

@@ -10,6 +10,7 @@
 // peak RSS is that run's alone; the figure per configuration is the median over the repeats.
 #include <fmt/core.h>
 #include <sys/resource.h>
+#include <tbb/task_arena.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -45,7 +46,9 @@ struct Config {
 /// Child: runs one configuration and prints "key value" pairs on one line.
 int run_child(const std::filesystem::path& conf, const Config& config) {
   auto start = Clock::now();
-  vbnoise::PointCloud cloud = vbnoise::io::read_point_cloud(conf);
+  // Read as `vbnoise estimate --threads N` reads: in an arena of N threads.
+  tbb::task_arena arena(config.threads);
+  vbnoise::PointCloud cloud = arena.execute([&] { return vbnoise::io::read_point_cloud(conf); });
   if (config.stride > 1) {
     vbnoise::PointCloud every;
     for (std::size_t i = 0; i < cloud.size(); i += config.stride) {

@@ -1,6 +1,7 @@
 // vbnoise estimate: per-point noise of a point cloud file, written as PLY scalar fields or as
 // LAS 1.4 extra bytes (by the output's extension); --classes estimates on LiDAR classes only.
 #include <fmt/core.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <chrono>
@@ -163,7 +164,10 @@ int run_estimate(const EstimateArgs& args) {
 
   if (use_out_of_core(args, tiles)) return run_out_of_core(args, options, tiles, bar);
   auto start = Clock::now();
-  const PointCloud cloud = io::read_point_cloud(args.input);
+  // In an arena of --threads: a scan set reads its scans in parallel, and --threads 1 must
+  // mean one core throughout.
+  tbb::task_arena read_arena(args.threads > 0 ? args.threads : tbb::task_arena::automatic);
+  const PointCloud cloud = read_arena.execute([&] { return io::read_point_cloud(args.input); });
   const double read_s = seconds_since(start);
   throw_if_interrupted();
   check_extent(args.input, cloud);

@@ -4,6 +4,9 @@
 #include "vbnoise/io/scan_configuration.hpp"
 
 #include <fmt/format.h>
+#include <tbb/parallel_for.h>
+
+#include <exception>
 
 #include <sstream>
 
@@ -76,31 +79,44 @@ PointCloud read_scan_configuration(const std::filesystem::path& conf) {
   bool all_have_normals = true;
   const std::vector<ScanPlacement> placements = read_scan_placements(conf);
   // All scans first, so that the merged arrays are allocated once: growing them scan by scan
-  // took about a tenth of reading the bunny, in copies and page faults.
-  std::vector<PointCloud> scans;
-  std::size_t total = 0;
-  for (const ScanPlacement& placement : placements) {
-    if (placement.file.extension() == ".conf") {
-      detail::fail(conf, "a scan set cannot list another scan set (" +
-                             placement.file.filename().string() + ")");
+  // took about a tenth of reading the bunny, in copies and page faults. The scans are read in
+  // parallel, in the caller's task arena (the CLI's --threads); each scan's error is kept, and
+  // the first in the list is thrown, as a serial read would.
+  std::vector<PointCloud> scans(placements.size());
+  std::vector<std::exception_ptr> errors(placements.size());
+  tbb::parallel_for(std::size_t{0}, placements.size(), [&](std::size_t s) {
+    try {
+      if (placements[s].file.extension() == ".conf") {
+        detail::fail(conf, "a scan set cannot list another scan set (" +
+                               placements[s].file.filename().string() + ")");
+      }
+      scans[s] = read_scan(conf, placements[s].file);
+      scans[s].scalars = {};  // not merged: only the positions, normals and scan index are
+    } catch (...) {
+      errors[s] = std::current_exception();
+      scans[s] = {};
     }
-    scans.push_back(read_scan(conf, placement.file));
-    scans.back().scalars = {};  // not merged: only the positions, normals and scan index are
-    total += scans.back().size();
-    all_have_normals = all_have_normals && scans.back().has_normals();
+  });
+  std::size_t total = 0;
+  for (std::size_t s = 0; s < scans.size(); ++s) {
+    if (errors[s]) std::rethrow_exception(errors[s]);
+    total += scans[s].size();
+    all_have_normals = all_have_normals && scans[s].has_normals();
   }
-  merged.positions.reserve(total);
-  if (all_have_normals) merged.normals.reserve(total);
-  scan_index.reserve(total);
-  for (std::size_t s = 0; s < placements.size(); ++s) {
+  std::vector<std::size_t> first(scans.size() + 1, 0);  // each scan's first merged index
+  for (std::size_t s = 0; s < scans.size(); ++s) first[s + 1] = first[s] + scans[s].size();
+  merged.positions.resize(total);
+  if (all_have_normals) merged.normals.resize(total);
+  scan_index.resize(total);
+  tbb::parallel_for(std::size_t{0}, scans.size(), [&](std::size_t s) {
     const PointCloud& scan = scans[s];
     const Eigen::Matrix3d rotation = scan_rotation(placements[s]);
     for (std::size_t i = 0; i < scan.size(); ++i) {
-      merged.positions.push_back(rotation * scan.positions[i] + placements[s].translation);
-      if (all_have_normals) merged.normals.push_back(rotation * scan.normals[i]);
-      scan_index.push_back(static_cast<double>(s));
+      merged.positions[first[s] + i] = rotation * scan.positions[i] + placements[s].translation;
+      if (all_have_normals) merged.normals[first[s] + i] = rotation * scan.normals[i];
+      scan_index[first[s] + i] = static_cast<double>(s);
     }
-  }
+  });
   if (!all_have_normals) merged.normals.clear();
   merged.scalars.push_back({"scalar_scan", std::move(scan_index)});
   return merged;

@@ -51,7 +51,8 @@ class IoError : public std::runtime_error {
 ///                                 COUNT > 1, `_` padding and packed rgb / rgba are skipped.
 ///                                 NaN points of organized clouds are errors (remove them first).
 ///   .conf                         a Stanford scan set: every `bmesh` scan, read by this function
-///                                 and placed in the common frame (io/scan_configuration.hpp)
+///                                 and placed in the common frame (io/scan_configuration.hpp);
+///                                 the scans are read in parallel in the caller's task arena
 /// Coordinates must be finite: a NaN or Inf coordinate is an error that names the point (normals
 /// and scalars are passed through as read). Zero points, an empty file, a missing file or an
 /// unknown extension are errors too.

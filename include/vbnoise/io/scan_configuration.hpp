@@ -32,7 +32,10 @@ Eigen::Matrix3d scan_rotation(const ScanPlacement& placement);
 
 /// Reads every scan of a .conf file and merges them in the common frame, in bmesh order.
 /// Normals (when every scan has them) are rotated with the points; a `scalar_scan` field holds
-/// the 0-based index of each point's scan. Other per-scan scalars are dropped.
+/// the 0-based index of each point's scan. Other per-scan scalars are dropped. The scans are
+/// read in parallel, on the threads of the caller's TBB task arena (all cores by default; run
+/// the call inside a tbb::task_arena to bound them); errors are those of a serial read: the
+/// first failing scan in bmesh order is reported.
 PointCloud read_scan_configuration(const std::filesystem::path& conf);
 
 }  // namespace vbnoise::io
