@@ -359,18 +359,38 @@ double trimmed_chi2_mean(double c) {
 /// The median of chi2_1: a weighted median of pseudo-residuals divided by it estimates sigma^2.
 constexpr double kChi2Median = 0.454936423119572;
 
-/// The weighted median of the values.
-double weighted_median(std::vector<Weighted> residuals) {
-  std::sort(residuals.begin(), residuals.end(),
-            [](const Weighted& a, const Weighted& b) { return a.value < b.value; });
-  double total = 0.0;
-  for (const Weighted& r : residuals) total += r.weight;
-  double below = 0.0;
-  for (const Weighted& r : residuals) {
-    below += r.weight;
-    if (below >= 0.5 * total) return r.value;
+/// The values sorted, with running sums of their weights and weighted values: the weighted
+/// median and every trimmed mean then cost a binary search, not a pass over the values.
+struct SortedResiduals {
+  std::vector<double> value;     // ascending
+  std::vector<double> weight;    // weight[j]: sum of the weights of value[0 .. j)
+  std::vector<double> weighted;  // weighted[j]: sum of weight * value over value[0 .. j)
+};
+
+SortedResiduals sorted_residuals(std::span<const Weighted> residuals) {
+  std::vector<Weighted> sorted(residuals.begin(), residuals.end());
+  // Ties by weight, so that the order (and the running sums' rounding) is the values' own.
+  std::sort(sorted.begin(), sorted.end(), [](const Weighted& a, const Weighted& b) {
+    return a.value != b.value ? a.value < b.value : a.weight < b.weight;
+  });
+  SortedResiduals s;
+  s.value.reserve(sorted.size());
+  s.weight.assign(1, 0.0);
+  s.weighted.assign(1, 0.0);
+  for (const Weighted& r : sorted) {
+    s.value.push_back(r.value);
+    s.weight.push_back(s.weight.back() + r.weight);
+    s.weighted.push_back(s.weighted.back() + r.weight * r.value);
   }
-  return residuals.back().value;
+  return s;
+}
+
+/// The weighted median: the first value at which the running weight reaches half the total.
+double weighted_median(const SortedResiduals& s) {
+  const double half = 0.5 * s.weight.back();
+  const auto at = std::lower_bound(s.weight.begin() + 1, s.weight.end(), half);
+  const std::size_t j = static_cast<std::size_t>(at - s.weight.begin());
+  return s.value[std::min(j, s.value.size()) - 1];
 }
 
 /// The mean of the values <= trim^2 variance, corrected for the trimming, iterated to its fixed
@@ -379,19 +399,16 @@ double weighted_median(std::vector<Weighted> residuals) {
 /// everything; the median cannot be dragged up by less than half the values.
 /// `mean` is the plain mean, kept when the median is 0 (most predictions exact).
 double trimmed_variance(std::span<const Weighted> residuals, double mean, double trim) {
-  double variance = weighted_median({residuals.begin(), residuals.end()}) / kChi2Median;
+  const SortedResiduals s = sorted_residuals(residuals);
+  double variance = weighted_median(s) / kChi2Median;
   if (!(variance > 0.0)) return mean;
   const double consistency = trimmed_chi2_mean(trim);
   for (int iteration = 0; iteration < kMaxTrimIterations; ++iteration) {
-    double kept = 0.0, kept_weight = 0.0;
-    for (const Weighted& r : residuals) {
-      if (r.value <= trim * trim * variance) {
-        kept += r.weight * r.value;
-        kept_weight += r.weight;
-      }
-    }
-    if (!(kept_weight > 0.0)) break;
-    const double next = kept / kept_weight / consistency;
+    // The values kept: value[0 .. kept).
+    const std::size_t kept = static_cast<std::size_t>(
+        std::upper_bound(s.value.begin(), s.value.end(), trim * trim * variance) - s.value.begin());
+    if (!(s.weight[kept] > 0.0)) break;
+    const double next = s.weighted[kept] / s.weight[kept] / consistency;
     const bool settled = std::abs(next - variance) <= 1e-12 * variance;
     variance = next;
     if (settled) break;
@@ -460,26 +477,21 @@ struct Predictions {
 
 /// The pseudo-residuals of every point with a well-posed prediction, with their bell weights.
 struct Residuals {
-  std::vector<Weighted> raw, detrended;  // detrended empty without a trend
-  std::vector<int> owner;                // the point of each residual
+  std::vector<Weighted> raw, detrended;  // detrended empty without detrending
 };
 
-/// One member's prediction: its pseudo-residuals and the candidates it was made from.
+/// One member's prediction: its pseudo-residuals.
 struct Prediction {
-  PseudoResiduals e;            // NaN raw when not well posed (or not predicted)
-  double phi = 0.0;             // bell weight of the member
-  std::vector<int> candidates;  // the final candidates (after any widening)
+  PseudoResiduals e;  // NaN raw when not well posed
 };
 
 /// The prediction of member `self` from its nearest members not `excluded`.
 void predict(const Predictions& c, std::span<const char> excluded, const Block& block, int self,
              std::vector<Candidate>& candidates, Prediction& out) {
   out.e = {};
-  out.candidates.clear();
   // With more twins than the widest search takes, every candidate would sit at q's (x, y):
-  // never an area, so no prediction. Skipping the searches gives the same result (a twin
-  // never gets a pseudo-residual, so never becomes excluded, so the candidates that the second
-  // pass checks do not matter), and keeps a block of duplicates from costing its size squared.
+  // never an area, so no prediction. Skipping the searches gives the same result, and keeps a
+  // block of duplicates from costing its size squared.
   if (c.grid.twins[self] - 1 >= (c.neighbours << kMaxDoublings)) return;
   int count = c.neighbours;
   tangential_nearest(c.points, c.grid, excluded, &block, self, count, candidates);
@@ -489,60 +501,11 @@ void predict(const Predictions& c, std::span<const char> excluded, const Block& 
     count *= 2;
     tangential_nearest(c.points, c.grid, excluded, nullptr, self, count, candidates);
   }
-  for (const Candidate& candidate : candidates) out.candidates.push_back(candidate.second);
   if (static_cast<int>(candidates.size()) < c.neighbours || !areal(c.points, self, candidates)) {
     return;
   }
   out.e = c.terms == 6 ? pseudo_residuals<6>(c.points, c.trend, c.slope_squared, self, candidates)
                        : pseudo_residuals<3>(c.points, c.trend, c.slope_squared, self, candidates);
-}
-
-/// Predicts every member with a bell weight, or, `again`, only those whose candidates
-/// include a newly excluded point: the others would search and fit exactly as before (their
-/// nearest non-excluded members are unchanged), so their predictions are kept.
-void predict_all(const Predictions& c, std::span<const char> excluded,
-                 std::span<Prediction> predictions, bool again) {
-  std::vector<Candidate> candidates;
-  Block block;
-  const Grid& g = c.grid;
-  // Cell by cell, so that a cell's members share the gathered 3 x 3 block (the predictions
-  // are independent: their order does not matter).
-  for (int cell = 0; cell + 1 < static_cast<int>(g.start.size()); ++cell) {
-    bool gathered = false;
-    for (int k = g.start[cell]; k < g.start[cell + 1]; ++k) {
-      const int self = g.order[k];
-      Prediction& p = predictions[self];
-      if (!again) {
-        p.e = {};
-        p.candidates.clear();
-        const double tangential = std::hypot(c.points[self].x(), c.points[self].y());
-        p.phi = bell_weight(tangential, c.weight_radius);
-      }
-      if (p.phi <= 0.0) continue;
-      if (again && std::none_of(p.candidates.begin(), p.candidates.end(),
-                                [&](int i) { return excluded[i] != 0; })) {
-        continue;
-      }
-      if (!gathered) {
-        gather_block(g, excluded, cell % g.columns, cell / g.columns, block);
-        gathered = true;
-      }
-      predict(c, excluded, block, self, candidates, p);
-    }
-  }
-}
-
-/// The well-posed pseudo-residuals, in member order, with their bell weights.
-Residuals collect(const Predictions& c, std::span<const Prediction> predictions) {
-  Residuals out;
-  for (int self = 0; self < static_cast<int>(predictions.size()); ++self) {
-    const Prediction& p = predictions[self];
-    if (p.phi <= 0.0 || std::isnan(p.e.raw)) continue;
-    out.raw.push_back({p.e.raw, p.phi});
-    if (!c.trend.empty()) out.detrended.push_back({p.e.detrended, p.phi});
-    out.owner.push_back(self);
-  }
-  return out;
 }
 
 /// The variance of the raw heights, or of the detrended ones when that is lower.
@@ -552,6 +515,118 @@ double pooled(const Residuals& e, double trim) {
 }
 
 }  // namespace
+
+void predict_members(std::span<const Eigen::Vector3d> points, double r, const DiffOptions& options,
+                     std::span<const int> selected, std::span<const char> excluded,
+                     std::span<MemberResiduals> out, MemberCandidates* candidates_out) {
+  for (MemberResiduals& e : out) e = {};
+  if (candidates_out != nullptr) {
+    candidates_out->index.clear();
+    candidates_out->first.assign(selected.size(), 0);
+    candidates_out->last.assign(selected.size(), 0);
+  }
+  const int terms = options.degree >= 2 ? 6 : 3;
+  const int neighbours = std::max(options.neighbours, terms);
+  if (!(r > 0.0) || !std::isfinite(r)) return;
+  if (static_cast<int>(points.size()) < neighbours + 1) return;
+  for (const Eigen::Vector3d& p : points) {
+    if (!p.allFinite()) return;
+  }
+  // A block of duplicates: thinned as fit_differences thins; a selected point thinned away
+  // gets no prediction.
+  std::vector<Eigen::Vector3d> thinned;
+  std::vector<int> position(points.size(), -1), original;  // original: thinned -> points
+  if (points.size() > kMaxMembers) {
+    for (std::size_t i = 0; i < kMaxMembers; ++i) {
+      const std::size_t kept = i * points.size() / kMaxMembers;
+      position[kept] = static_cast<int>(i);
+      original.push_back(static_cast<int>(kept));
+      thinned.push_back(points[kept]);
+    }
+    points = thinned;
+  } else {
+    for (std::size_t i = 0; i < points.size(); ++i) position[i] = static_cast<int>(i);
+  }
+  std::vector<char> mask(points.size(), 0);
+  if (!excluded.empty()) {
+    for (std::size_t i = 0; i < position.size(); ++i) {
+      if (excluded[i] && position[i] >= 0) mask[position[i]] = 1;
+    }
+  }
+  const Trend trend = quadric_trend(points, r);
+  const Predictions context{
+      points,
+      bucket(points),
+      options.detrend ? std::span<const double>(trend.height) : std::span<const double>{},
+      trend.slope_squared,
+      neighbours,
+      terms,
+      options.weight_radius * r};
+  const Grid& g = context.grid;
+  // By grid cell, so that the selected members of a cell share one gathered 3 x 3 block (the
+  // predictions are independent: their order does not matter).
+  std::vector<std::pair<int, std::size_t>> by_cell;  // (cell, j)
+  for (std::size_t j = 0; j < selected.size(); ++j) {
+    const int self = position[selected[j]];
+    if (self >= 0) by_cell.emplace_back(g.row[self] * g.columns + g.column[self], j);
+  }
+  std::sort(by_cell.begin(), by_cell.end());
+  std::vector<Candidate> candidates;
+  Block block;
+  Prediction prediction;
+  int gathered = -1;
+  for (const auto& [cell, j] : by_cell) {
+    if (cell != gathered) {
+      gather_block(g, mask, cell % g.columns, cell / g.columns, block);
+      gathered = cell;
+    }
+    predict(context, mask, block, position[selected[j]], candidates, prediction);
+    out[j].raw = prediction.e.raw;
+    out[j].detrended =
+        std::isnan(prediction.e.detrended) ? prediction.e.raw : prediction.e.detrended;
+    if (candidates_out != nullptr) {
+      candidates_out->first[j] = static_cast<int>(candidates_out->index.size());
+      for (const Candidate& c : candidates) {
+        candidates_out->index.push_back(original.empty() ? c.second : original[c.second]);
+      }
+      candidates_out->last[j] = static_cast<int>(candidates_out->index.size());
+    }
+  }
+}
+
+std::vector<char> wild_points(std::span<const double> residuals, double exclude) {
+  std::vector<char> wild(residuals.size(), 0);
+  std::vector<double> finite;
+  for (double e : residuals) {
+    if (!std::isnan(e)) finite.push_back(e);
+  }
+  if (finite.empty() || !(exclude > 0.0)) return wild;
+  const auto middle = finite.begin() + static_cast<std::ptrdiff_t>(finite.size() / 2);
+  std::nth_element(finite.begin(), middle, finite.end());
+  const double threshold = exclude * exclude * (*middle / kChi2Median);
+  if (!(threshold > 0.0)) return wild;  // most predictions exact: nothing stands out
+  for (std::size_t i = 0; i < residuals.size(); ++i) wild[i] = residuals[i] > threshold ? 1 : 0;
+  return wild;
+}
+
+DiffFit pool_residuals(std::span<const MemberResiduals> residuals, std::span<const double> weights,
+                       const DiffOptions& options) {
+  Residuals e;
+  for (std::size_t j = 0; j < residuals.size(); ++j) {
+    if (!(weights[j] > 0.0) || std::isnan(residuals[j].raw)) continue;
+    e.raw.push_back({residuals[j].raw, weights[j]});
+    if (options.detrend) e.detrended.push_back({residuals[j].detrended, weights[j]});
+  }
+  DiffFit fit;
+  fit.residuals = static_cast<int>(e.raw.size());
+  if (e.raw.empty()) {
+    fit.status = FitStatus::degenerate_footprint;
+    fit.sigma = std::numeric_limits<double>::quiet_NaN();
+    return fit;
+  }
+  fit.sigma = std::sqrt(pooled(e, options.trim));
+  return fit;
+}
 
 DiffFit fit_differences(std::span<const Eigen::Vector3d> points, double r,
                         const DiffOptions& options) {
@@ -568,51 +643,41 @@ DiffFit fit_differences(std::span<const Eigen::Vector3d> points, double r,
   for (const Eigen::Vector3d& p : points) {
     if (!p.allFinite()) return fail(FitStatus::non_finite_input);
   }
-  std::vector<Eigen::Vector3d> thinned;
-  if (points.size() > kMaxMembers) {
-    for (std::size_t i = 0; i < kMaxMembers; ++i) {
-      thinned.push_back(points[i * points.size() / kMaxMembers]);
-    }
-    points = thinned;
+  std::vector<int> selected;
+  std::vector<double> weights;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const double phi =
+        bell_weight(std::hypot(points[i].x(), points[i].y()), options.weight_radius * r);
+    if (phi <= 0.0) continue;
+    selected.push_back(static_cast<int>(i));
+    weights.push_back(phi);
   }
-  const Trend trend = quadric_trend(points, r);
-  const Predictions context{
-      points,
-      bucket(points),
-      options.detrend ? std::span<const double>(trend.height) : std::span<const double>{},
-      trend.slope_squared,
-      neighbours,
-      terms,
-      options.weight_radius * r};
-  std::vector<char> excluded(points.size(), 0);
-  // One store of predictions per thread, reused from fit to fit: the candidate lists of a few
-  // hundred members a fit, allocated afresh, made a tenth of the run time in malloc and free.
-  thread_local std::vector<Prediction> store;
-  if (store.size() < points.size()) store.resize(points.size());
-  const std::span<Prediction> predictions(store.data(), points.size());
-  predict_all(context, excluded, predictions, false);
-  Residuals e = collect(context, predictions);
-  fit.residuals = static_cast<int>(e.raw.size());
-  if (e.raw.empty()) return fail(FitStatus::degenerate_footprint);
-  double variance = pooled(e, options.trim);
-  // A wild point (an outlier, a crease) also spoils the predictions of the points it helps
-  // predict: once it stands out, predict again without it.
-  if (options.trim > 0.0 && options.exclude > 0.0 && variance > 0.0) {
-    bool any = false;
-    for (std::size_t j = 0; j < e.raw.size(); ++j) {
-      if (e.raw[j].value > options.exclude * options.exclude * variance) {
-        excluded[e.owner[j]] = 1;
-        any = true;
+  std::vector<MemberResiduals> residuals(selected.size());
+  MemberCandidates candidates;
+  predict_members(points, r, options, selected, {}, residuals, &candidates);
+  const DiffFit first = pool_residuals(residuals, weights, options);
+  if (first.status != FitStatus::ok || !(options.exclude > 0.0)) return first;
+  // Wild points predict nothing: with them out of the candidates, predict again the members
+  // whose candidates held one.
+  std::vector<double> own(points.size(), std::numeric_limits<double>::quiet_NaN());
+  for (std::size_t j = 0; j < selected.size(); ++j) own[selected[j]] = residuals[j].raw;
+  const std::vector<char> wild = wild_points(own, options.exclude);
+  std::vector<int> again;
+  std::vector<std::size_t> slot;
+  for (std::size_t j = 0; j < selected.size(); ++j) {
+    for (int t = candidates.first[j]; t < candidates.last[j]; ++t) {
+      if (wild[candidates.index[t]]) {
+        again.push_back(selected[j]);
+        slot.push_back(j);
+        break;
       }
     }
-    if (any) {
-      predict_all(context, excluded, predictions, true);
-      const Residuals again = collect(context, predictions);
-      if (!again.raw.empty()) variance = pooled(again, options.trim);
-    }
   }
-  fit.sigma = std::sqrt(variance);
-  return fit;
+  if (again.empty()) return first;
+  std::vector<MemberResiduals> redone(again.size());
+  predict_members(points, r, options, again, wild, redone, nullptr);
+  for (std::size_t t = 0; t < again.size(); ++t) residuals[slot[t]] = redone[t];
+  return pool_residuals(residuals, weights, options);
 }
 
 }  // namespace vbnoise

@@ -36,13 +36,15 @@ class CellSplitter {
       : index_(index), normals_(normals), options_(options), loaded_(loaded) {}
 
   /// Appends the leaves' fit inputs of `cell` to `fits`; counts the escaped neighbourhoods.
-  void split(const Cell& cell, std::vector<FitInput>& fits, std::size_t& escaped) {
+  void split(const Cell& cell, std::vector<FitInput>& fits,
+             std::vector<std::vector<std::uint32_t>>& leaves, std::size_t& escaped) {
     const std::uint32_t centre = nearest_to_middle(cell);
     FitInput input = fit_input(index_, normals_, centre, options_.input, scratch_);
     const auto points = index_.points();
     if (!loaded_.holds_ball(points[centre], std::numbers::sqrt3 * input.radius)) ++escaped;
     if (cell.depth >= options_.max_depth || cell.points.size() == 1 || is_leaf(cell, input)) {
       fits.push_back(std::move(input));
+      leaves.emplace_back(cell.points.begin(), cell.points.end());
       return;
     }
     // Octants by the middle, each keeping the index order (a stable counting sort).
@@ -68,7 +70,7 @@ class CellSplitter {
       }
       split({lo, 0.5 * cell.side, cell.points.subspan(start[o], start[o + 1] - start[o]),
              cell.depth + 1},
-            fits, escaped);
+            fits, leaves, escaped);
     }
   }
 
@@ -169,6 +171,7 @@ Schedule grid_schedule(const PointIndex& index, std::span<const Eigen::Vector3d>
   TopCells cells = arena.execute([&] { return group_by_top_cell(points, owned, options.cell); });
   const std::size_t count = cells.keys.size();
   std::vector<std::vector<FitInput>> fits(count);
+  std::vector<std::vector<std::vector<std::uint32_t>>> leaves(count);
   std::vector<std::size_t> escaped(count, 0);
   tbb::enumerable_thread_specific<CellSplitter> splitters(
       [&] { return CellSplitter(index, normals, options, loaded); });
@@ -176,26 +179,32 @@ Schedule grid_schedule(const PointIndex& index, std::span<const Eigen::Vector3d>
   for (std::size_t begin = 0; begin < count; begin += kBatch) {
     const std::size_t end = std::min(count, begin + kBatch);
     arena.execute([&] {
-      tbb::parallel_for(tbb::blocked_range<std::size_t>(begin, end, 4),
-                        [&](const tbb::blocked_range<std::size_t>& range) {
-                          CellSplitter& splitter = splitters.local();
-                          for (std::size_t c = range.begin(); c != range.end(); ++c) {
-                            const std::span<std::uint32_t> members(
-                                cells.order.data() + cells.starts[c],
-                                cells.starts[c + 1] - cells.starts[c]);
-                            const Eigen::Vector3d lo = cells.keys[c].cast<double>() * options.cell;
-                            splitter.split({lo, options.cell, members, 0}, fits[c], escaped[c]);
-                          }
-                        });
+      tbb::parallel_for(
+          tbb::blocked_range<std::size_t>(begin, end, 4),
+          [&](const tbb::blocked_range<std::size_t>& range) {
+            CellSplitter& splitter = splitters.local();
+            for (std::size_t c = range.begin(); c != range.end(); ++c) {
+              const std::span<std::uint32_t> members(cells.order.data() + cells.starts[c],
+                                                     cells.starts[c + 1] - cells.starts[c]);
+              const Eigen::Vector3d lo = cells.keys[c].cast<double>() * options.cell;
+              splitter.split({lo, options.cell, members, 0}, fits[c], leaves[c], escaped[c]);
+            }
+          });
     });
     if (progress && !progress(double(end) / count)) {
       cancelled = true;
       return schedule;
     }
   }
+  schedule.home.assign(points.size(), Schedule::kNoHome);
   for (std::size_t c = 0; c < count; ++c) {
     schedule.escaped += escaped[c];
-    for (FitInput& input : fits[c]) schedule.fits.push_back(std::move(input));
+    for (std::size_t leaf = 0; leaf < fits[c].size(); ++leaf) {
+      for (std::uint32_t i : leaves[c][leaf]) {
+        schedule.home[i] = static_cast<std::uint32_t>(schedule.fits.size());
+      }
+      schedule.fits.push_back(std::move(fits[c][leaf]));
+    }
   }
   // Left in cell order, which is spatial: the fits then run over neighbouring points one after
   // the other, whatever the input order (tile_fits sorts their outcomes by centre).

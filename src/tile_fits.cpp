@@ -12,6 +12,8 @@
 #include <limits>
 #include <numbers>
 
+#include "vbnoise/diff_pooling.hpp"
+
 #include "vbnoise/point_index.hpp"
 
 namespace vbnoise {
@@ -196,6 +198,76 @@ void add_own(const TilePoints& tile, const GlobalFrame& frame, tbb::task_arena& 
   });
 }
 
+/// The home fits of the members of `fits` that have none yet (diff): the whole top cells that
+/// hold those members, scheduled as the tile that owns them schedules them. Returns the new
+/// fits, and sets home[] of their cells' points to `first` + their index (`first`: where they
+/// will be listed). A top cell not wholly loaded would split differently: it counts as escaped.
+Schedule home_fits_of_members(const PointIndex& index, const TilePoints& tile,
+                              const GlobalFrame& frame, std::span<const Eigen::Vector3d> normals,
+                              const EstimateOptions& options, std::span<const FitInput> fits,
+                              std::size_t first, std::vector<std::uint32_t>& home,
+                              bool& cancelled) {
+  const auto& points = tile.positions;
+  std::vector<CellKey> needed;
+  for (const FitInput& input : fits) {
+    for (std::uint32_t i : input.members) {
+      if (home[i] == Schedule::kNoHome) needed.push_back(top_cell(points[i], frame.cell));
+    }
+  }
+  std::sort(needed.begin(), needed.end(), CellKeyLess{});
+  needed.erase(std::unique(needed.begin(), needed.end(),
+                           [](const CellKey& a, const CellKey& b) { return (a == b).all(); }),
+               needed.end());
+  if (needed.empty()) return {};
+  std::vector<std::uint8_t> owned(points.size(), 0);
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    owned[i] = std::binary_search(needed.begin(), needed.end(), top_cell(points[i], frame.cell),
+                                  CellKeyLess{});
+  }
+  GridScheduleOptions grid;
+  grid.input = {options.k, options.sheet_gap};
+  grid.cell = frame.cell;
+  Schedule more =
+      grid_schedule(index, normals, grid, owned, tile.loaded, {}, cancelled, options.threads);
+  for (const CellKey& key : needed) {
+    const Eigen::Vector3d middle = (key.cast<double>() + 0.5).matrix() * frame.cell;
+    if (!tile.loaded.holds_ball(middle, 0.5 * frame.cell)) ++more.escaped;
+  }
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    if (more.home[i] != Schedule::kNoHome) {
+      home[i] = static_cast<std::uint32_t>(first + more.home[i]);
+    }
+  }
+  return more;
+}
+
+/// diff on a tile: the core's fits, every member predicted in its home fit. The fits' members
+/// beyond the core are predicted by the home fits of their cells, and those fits' wild points
+/// are marked from the home fits of their own members: two rings of home fits around the core.
+bool run_diff(const PointIndex& index, const TilePoints& tile, const GlobalFrame& frame,
+              std::span<const Eigen::Vector3d> normals, const EstimateOptions& options,
+              Schedule& schedule, TileFits& result) {
+  DiffFitGroups groups;
+  groups.pooled = schedule.fits.size();
+  bool cancelled = false;
+  // Ring one: the home fits of the pooled fits' members; ring two: of ring one's members.
+  for (int ring = 1; ring <= 2 && !cancelled; ++ring) {
+    const std::size_t begin = ring == 1 ? 0 : groups.pooled;
+    const std::span<const FitInput> previous =
+        std::span<const FitInput>(schedule.fits).subspan(begin, schedule.fits.size() - begin);
+    Schedule more = home_fits_of_members(index, tile, frame, normals, options, previous,
+                                         schedule.fits.size(), schedule.home, cancelled);
+    result.escaped += more.escaped;
+    for (FitInput& input : more.fits) schedule.fits.push_back(std::move(input));
+    if (ring == 1) groups.checked = schedule.fits.size();
+  }
+  if (cancelled) return false;
+  const bool done =
+      diff_fits(tile.positions, schedule.fits, schedule.home, groups, options, result.records);
+  schedule.fits.resize(groups.pooled);
+  return done;
+}
+
 }  // namespace
 
 TileFits tile_fits(const TilePoints& tile, const GlobalFrame& frame,
@@ -227,7 +299,9 @@ TileFits tile_fits(const TilePoints& tile, const GlobalFrame& frame,
                           : grid_core(index, tile, frame, normals, options, result.cancelled);
   result.escaped += schedule.escaped;
   if (result.cancelled) return result;
-  result.cancelled = !run_fits(tile.positions, schedule.fits, options, result.records);
+  result.cancelled = options.method == NoiseMethod::diff
+                         ? !run_diff(index, tile, frame, normals, options, schedule, result)
+                         : !run_fits(tile.positions, schedule.fits, options, result.records);
   result.inputs = std::move(schedule.fits);
   if (result.cancelled) return result;
   add_own(tile, frame, arena, result);

@@ -24,7 +24,7 @@ TileGrid tile_grid(const GlobalFrame& frame, const TileOptions& options, int k) 
 }
 
 double first_halo(const GlobalFrame& frame, const TileOptions& options) {
-  return options.halo > 0.0 ? options.halo : 4.0 * frame.radius;
+  return options.halo > 0.0 ? options.halo : 8.0 * frame.radius;
 }
 
 namespace {

@@ -3,6 +3,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <numeric>
 #include <random>
@@ -351,6 +352,47 @@ TEST_P(Estimate, NonFiniteOrZeroGivenNormalsFallBackToPca) {
 
 INSTANTIATE_TEST_SUITE_P(Scheduled, Estimate, ::testing::Values(NoiseMethod::diff, NoiseMethod::vb),
                          method_name);
+
+/// The median of the values at the flagged indices.
+double median_where(const std::vector<double>& values, const std::vector<bool>& flagged) {
+  std::vector<double> kept;
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    if (flagged[i]) kept.push_back(values[i]);
+  }
+  std::nth_element(kept.begin(), kept.begin() + kept.size() / 2, kept.end());
+  return kept[kept.size() / 2];
+}
+
+TEST(EstimateDiff, WildPointsNearTheSurfaceDoNotSpoilTheirNeighbours) {
+  // A noisy unit square, every 10th point with 6 times the noise (mixed pixels): the wild
+  // points stay on the surface's sheet, so they are members of the neighbourhoods, and spoil the
+  // predictions they take part in unless they leave the candidates (DiffOptions::exclude). The
+  // estimate is the Gaussian core's.
+  constexpr int kPoints = 20000;
+  constexpr double kNoise = 0.001;
+  std::mt19937_64 rng(21);
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  std::normal_distribution<double> gauss(0.0, kNoise);
+  Points points;
+  std::vector<bool> inlier;
+  for (int i = 0; i < kPoints; ++i) {
+    const double x = uniform(rng), y = uniform(rng);
+    const bool wild = i % 10 == 0;
+    points.emplace_back(x, y, (wild ? 6.0 : 1.0) * gauss(rng));
+    inlier.push_back(!wild && std::min({x, y, 1.0 - x, 1.0 - y}) > 0.1);
+  }
+  const NoiseEstimate estimate = estimate_with(NoiseMethod::diff, points);
+  const double with = median_where(estimate.sigma, inlier) / kNoise;
+  EstimateOptions keep;
+  keep.diff.exclude = 0.0;
+  const double without =
+      median_where(estimate_with(NoiseMethod::diff, points, {}, keep).sigma, inlier) / kNoise;
+  std::printf("inliers' median sigma / truth: %.3f, without excluding wild points %.3f\n", with,
+              without);
+  // 1.09 and 1.21 when written: the trimming alone leaves twice the excess.
+  EXPECT_NEAR(with, 1.0, 0.15);
+  EXPECT_GT(without, with + 0.05);
+}
 
 TEST(EstimateInput, BadInputThrowsInvalidArgument) {
   const NoisySphere sphere = noisy_sphere(100, 1.0, 1.0, 14);

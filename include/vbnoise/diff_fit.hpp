@@ -4,7 +4,9 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <limits>
 #include <span>
+#include <vector>
 
 #include "vbnoise/model_selection.hpp"
 
@@ -17,7 +19,9 @@ struct DiffOptions {
   double weight_radius = 2.0;  // support of the bell that weighs members, units of r
   double trim = 3.0;           // pseudo-residuals above trim^2 sigma^2 are left out (0: none)
   bool detrend = true;         // also try the heights minus the fit's quadric; keep the lower
-  double exclude = 4.0;        // points above exclude^2 sigma^2 no longer predict (0: never)
+  double exclude = 4.0;        // points whose own pseudo-residual is above exclude^2 sigma0^2
+                               // (sigma0^2: the median over the fit / 0.4549) predict no other
+                               // point (0: never)
 };
 
 /// Result of fit_differences. sigma is NaN exactly when status is not ok.
@@ -38,16 +42,54 @@ struct DiffFit {
 /// predicted by extrapolation, count less. Then, for trim > 0, the mean is taken again over
 /// the e <= trim^2 sigma^2 only and divided by E[chi2_1 | chi2_1 <= trim^2], until it settles:
 /// unbiased for Gaussian noise, while a sharp edge or an outlier, whose pseudo-residuals are
-/// far above the noise, no longer drags sigma up; and when some point's pseudo-residual is
-/// above exclude^2 sigma^2, every prediction is made again without it (a wild point spoils the
-/// predictions it takes part in too). Differences measure the shape at the scale
+/// far above the noise, no longer drags sigma up; and the members whose candidates held a wild
+/// point (wild_points) are predicted again without the wild points, which spoil the predictions
+/// they take part in. Differences measure the shape at the scale
 /// of the point spacing, not of r: curvature that a polynomial over r would read as noise
-/// cancels.
+/// cancels. This is one neighbourhood on its own: `estimate` predicts each point in its home
+/// fit only and pools there (diff_pooling.hpp), with predict_members and pool_residuals.
 /// More than 2048 points are thinned to 2048, evenly in their order (only a block of
 /// duplicates makes a neighbourhood that large; the search would visit it whole).
 /// Never throws: too_few_points below neighbours + 1 points, invalid_radius for r <= 0 or
 /// not finite, non_finite_input, degenerate_footprint when no prediction is well posed.
 DiffFit fit_differences(std::span<const Eigen::Vector3d> points, double r,
                         const DiffOptions& options = {});
+
+/// The two pseudo-residuals of one point predicted in one neighbourhood: of its heights as
+/// they are, and of its heights minus the neighbourhood's quadric trend (the raw one where the
+/// neighbourhood carries no quadric, or detrending is off). NaN when the point's prediction is
+/// not well posed.
+struct MemberResiduals {
+  double raw = std::numeric_limits<double>::quiet_NaN();
+  double detrended = std::numeric_limits<double>::quiet_NaN();
+};
+
+/// The candidates that predicted each selected point, as indices into the neighbourhood:
+/// those of selected[j] are index[first[j] .. last[j]).
+struct MemberCandidates {
+  std::vector<int> index;
+  std::vector<int> first, last;
+};
+
+/// The pseudo-residuals of the `selected` points of a neighbourhood (indices into `points`),
+/// each predicted from its tangentially nearest fellow members not marked in `excluded` (empty:
+/// none) as in fit_differences; out[j] belongs to selected[j]. `candidates`, when given,
+/// receives the candidates each was predicted from. Same inputs as fit_differences; all NaN
+/// where it would fail.
+void predict_members(std::span<const Eigen::Vector3d> points, double r, const DiffOptions& options,
+                     std::span<const int> selected, std::span<const char> excluded,
+                     std::span<MemberResiduals> out, MemberCandidates* candidates = nullptr);
+
+/// 1 for each point whose pseudo-residual (raw; NaN: none) is above exclude^2 times the
+/// median of the finite ones / 0.4549 (the median of chi2_1): the wild points, which predict
+/// no other point. All 0 for exclude <= 0, or when the median is 0.
+std::vector<char> wild_points(std::span<const double> residuals, double exclude);
+
+/// sigma from the pseudo-residuals of a fit's members, each with its bell weight, pooled as
+/// fit_differences pools its own (bell-weighted mean, trimmed; the lower of raw and detrended).
+/// Members with a NaN raw value or a weight <= 0 are left out. Status degenerate_footprint
+/// when none is left.
+DiffFit pool_residuals(std::span<const MemberResiduals> residuals, std::span<const double> weights,
+                       const DiffOptions& options);
 
 }  // namespace vbnoise

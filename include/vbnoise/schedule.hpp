@@ -21,13 +21,16 @@ struct ScheduleOptions {
 
 /// The centres in the order they were chosen, with their fit inputs, and the coverage.
 struct Schedule {
-  std::vector<FitInput> fits;    // schedule order: the merge runs in this order
-  std::vector<double> coverage;  // L per point (Eq. 28), from every scheduled fit (sweeps;
-                                 // the grid schedule leaves it empty, the merge computes it)
-  std::size_t precomputed = 0;   // neighbourhoods computed ahead, in parallel
-  std::size_t wasted = 0;        // of those, points covered before their turn (not centres)
-  std::size_t in_order = 0;      // centres predicted covered, computed at their turn (serially)
-  std::size_t escaped = 0;       // grid schedule: neighbourhoods that left the loaded region
+  std::vector<FitInput> fits;       // schedule order: the merge runs in this order
+  std::vector<double> coverage;     // L per point (Eq. 28), from every scheduled fit (sweeps;
+                                    // the grid schedule leaves it empty, the merge computes it)
+  std::size_t precomputed = 0;      // neighbourhoods computed ahead, in parallel
+  std::size_t wasted = 0;           // of those, points covered before their turn (not centres)
+  std::size_t in_order = 0;         // centres predicted covered, computed at their turn (serially)
+  std::size_t escaped = 0;          // grid schedule: neighbourhoods that left the loaded region
+  std::vector<std::uint32_t> home;  // grid schedule: per point, the fit of its leaf cell, or
+                                    // kNoHome (a point of no scheduled cell)
+  static constexpr std::uint32_t kNoHome = 0xffffffffu;
 };
 
 /// Called with the fraction done in [0, 1]; returning false cancels.

@@ -15,7 +15,7 @@ namespace vbnoise {
 struct TileOptions {
   double tile_size = 0.0;               // side of a tile's core, input units; 0 = auto
   std::size_t auto_points = 2'000'000;  // auto: about this many points per tile
-  double halo = 0.0;                    // first halo width, input units; 0 = 4 r (r guessed
+  double halo = 0.0;                    // first halo width, input units; 0 = 8 r (r guessed
                                         // from the box); doubled while a computation of the
                                         // core reaches past it
 };

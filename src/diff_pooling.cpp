@@ -1,0 +1,181 @@
+#include "vbnoise/diff_pooling.hpp"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "vbnoise/diff_fit.hpp"
+
+namespace vbnoise {
+
+namespace {
+
+/// Reusable buffers of one thread.
+struct Scratch {
+  std::vector<Eigen::Vector3d> local;
+  std::vector<int> selected;
+  std::vector<MemberResiduals> residuals;
+  std::vector<double> values;
+  std::vector<char> excluded;
+  MemberCandidates candidates;
+};
+
+/// What a fit's first pass found for the points it is home to: their member positions in the
+/// fit and the members that predicted each (MemberCandidates), for the second pass.
+struct HomePredictions {
+  std::vector<int> selected;
+  MemberCandidates candidates;
+};
+
+/// The members of fit j that it is home to, as positions in its member list.
+void home_members(const FitInput& input, std::uint32_t j, std::span<const std::uint32_t> home,
+                  std::vector<int>& selected) {
+  selected.clear();
+  for (std::size_t k = 0; k < input.members.size(); ++k) {
+    if (home[input.members[k]] == j) selected.push_back(static_cast<int>(k));
+  }
+}
+
+/// Pass one for fit j: the pseudo-residuals of the members it is home to; their candidates
+/// when `kept` is given.
+void predict_home(std::span<const Eigen::Vector3d> points, const FitInput& input, std::uint32_t j,
+                  std::span<const std::uint32_t> home, const DiffOptions& options, Scratch& s,
+                  std::span<MemberResiduals> residuals, HomePredictions* kept) {
+  home_members(input, j, home, s.selected);
+  if (s.selected.empty()) return;
+  local_coordinates(points, input, s.local);
+  s.residuals.resize(s.selected.size());
+  predict_members(s.local, input.radius, options, s.selected, {}, s.residuals,
+                  kept != nullptr ? &kept->candidates : nullptr);
+  // Each point has one home fit: no other fit writes its entry.
+  for (std::size_t t = 0; t < s.selected.size(); ++t) {
+    residuals[input.members[s.selected[t]]] = s.residuals[t];
+  }
+  if (kept != nullptr) kept->selected = s.selected;
+}
+
+/// Pass two for fit j: its wild members from their first-pass pseudo-residuals; the points it
+/// is home to whose candidates held one, predicted again without them, into `again`.
+void predict_home_again(std::span<const Eigen::Vector3d> points, const FitInput& input,
+                        const HomePredictions& first, std::span<const MemberResiduals> residuals,
+                        const DiffOptions& options, Scratch& s, std::span<MemberResiduals> again) {
+  if (first.selected.empty()) return;
+  s.values.resize(input.members.size());
+  for (std::size_t k = 0; k < input.members.size(); ++k) {
+    s.values[k] = residuals[input.members[k]].raw;
+  }
+  const std::vector<char> wild = wild_points(s.values, options.exclude);
+  s.selected.clear();
+  for (std::size_t t = 0; t < first.selected.size(); ++t) {
+    const auto begin = first.candidates.index.begin() + first.candidates.first[t];
+    const auto end = first.candidates.index.begin() + first.candidates.last[t];
+    if (std::any_of(begin, end, [&](int k) { return wild[k] != 0; })) {
+      s.selected.push_back(first.selected[t]);
+    }
+  }
+  if (s.selected.empty()) return;
+  local_coordinates(points, input, s.local);
+  s.residuals.resize(s.selected.size());
+  predict_members(s.local, input.radius, options, s.selected, wild, s.residuals, nullptr);
+  for (std::size_t t = 0; t < s.selected.size(); ++t) {
+    again[input.members[s.selected[t]]] = s.residuals[t];
+  }
+}
+
+/// The status fit_differences gives before any prediction, ok when the fit can be pooled.
+FitStatus precondition(const FitInput& input, std::span<const Eigen::Vector3d> local,
+                       const DiffOptions& options) {
+  const int terms = options.degree >= 2 ? 6 : 3;
+  const int neighbours = std::max(options.neighbours, terms);
+  if (!(input.radius > 0.0) || !std::isfinite(input.radius)) return FitStatus::invalid_radius;
+  if (static_cast<int>(local.size()) < neighbours + 1) return FitStatus::too_few_points;
+  for (const Eigen::Vector3d& p : local) {
+    if (!p.allFinite()) return FitStatus::non_finite_input;
+  }
+  return FitStatus::ok;
+}
+
+/// Pass three for one fit: its sigma from its members' pseudo-residuals.
+FitRecord pool_fit(std::span<const Eigen::Vector3d> points, const FitInput& input,
+                   std::span<const MemberResiduals> residuals, const DiffOptions& options,
+                   Scratch& s) {
+  local_coordinates(points, input, s.local);
+  FitRecord record{input.centre,
+                   input.radius,
+                   static_cast<int>(s.local.size()),
+                   0.0,
+                   0,
+                   0.0,
+                   precondition(input, s.local, options)};
+  if (record.status == FitStatus::ok) {
+    s.residuals.resize(s.local.size());
+    s.values.resize(s.local.size());
+    for (std::size_t k = 0; k < s.local.size(); ++k) {
+      s.residuals[k] = residuals[input.members[k]];
+      s.values[k] = bell_weight(std::hypot(s.local[k].x(), s.local[k].y()),
+                                options.weight_radius * input.radius);
+    }
+    const DiffFit fit = pool_residuals(s.residuals, s.values, options);
+    record.status = fit.status;
+    record.sigma = fit.sigma;
+  }
+  if (record.status != FitStatus::ok) record.sigma = std::numeric_limits<double>::quiet_NaN();
+  return record;
+}
+
+}  // namespace
+
+bool diff_fits(std::span<const Eigen::Vector3d> points, std::span<const FitInput> inputs,
+               std::span<const std::uint32_t> home, const DiffFitGroups& groups,
+               const EstimateOptions& options, std::vector<FitRecord>& records) {
+  tbb::task_arena arena(options.threads > 0 ? options.threads : tbb::task_arena::automatic);
+  const bool exclude = options.diff.exclude > 0.0;
+  std::vector<MemberResiduals> first(points.size());
+  std::vector<HomePredictions> kept(exclude ? groups.checked : 0);
+  records.assign(groups.pooled, FitRecord{});
+  // As run_fits: small enough that a cancel is seen within a fraction of a second.
+  constexpr std::size_t kBatch = 512;
+  const std::size_t total = inputs.size() + (exclude ? groups.checked : 0) + groups.pooled;
+  std::size_t done = 0;
+  // Pass two reads every member's first-pass value while it rewrites some: it writes a copy.
+  std::vector<MemberResiduals> second;
+  const auto run = [&](std::size_t count, auto&& body) {
+    for (std::size_t begin = 0; begin < count; begin += kBatch) {
+      const std::size_t end = std::min(count, begin + kBatch);
+      arena.execute([&] {
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(begin, end, 8),
+                          [&](const tbb::blocked_range<std::size_t>& range) {
+                            Scratch s;
+                            for (std::size_t j = range.begin(); j != range.end(); ++j) body(j, s);
+                          });
+      });
+      done += end - begin;
+      if (options.progress && !options.progress("fits", double(done) / double(total))) {
+        return false;
+      }
+    }
+    return true;
+  };
+  const bool predicted = run(inputs.size(), [&](std::size_t j, Scratch& s) {
+    predict_home(points, inputs[j], static_cast<std::uint32_t>(j), home, options.diff, s, first,
+                 j < kept.size() ? &kept[j] : nullptr);
+  });
+  if (!predicted) return false;
+  if (exclude) {
+    second = first;
+    const bool checked = run(groups.checked, [&](std::size_t j, Scratch& s) {
+      predict_home_again(points, inputs[j], kept[j], first, options.diff, s, second);
+    });
+    if (!checked) return false;
+  }
+  const std::vector<MemberResiduals>& final_residuals = exclude ? second : first;
+  return run(groups.pooled, [&](std::size_t j, Scratch& s) {
+    records[j] = pool_fit(points, inputs[j], final_residuals, options.diff, s);
+  });
+}
+
+}  // namespace vbnoise
