@@ -518,13 +518,9 @@ double pooled(const Residuals& e, double trim) {
 
 void predict_members(std::span<const Eigen::Vector3d> points, double r, const DiffOptions& options,
                      std::span<const int> selected, std::span<const char> excluded,
-                     std::span<MemberResiduals> out, MemberCandidates* candidates_out) {
+                     std::span<MemberResiduals> out, std::span<double> reach) {
   for (MemberResiduals& e : out) e = {};
-  if (candidates_out != nullptr) {
-    candidates_out->index.clear();
-    candidates_out->first.assign(selected.size(), 0);
-    candidates_out->last.assign(selected.size(), 0);
-  }
+  for (double& r2 : reach) r2 = -1.0;
   const int terms = options.degree >= 2 ? 6 : 3;
   const int neighbours = std::max(options.neighbours, terms);
   if (!(r > 0.0) || !std::isfinite(r)) return;
@@ -535,12 +531,11 @@ void predict_members(std::span<const Eigen::Vector3d> points, double r, const Di
   // A block of duplicates: thinned as fit_differences thins; a selected point thinned away
   // gets no prediction.
   std::vector<Eigen::Vector3d> thinned;
-  std::vector<int> position(points.size(), -1), original;  // original: thinned -> points
+  std::vector<int> position(points.size(), -1);
   if (points.size() > kMaxMembers) {
     for (std::size_t i = 0; i < kMaxMembers; ++i) {
       const std::size_t kept = i * points.size() / kMaxMembers;
       position[kept] = static_cast<int>(i);
-      original.push_back(static_cast<int>(kept));
       thinned.push_back(points[kept]);
     }
     points = thinned;
@@ -584,14 +579,20 @@ void predict_members(std::span<const Eigen::Vector3d> points, double r, const Di
     out[j].raw = prediction.e.raw;
     out[j].detrended =
         std::isnan(prediction.e.detrended) ? prediction.e.raw : prediction.e.detrended;
-    if (candidates_out != nullptr) {
-      candidates_out->first[j] = static_cast<int>(candidates_out->index.size());
-      for (const Candidate& c : candidates) {
-        candidates_out->index.push_back(original.empty() ? c.second : original[c.second]);
-      }
-      candidates_out->last[j] = static_cast<int>(candidates_out->index.size());
-    }
+    if (!reach.empty() && !candidates.empty()) reach[j] = candidates.back().first;
   }
+}
+
+bool wild_within(std::span<const Eigen::Vector3d> points, std::span<const int> wild, int self,
+                 double reach) {
+  if (reach < 0.0) return false;
+  const Eigen::Vector3d& q = points[self];
+  for (int i : wild) {
+    if (i == self) continue;
+    const double dx = points[i].x() - q.x(), dy = points[i].y() - q.y();
+    if (dx * dx + dy * dy <= reach) return true;
+  }
+  return false;
 }
 
 std::vector<char> wild_points(std::span<const double> residuals, double exclude) {
@@ -653,8 +654,8 @@ DiffFit fit_differences(std::span<const Eigen::Vector3d> points, double r,
     weights.push_back(phi);
   }
   std::vector<MemberResiduals> residuals(selected.size());
-  MemberCandidates candidates;
-  predict_members(points, r, options, selected, {}, residuals, &candidates);
+  std::vector<double> reach(selected.size());
+  predict_members(points, r, options, selected, {}, residuals, reach);
   const DiffFit first = pool_residuals(residuals, weights, options);
   if (first.status != FitStatus::ok || !(options.exclude > 0.0)) return first;
   // Wild points predict nothing: with them out of the candidates, predict again the members
@@ -662,20 +663,21 @@ DiffFit fit_differences(std::span<const Eigen::Vector3d> points, double r,
   std::vector<double> own(points.size(), std::numeric_limits<double>::quiet_NaN());
   for (std::size_t j = 0; j < selected.size(); ++j) own[selected[j]] = residuals[j].raw;
   const std::vector<char> wild = wild_points(own, options.exclude);
+  std::vector<int> wild_list;
+  for (std::size_t i = 0; i < wild.size(); ++i) {
+    if (wild[i]) wild_list.push_back(static_cast<int>(i));
+  }
   std::vector<int> again;
   std::vector<std::size_t> slot;
   for (std::size_t j = 0; j < selected.size(); ++j) {
-    for (int t = candidates.first[j]; t < candidates.last[j]; ++t) {
-      if (wild[candidates.index[t]]) {
-        again.push_back(selected[j]);
-        slot.push_back(j);
-        break;
-      }
+    if (wild_within(points, wild_list, selected[j], reach[j])) {
+      again.push_back(selected[j]);
+      slot.push_back(j);
     }
   }
   if (again.empty()) return first;
   std::vector<MemberResiduals> redone(again.size());
-  predict_members(points, r, options, again, wild, redone, nullptr);
+  predict_members(points, r, options, again, wild, redone);
   for (std::size_t t = 0; t < again.size(); ++t) residuals[slot[t]] = redone[t];
   return pool_residuals(residuals, weights, options);
 }

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
 
 #include "vbnoise/diff_fit.hpp"
 
@@ -20,15 +21,7 @@ struct Scratch {
   std::vector<int> selected;
   std::vector<MemberResiduals> residuals;
   std::vector<double> values;
-  std::vector<char> excluded;
-  MemberCandidates candidates;
-};
-
-/// What a fit's first pass found for the points it is home to: their member positions in the
-/// fit and the members that predicted each (MemberCandidates), for the second pass.
-struct HomePredictions {
-  std::vector<int> selected;
-  MemberCandidates candidates;
+  std::vector<int> wild;
 };
 
 /// The members of fit j that it is home to, as positions in its member list.
@@ -40,49 +33,53 @@ void home_members(const FitInput& input, std::uint32_t j, std::span<const std::u
   }
 }
 
-/// Pass one for fit j: the pseudo-residuals of the members it is home to; their candidates
-/// when `kept` is given.
+/// Pass one for fit j: the pseudo-residuals of the members it is home to, and the reach of
+/// their candidates.
 void predict_home(std::span<const Eigen::Vector3d> points, const FitInput& input, std::uint32_t j,
                   std::span<const std::uint32_t> home, const DiffOptions& options, Scratch& s,
-                  std::span<MemberResiduals> residuals, HomePredictions* kept) {
+                  std::span<MemberResiduals> residuals, std::span<double> reach) {
   home_members(input, j, home, s.selected);
   if (s.selected.empty()) return;
   local_coordinates(points, input, s.local);
   s.residuals.resize(s.selected.size());
-  predict_members(s.local, input.radius, options, s.selected, {}, s.residuals,
-                  kept != nullptr ? &kept->candidates : nullptr);
-  // Each point has one home fit: no other fit writes its entry.
+  s.values.resize(s.selected.size());
+  predict_members(s.local, input.radius, options, s.selected, {}, s.residuals, s.values);
+  // Each point has one home fit: no other fit writes its entries.
   for (std::size_t t = 0; t < s.selected.size(); ++t) {
-    residuals[input.members[s.selected[t]]] = s.residuals[t];
+    const std::uint32_t i = input.members[s.selected[t]];
+    residuals[i] = s.residuals[t];
+    reach[i] = s.values[t];
   }
-  if (kept != nullptr) kept->selected = s.selected;
 }
 
+/// A point predicted again in pass two, and its new pseudo-residuals.
+using Redone = std::pair<std::uint32_t, MemberResiduals>;
+
 /// Pass two for fit j: its wild members from their first-pass pseudo-residuals; the points it
-/// is home to whose candidates held one, predicted again without them, into `again`.
+/// is home to with a wild member within their candidates' reach, predicted again without them.
 void predict_home_again(std::span<const Eigen::Vector3d> points, const FitInput& input,
-                        const HomePredictions& first, std::span<const MemberResiduals> residuals,
-                        const DiffOptions& options, Scratch& s, std::span<MemberResiduals> again) {
-  if (first.selected.empty()) return;
+                        std::uint32_t j, std::span<const std::uint32_t> home,
+                        std::span<const MemberResiduals> residuals, std::span<const double> reach,
+                        const DiffOptions& options, Scratch& s, std::vector<Redone>& redone) {
   s.values.resize(input.members.size());
   for (std::size_t k = 0; k < input.members.size(); ++k) {
     s.values[k] = residuals[input.members[k]].raw;
   }
   const std::vector<char> wild = wild_points(s.values, options.exclude);
-  s.selected.clear();
-  for (std::size_t t = 0; t < first.selected.size(); ++t) {
-    const auto begin = first.candidates.index.begin() + first.candidates.first[t];
-    const auto end = first.candidates.index.begin() + first.candidates.last[t];
-    if (std::any_of(begin, end, [&](int k) { return wild[k] != 0; })) {
-      s.selected.push_back(first.selected[t]);
-    }
+  s.wild.clear();
+  for (std::size_t k = 0; k < wild.size(); ++k) {
+    if (wild[k]) s.wild.push_back(static_cast<int>(k));
   }
-  if (s.selected.empty()) return;
+  if (s.wild.empty()) return;
+  home_members(input, j, home, s.selected);
   local_coordinates(points, input, s.local);
+  std::erase_if(s.selected,
+                [&](int k) { return !wild_within(s.local, s.wild, k, reach[input.members[k]]); });
+  if (s.selected.empty()) return;
   s.residuals.resize(s.selected.size());
-  predict_members(s.local, input.radius, options, s.selected, wild, s.residuals, nullptr);
+  predict_members(s.local, input.radius, options, s.selected, wild, s.residuals);
   for (std::size_t t = 0; t < s.selected.size(); ++t) {
-    again[input.members[s.selected[t]]] = s.residuals[t];
+    redone.emplace_back(input.members[s.selected[t]], s.residuals[t]);
   }
 }
 
@@ -134,22 +131,21 @@ bool diff_fits(std::span<const Eigen::Vector3d> points, std::span<const FitInput
                const EstimateOptions& options, std::vector<FitRecord>& records) {
   tbb::task_arena arena(options.threads > 0 ? options.threads : tbb::task_arena::automatic);
   const bool exclude = options.diff.exclude > 0.0;
-  std::vector<MemberResiduals> first(points.size());
-  std::vector<HomePredictions> kept(exclude ? groups.checked : 0);
+  std::vector<MemberResiduals> residuals(points.size());
+  std::vector<double> reach(points.size(), -1.0);
   records.assign(groups.pooled, FitRecord{});
   // As run_fits: small enough that a cancel is seen within a fraction of a second.
   constexpr std::size_t kBatch = 512;
   const std::size_t total = inputs.size() + (exclude ? groups.checked : 0) + groups.pooled;
   std::size_t done = 0;
-  // Pass two reads every member's first-pass value while it rewrites some: it writes a copy.
-  std::vector<MemberResiduals> second;
   const auto run = [&](std::size_t count, auto&& body) {
     for (std::size_t begin = 0; begin < count; begin += kBatch) {
       const std::size_t end = std::min(count, begin + kBatch);
       arena.execute([&] {
         tbb::parallel_for(tbb::blocked_range<std::size_t>(begin, end, 8),
                           [&](const tbb::blocked_range<std::size_t>& range) {
-                            Scratch s;
+                            // One per thread, reused from batch to batch.
+                            thread_local Scratch s;
                             for (std::size_t j = range.begin(); j != range.end(); ++j) body(j, s);
                           });
       });
@@ -161,20 +157,24 @@ bool diff_fits(std::span<const Eigen::Vector3d> points, std::span<const FitInput
     return true;
   };
   const bool predicted = run(inputs.size(), [&](std::size_t j, Scratch& s) {
-    predict_home(points, inputs[j], static_cast<std::uint32_t>(j), home, options.diff, s, first,
-                 j < kept.size() ? &kept[j] : nullptr);
+    predict_home(points, inputs[j], static_cast<std::uint32_t>(j), home, options.diff, s, residuals,
+                 reach);
   });
   if (!predicted) return false;
   if (exclude) {
-    second = first;
+    // Pass two reads every member's first-pass values: its new ones wait in a list per fit.
+    std::vector<std::vector<Redone>> redone(groups.checked);
     const bool checked = run(groups.checked, [&](std::size_t j, Scratch& s) {
-      predict_home_again(points, inputs[j], kept[j], first, options.diff, s, second);
+      predict_home_again(points, inputs[j], static_cast<std::uint32_t>(j), home, residuals, reach,
+                         options.diff, s, redone[j]);
     });
     if (!checked) return false;
+    for (const std::vector<Redone>& fit : redone) {
+      for (const auto& [i, e] : fit) residuals[i] = e;
+    }
   }
-  const std::vector<MemberResiduals>& final_residuals = exclude ? second : first;
   return run(groups.pooled, [&](std::size_t j, Scratch& s) {
-    records[j] = pool_fit(points, inputs[j], final_residuals, options.diff, s);
+    records[j] = pool_fit(points, inputs[j], residuals, options.diff, s);
   });
 }
 

@@ -35,16 +35,18 @@ class CellSplitter {
                const GridScheduleOptions& options, const Box& loaded)
       : index_(index), normals_(normals), options_(options), loaded_(loaded) {}
 
-  /// Appends the leaves' fit inputs of `cell` to `fits`; counts the escaped neighbourhoods.
+  /// Appends the leaves' fit inputs of `cell` to `fits`, and their points to `leaves` (each a
+  /// span of the top cell's points, which the octants reorder in place); counts the escaped
+  /// neighbourhoods.
   void split(const Cell& cell, std::vector<FitInput>& fits,
-             std::vector<std::vector<std::uint32_t>>& leaves, std::size_t& escaped) {
+             std::vector<std::span<const std::uint32_t>>& leaves, std::size_t& escaped) {
     const std::uint32_t centre = nearest_to_middle(cell);
     FitInput input = fit_input(index_, normals_, centre, options_.input, scratch_);
     const auto points = index_.points();
     if (!loaded_.holds_ball(points[centre], std::numbers::sqrt3 * input.radius)) ++escaped;
     if (cell.depth >= options_.max_depth || cell.points.size() == 1 || is_leaf(cell, input)) {
       fits.push_back(std::move(input));
-      leaves.emplace_back(cell.points.begin(), cell.points.end());
+      leaves.push_back(cell.points);
       return;
     }
     // Octants by the middle, each keeping the index order (a stable counting sort).
@@ -171,7 +173,7 @@ Schedule grid_schedule(const PointIndex& index, std::span<const Eigen::Vector3d>
   TopCells cells = arena.execute([&] { return group_by_top_cell(points, owned, options.cell); });
   const std::size_t count = cells.keys.size();
   std::vector<std::vector<FitInput>> fits(count);
-  std::vector<std::vector<std::vector<std::uint32_t>>> leaves(count);
+  std::vector<std::vector<std::span<const std::uint32_t>>> leaves(count);
   std::vector<std::size_t> escaped(count, 0);
   tbb::enumerable_thread_specific<CellSplitter> splitters(
       [&] { return CellSplitter(index, normals, options, loaded); });

@@ -64,21 +64,21 @@ struct MemberResiduals {
   double detrended = std::numeric_limits<double>::quiet_NaN();
 };
 
-/// The candidates that predicted each selected point, as indices into the neighbourhood:
-/// those of selected[j] are index[first[j] .. last[j]).
-struct MemberCandidates {
-  std::vector<int> index;
-  std::vector<int> first, last;
-};
-
 /// The pseudo-residuals of the `selected` points of a neighbourhood (indices into `points`),
 /// each predicted from its tangentially nearest fellow members not marked in `excluded` (empty:
-/// none) as in fit_differences; out[j] belongs to selected[j]. `candidates`, when given,
-/// receives the candidates each was predicted from. Same inputs as fit_differences; all NaN
-/// where it would fail.
+/// none) as in fit_differences; out[j] belongs to selected[j]. `reach`, when not empty,
+/// receives the squared (x, y) distance from selected[j] to its farthest candidate (-1 with
+/// none): a prediction can change when points are excluded only if one lies within it. Same
+/// inputs as fit_differences; all NaN where it would fail.
 void predict_members(std::span<const Eigen::Vector3d> points, double r, const DiffOptions& options,
                      std::span<const int> selected, std::span<const char> excluded,
-                     std::span<MemberResiduals> out, MemberCandidates* candidates = nullptr);
+                     std::span<MemberResiduals> out, std::span<double> reach = {});
+
+/// Whether one of the points `wild` (indices), other than `self`, lies within squared (x, y)
+/// distance `reach` of points[self]: only then can the prediction of `self` change without the
+/// wild points (predict_members' reach).
+bool wild_within(std::span<const Eigen::Vector3d> points, std::span<const int> wild, int self,
+                 double reach);
 
 /// 1 for each point whose pseudo-residual (raw; NaN: none) is above exclude^2 times the
 /// median of the finite ones / 0.4549 (the median of chi2_1): the wild points, which predict
