@@ -516,18 +516,25 @@ double pooled(const Residuals& e, double trim) {
 
 }  // namespace
 
+FitStatus neighbourhood_status(std::span<const Eigen::Vector3d> points, double r,
+                               const DiffOptions& options) {
+  if (!(r > 0.0) || !std::isfinite(r)) return FitStatus::invalid_radius;
+  const int neighbours = std::max(options.neighbours, options.degree >= 2 ? 6 : 3);
+  if (static_cast<int>(points.size()) < neighbours + 1) return FitStatus::too_few_points;
+  for (const Eigen::Vector3d& p : points) {
+    if (!p.allFinite()) return FitStatus::non_finite_input;
+  }
+  return FitStatus::ok;
+}
+
 void predict_members(std::span<const Eigen::Vector3d> points, double r, const DiffOptions& options,
                      std::span<const int> selected, std::span<const char> excluded,
                      std::span<MemberResiduals> out, std::span<double> reach) {
   for (MemberResiduals& e : out) e = {};
   for (double& r2 : reach) r2 = -1.0;
+  if (neighbourhood_status(points, r, options) != FitStatus::ok) return;
   const int terms = options.degree >= 2 ? 6 : 3;
   const int neighbours = std::max(options.neighbours, terms);
-  if (!(r > 0.0) || !std::isfinite(r)) return;
-  if (static_cast<int>(points.size()) < neighbours + 1) return;
-  for (const Eigen::Vector3d& p : points) {
-    if (!p.allFinite()) return;
-  }
   // A block of duplicates: thinned as fit_differences thins; a selected point thinned away
   // gets no prediction.
   std::vector<Eigen::Vector3d> thinned;
@@ -631,19 +638,8 @@ DiffFit pool_residuals(std::span<const MemberResiduals> residuals, std::span<con
 
 DiffFit fit_differences(std::span<const Eigen::Vector3d> points, double r,
                         const DiffOptions& options) {
-  DiffFit fit;
-  const auto fail = [&fit](FitStatus status) {
-    fit.status = status;
-    fit.sigma = std::numeric_limits<double>::quiet_NaN();
-    return fit;
-  };
-  if (!(r > 0.0) || !std::isfinite(r)) return fail(FitStatus::invalid_radius);
-  const int terms = options.degree >= 2 ? 6 : 3;
-  const int neighbours = std::max(options.neighbours, terms);
-  if (static_cast<int>(points.size()) < neighbours + 1) return fail(FitStatus::too_few_points);
-  for (const Eigen::Vector3d& p : points) {
-    if (!p.allFinite()) return fail(FitStatus::non_finite_input);
-  }
+  const FitStatus status = neighbourhood_status(points, r, options);
+  if (status != FitStatus::ok) return {status, std::numeric_limits<double>::quiet_NaN(), 0};
   std::vector<int> selected;
   std::vector<double> weights;
   for (std::size_t i = 0; i < points.size(); ++i) {

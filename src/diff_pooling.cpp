@@ -83,19 +83,6 @@ void predict_home_again(std::span<const Eigen::Vector3d> points, const FitInput&
   }
 }
 
-/// The status fit_differences gives before any prediction, ok when the fit can be pooled.
-FitStatus precondition(const FitInput& input, std::span<const Eigen::Vector3d> local,
-                       const DiffOptions& options) {
-  const int terms = options.degree >= 2 ? 6 : 3;
-  const int neighbours = std::max(options.neighbours, terms);
-  if (!(input.radius > 0.0) || !std::isfinite(input.radius)) return FitStatus::invalid_radius;
-  if (static_cast<int>(local.size()) < neighbours + 1) return FitStatus::too_few_points;
-  for (const Eigen::Vector3d& p : local) {
-    if (!p.allFinite()) return FitStatus::non_finite_input;
-  }
-  return FitStatus::ok;
-}
-
 /// Pass three for one fit: its sigma from its members' pseudo-residuals.
 FitRecord pool_fit(std::span<const Eigen::Vector3d> points, const FitInput& input,
                    std::span<const MemberResiduals> residuals, const DiffOptions& options,
@@ -107,7 +94,7 @@ FitRecord pool_fit(std::span<const Eigen::Vector3d> points, const FitInput& inpu
                    0.0,
                    0,
                    0.0,
-                   precondition(input, s.local, options)};
+                   neighbourhood_status(s.local, input.radius, options)};
   if (record.status == FitStatus::ok) {
     s.residuals.resize(s.local.size());
     s.values.resize(s.local.size());

@@ -85,10 +85,6 @@ FitRecord run_fit(std::span<const Eigen::Vector3d> points, const FitInput& input
                   const EstimateOptions& options, std::vector<Eigen::Vector3d>& local) {
   local_coordinates(points, input, local);
   const int count = static_cast<int>(local.size());
-  if (options.method == NoiseMethod::diff) {
-    const DiffFit fit = fit_differences(local, input.radius, options.diff);
-    return {input.centre, input.radius, count, fit.sigma, 0, 0.0, fit.status};
-  }
   const HeightFieldFit fit = fit_height_field(local, input.radius, options.fit);
   return {input.centre, input.radius, count, fit.sigma, fit.m, fit.c_kl, fit.status};
 }

@@ -129,12 +129,18 @@ Schedule sweep_core(const PointIndex& index, const TilePoints& tile,
   return schedule;
 }
 
-Schedule grid_core(const PointIndex& index, const TilePoints& tile, const GlobalFrame& frame,
-                   std::span<const Eigen::Vector3d> normals, const EstimateOptions& options,
-                   bool& cancelled) {
+/// The grid schedule's options of a run: every tile and ring schedules with these.
+GridScheduleOptions grid_options(const GlobalFrame& frame, const EstimateOptions& options) {
   GridScheduleOptions grid;
   grid.input = {options.k, options.sheet_gap};
   grid.cell = frame.cell;
+  return grid;
+}
+
+Schedule grid_core(const PointIndex& index, const TilePoints& tile, const GlobalFrame& frame,
+                   std::span<const Eigen::Vector3d> normals, const EstimateOptions& options,
+                   bool& cancelled) {
+  const GridScheduleOptions grid = grid_options(frame, options);
   ScheduleProgress progress;
   if (options.progress) {
     progress = [&](double fraction) { return options.progress("schedule", fraction); };
@@ -224,11 +230,8 @@ Schedule home_fits_of_members(const PointIndex& index, const TilePoints& tile,
     owned[i] = std::binary_search(needed.begin(), needed.end(), top_cell(points[i], frame.cell),
                                   CellKeyLess{});
   }
-  GridScheduleOptions grid;
-  grid.input = {options.k, options.sheet_gap};
-  grid.cell = frame.cell;
-  Schedule more =
-      grid_schedule(index, normals, grid, owned, tile.loaded, {}, cancelled, options.threads);
+  Schedule more = grid_schedule(index, normals, grid_options(frame, options), owned, tile.loaded,
+                                {}, cancelled, options.threads);
   for (const CellKey& key : needed) {
     const Eigen::Vector3d middle = (key.cast<double>() + 0.5).matrix() * frame.cell;
     if (!tile.loaded.holds_ball(middle, 0.5 * frame.cell)) ++more.escaped;

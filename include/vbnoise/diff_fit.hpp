@@ -55,6 +55,11 @@ struct DiffFit {
 DiffFit fit_differences(std::span<const Eigen::Vector3d> points, double r,
                         const DiffOptions& options = {});
 
+/// What fit_differences reports before any prediction: invalid_radius, too_few_points or
+/// non_finite_input, else ok (the neighbourhood can be predicted and pooled).
+FitStatus neighbourhood_status(std::span<const Eigen::Vector3d> points, double r,
+                               const DiffOptions& options);
+
 /// The two pseudo-residuals of one point predicted in one neighbourhood: of its heights as
 /// they are, and of its heights minus the neighbourhood's quadric trend (the raw one where the
 /// neighbourhood carries no quadric, or detrending is off). NaN when the point's prediction is

@@ -92,8 +92,8 @@ struct TileFits {
   bool cancelled = false;          // the progress callback stopped the run
 };
 
-/// Runs the fits of `inputs` on `points` in parallel, in batches so that progress ("fits") and
-/// cancel are reported from the calling thread; records[j] is inputs[j]'s outcome. Returns
+/// Runs the VB fits (vb) of `inputs` on `points` in parallel, in batches so that progress ("fits")
+/// and cancel are reported from the calling thread; records[j] is inputs[j]'s outcome. Returns
 /// false when cancelled.
 bool run_fits(std::span<const Eigen::Vector3d> points, std::span<const FitInput> inputs,
               const EstimateOptions& options, std::vector<FitRecord>& records);
