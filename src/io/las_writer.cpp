@@ -289,7 +289,9 @@ void fill_trailer_offsets(const LasPlan& plan, std::uint64_t records_end, std::s
   store_le<std::uint32_t>(header, kEvlrCountAt, 0);
   if (plan.trailer.empty()) return;
   const std::string& source_header = plan.source_header;
-  const auto moved = [&](std::size_t at) {
+  const auto moved = [&](std::size_t at) -> std::uint64_t {
+    // A header shorter than the field (an older version's, or a truncated one) has no offset.
+    if (source_header.size() < at + sizeof(std::uint64_t)) return 0;
     const auto old = load_le<std::uint64_t>(source_header, at);
     return old >= plan.source_records_end ? old - plan.source_records_end + records_end : 0;
   };
