@@ -19,12 +19,13 @@ constexpr std::size_t kGrowth = 3;
 /// than max_gap. When that run holds fewer than kMinSheetPoints points the centre itself is an
 /// outlier, and its run joins the neighbouring run across the smaller gap, until it is large
 /// enough; a centre never ends up fitted alone.
-void keep_centre_sheet(std::vector<std::pair<double, std::uint32_t>>& heights, double max_gap,
-                       std::vector<std::uint32_t>& members) {
+/// Returns how many points lie below the sheet (the rest of those off it lie above).
+std::size_t keep_centre_sheet(std::vector<std::pair<double, std::uint32_t>>& heights,
+                              double max_gap, std::vector<std::uint32_t>& members) {
   std::sort(heights.begin(), heights.end());
   const std::size_t n = heights.size();
   members.clear();
-  if (n == 0) return;
+  if (n == 0) return 0;
   const auto gap_above = [&](std::size_t i) { return heights[i + 1].first - heights[i].first; };
   // [lo, hi] positions; the centre is the first height >= 0 (its own height is exactly 0).
   std::size_t lo = static_cast<std::size_t>(
@@ -42,16 +43,19 @@ void keep_centre_sheet(std::vector<std::pair<double, std::uint32_t>>& heights, d
     extend();
   }
   for (std::size_t i = lo; i <= hi; ++i) members.push_back(heights[i].second);
+  return lo;
 }
 
 /// The neighbours of `neighbours` on the centre's sheet, heights measured along `normal`.
-void neighbours_on_sheet(std::span<const Eigen::Vector3d> points,
-                         std::span<const std::uint32_t> neighbours, const Eigen::Vector3d& centre,
-                         const Eigen::Vector3d& normal, double max_gap, FitInputScratch& scratch) {
+/// Returns how many of them lie below the sheet.
+std::size_t neighbours_on_sheet(std::span<const Eigen::Vector3d> points,
+                                std::span<const std::uint32_t> neighbours,
+                                const Eigen::Vector3d& centre, const Eigen::Vector3d& normal,
+                                double max_gap, FitInputScratch& scratch) {
   scratch.heights.clear();
   for (std::uint32_t i : neighbours)
     scratch.heights.emplace_back(normal.dot(points[i] - centre), i);
-  keep_centre_sheet(scratch.heights, max_gap, scratch.sheet);
+  return keep_centre_sheet(scratch.heights, max_gap, scratch.sheet);
 }
 
 /// The frame at the centre from the neighbours of its own sheet.
@@ -61,8 +65,16 @@ void neighbours_on_sheet(std::span<const Eigen::Vector3d> points,
 /// times as many neighbours are seen in the current frame, the gap rule keeps those on the
 /// centre's sheet, and their PCA is the next frame. On a single sheet the last step keeps all k
 /// neighbours and the frame is the paper's plain PCA.
+/// Points along sparse parallel lines (a profile scanner's, or a mesh's cross-sections) break
+/// the growth: the nearest neighbours lie on the centre's line, their PCA takes the line's
+/// plane for the tangent plane, and the neighbouring lines then lie off that "sheet", so the
+/// frame never turns. The noise lies in the line's plane and reads as nothing. Lines off the
+/// centre's "sheet" on both sides tell that case from a thin part, whose far side lies on one
+/// side only: their plain PCA is the frame.
 LocalFrame sheet_frame(std::span<const Eigen::Vector3d> points, const Eigen::Vector3d* normal,
-                       std::uint32_t centre, double max_gap, FitInputScratch& scratch) {
+                       std::uint32_t centre, const FitInputOptions& options, double r,
+                       FitInputScratch& scratch) {
+  const double max_gap = options.sheet_gap * r;
   const Eigen::Vector3d& p = points[centre];
   const std::span<const std::uint32_t> neighbours = scratch.knn_indices;
   if (normal != nullptr) return local_frame(points, neighbours, p, normal);
@@ -70,11 +82,18 @@ LocalFrame sheet_frame(std::span<const Eigen::Vector3d> points, const Eigen::Vec
   std::size_t count = std::min(neighbours.size(), std::max(kMinSeed, neighbours.size() / 16));
   // Only the normal matters while growing; the tangent axes come from the last sheet.
   Eigen::Vector3d growing_normal = pca_normal(points, neighbours.first(count), p);
+  std::size_t below = 0;
   while (true) {
     count = std::min(neighbours.size(), count * kGrowth / 2);
-    neighbours_on_sheet(points, neighbours.first(count), p, growing_normal, max_gap, scratch);
+    below =
+        neighbours_on_sheet(points, neighbours.first(count), p, growing_normal, max_gap, scratch);
     if (count == neighbours.size()) break;
     growing_normal = pca_normal(points, scratch.sheet, p);
+  }
+  const std::size_t above = neighbours.size() - below - scratch.sheet.size();
+  if (options.ladder_share > 0.0 &&
+      static_cast<double>(std::min(below, above)) >= options.ladder_share * neighbours.size()) {
+    return local_frame(points, neighbours, p, nullptr);
   }
   return local_frame(points, scratch.sheet, p, nullptr);
 }
@@ -97,8 +116,8 @@ FitInput fit_input(const PointIndex& index, std::span<const Eigen::Vector3d> nor
     for (const auto& match : scratch.ball) input.members.push_back(match.first);
     return input;
   }
-  input.frame = sheet_frame(points, normals.empty() ? nullptr : &normals[centre], centre,
-                            options.sheet_gap * r, scratch);
+  input.frame = sheet_frame(points, normals.empty() ? nullptr : &normals[centre], centre, options,
+                            r, scratch);
 
   // The ball of radius sqrt(3) r holds the whole cube [-r, r]^3 of the frame.
   index.within_radius(p, std::numbers::sqrt3 * r, scratch.ball);

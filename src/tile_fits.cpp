@@ -44,6 +44,10 @@ GlobalFrame global_frame(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, s
 
 namespace {
 
+/// diff's frames: when a tenth of the k neighbours lies off the centre's sheet on each side,
+/// the sheets are parallel lines of points, not the two sides of a thin part (fit_input).
+constexpr double kLadderShare = 0.1;
+
 /// 1 for each point that another point coincides with exactly. A k-d tree query from inside a
 /// block of m duplicates visits all m (they tie), so m queries would cost m^2; these points'
 /// nearest-neighbour distance is 0 without a query.
@@ -132,7 +136,7 @@ Schedule sweep_core(const PointIndex& index, const TilePoints& tile,
 /// The grid schedule's options of a run: every tile and ring schedules with these.
 GridScheduleOptions grid_options(const GlobalFrame& frame, const EstimateOptions& options) {
   GridScheduleOptions grid;
-  grid.input = {options.k, options.sheet_gap};
+  grid.input = {options.k, options.sheet_gap, kLadderShare};
   grid.cell = frame.cell;
   return grid;
 }

@@ -394,6 +394,30 @@ TEST(EstimateDiff, WildPointsNearTheSurfaceDoNotSpoilTheirNeighbours) {
   EXPECT_GT(without, with + 0.05);
 }
 
+TEST(EstimateDiff, ProfileLinesReadTheNoiseInTheirPlane) {
+  // A plane scanned along parallel lines 10 spacings apart (a profile scanner, or a mesh's
+  // cross-sections), the noise along the plane's normal, so within each line's own plane. The
+  // nearest neighbours all lie on the centre's line: a frame grown from them takes the line's
+  // plane for the tangent plane, the other lines for other sheets, and reads nothing.
+  constexpr double kSpacing = 0.01, kNoise = 0.5 * kSpacing;
+  std::mt19937_64 rng(22);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  Points points;
+  std::vector<bool> inner;
+  for (int line = 0; line < 30; ++line) {
+    for (int i = 0; i < 300; ++i) {
+      // Lines are not ruled straight: 0.3 spacings of wobble across them.
+      const double x = (10.0 * line + 0.3 * gauss(rng)) * kSpacing, y = i * kSpacing;
+      points.emplace_back(x, y, kNoise * gauss(rng));
+      inner.push_back(line >= 5 && line < 25 && i >= 50 && i < 250);
+    }
+  }
+  const NoiseEstimate estimate = estimate_with(NoiseMethod::diff, points);
+  const double read = median_where(estimate.sigma, inner) / kNoise;
+  std::printf("inner points' median sigma / truth: %.3f\n", read);
+  EXPECT_NEAR(read, 1.0, 0.1);
+}
+
 TEST(EstimateInput, BadInputThrowsInvalidArgument) {
   const NoisySphere sphere = noisy_sphere(100, 1.0, 1.0, 14);
   EXPECT_THROW(estimate_noise(sphere.positions, {}), std::invalid_argument);  // < k + 1

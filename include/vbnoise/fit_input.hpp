@@ -15,8 +15,11 @@ namespace vbnoise {
 
 /// How a centre's neighbourhood is chosen.
 struct FitInputOptions {
-  int k = 100;              // neighbours that set r: the distance to the k-th nearest (Section 5)
-  double sheet_gap = 0.15;  // largest step in height, in units of r, within the centre's sheet
+  int k = 100;                // neighbours that set r: the distance to the k-th nearest (Section 5)
+  double sheet_gap = 0.15;    // largest step in height, in units of r, within the centre's sheet
+  double ladder_share = 0.0;  // when at least this share of the k neighbours lies off the
+                              // centre's sheet on each side, the "sheets" are lines of points:
+                              // the frame is the plain PCA of the k neighbours (0: never)
 };
 
 /// The points one fit sees, and the frame they are seen in.
@@ -39,7 +42,9 @@ struct FitInputScratch {
 /// The fit input of centre `centre`:
 /// - r is the distance to the farthest of its k nearest neighbours (the centre excluded);
 /// - the frame comes from those k + 1 points (given normal when `normals` is non-empty); for
-///   a PCA normal, neighbours off the centre's sheet (gap rule below) are left out of the PCA;
+///   a PCA normal, neighbours off the centre's sheet (gap rule below) are left out of the PCA,
+///   unless other sheets lie on both sides of it (ladder_share): then the frame is their plain
+///   PCA;
 /// - members are the points whose local (x, y) lies in [-r, r]^2 and |z| <= r, and whose
 ///   height is reachable from the centre's (z = 0) through the sorted heights of the square's
 ///   points in steps no larger than sheet_gap * r. A second sheet of the surface (the far
