@@ -68,6 +68,7 @@ add_library(vbnoise
   src/render.cpp
   src/summary.cpp
   src/point_selection.cpp
+  src/huge_pages.cpp
 )
 target_include_directories(vbnoise PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

@@ -17,6 +17,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -26,6 +27,7 @@
 #include <vector>
 
 #include "vbnoise/estimate.hpp"
+#include "vbnoise/huge_pages.hpp"
 #include "vbnoise/io/point_io.hpp"
 
 namespace {
@@ -144,6 +146,7 @@ void print_row(const std::string& label, const Figures& f) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  vbnoise::restart_with_huge_pages(argv);  // as the CLI does; the children inherit it
   std::vector<std::string> args(argv + 1, argv + argc);
   if (args.size() == 5 && args[0] == "--run") {
     return run_child(args[1], {args[2], std::stoi(args[3]), std::stoi(args[4])});
@@ -163,8 +166,11 @@ int main(int argc, char** argv) {
     return 0;
   }
   const std::string self = std::filesystem::canonical("/proc/self/exe").string();
-  fmt::print("vbnoise bunny benchmark: {}\nmachine: {}, {} hardware threads; median of {} runs\n\n",
+  fmt::print("vbnoise bunny benchmark: {}\nmachine: {}, {} hardware threads; median of {} runs\n",
              conf.string(), cpu_model(), std::thread::hardware_concurrency(), repeat);
+  const char* tunables = std::getenv("GLIBC_TUNABLES");
+  fmt::print("heap: GLIBC_TUNABLES={} (the CLI's setting; VBNOISE_HUGE_PAGES=0 turns it off)\n\n",
+             tunables != nullptr ? tunables : "");
   fmt::print("{:<22} {:>7} {:>6} {:>6} {:>6} {:>7} {:>8} {:>6} {:>6} {:>6} {:>6} {:>8} {:>7}\n",
              "config (wall s)", "points", "fits", "read", "index", "spacing", "schedule", "fits",
              "merge", "write", "total", "fits/s", "RSS MB");

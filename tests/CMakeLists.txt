@@ -103,3 +103,11 @@ if(NOT VBNOISE_SANITIZE)
             ${CMAKE_CURRENT_SOURCE_DIR}/install/consumer ${_vbnoise_python_check})
   set_tests_properties(install_consumer PROPERTIES TIMEOUT 600)
 endif()
+
+# The CLI's restart with huge pages, through a probe that restarts as the CLI does.
+add_executable(huge_pages_probe support/huge_pages_probe.cpp)
+target_link_libraries(huge_pages_probe PRIVATE vbnoise)
+vbnoise_add_test(test_huge_pages test_huge_pages.cpp)
+add_dependencies(test_huge_pages huge_pages_probe)
+target_compile_definitions(test_huge_pages PRIVATE
+  VBNOISE_HUGE_PAGES_PROBE="$<TARGET_FILE:huge_pages_probe>")

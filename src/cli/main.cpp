@@ -7,6 +7,7 @@
 
 #include "commands.hpp"
 #include "interrupt.hpp"
+#include "vbnoise/huge_pages.hpp"
 #include "vbnoise/io/point_io.hpp"
 
 namespace {
@@ -27,6 +28,7 @@ int run_reporting_errors(const vbnoise::cli::Command& command) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  vbnoise::restart_with_huge_pages(argv);
   // Past a file size limit (ulimit -f), write() then fails with EFBIG and the atomic writer
   // removes its temporary, instead of SIGXFSZ killing the process and leaving the temporary.
   std::signal(SIGXFSZ, SIG_IGN);
