@@ -183,6 +183,16 @@ TEST(MpiEstimate, LasInAndOutEqualsTheSingleProcessForOneToFourRanks) {
   expect_identical(dir, (dir / "in.las").string(), ".las", {"--tile-size", "50"}, {1, 2, 3, 4});
 }
 
+TEST(MpiEstimate, PlyInLasOutEqualsTheSingleProcess) {
+  // The records are made anew: each rank counts the returns of its own, and the header's
+  // bounds and counts come from every rank's tallies.
+  SKIP_WITHOUT_MPI();
+  TempDir dir;
+  const PointCloud cloud = scene(20000, 7);
+  io::write_ply(dir / "in.ply", cloud);
+  expect_identical(dir, (dir / "in.ply").string(), ".las", {"--tile-size", "0.5"}, {1, 3});
+}
+
 TEST(MpiEstimate, VbWithLatticeAndQualityEqualsTheSingleProcess) {
   SKIP_WITHOUT_MPI();
   TempDir dir;

@@ -195,6 +195,9 @@ struct PositionBounds {
   std::array<double, 3> max{};  // std::max per axis: the header's maximum x, y, z
   bool empty = true;            // no point added yet
   void add(const Eigen::Vector3d& p);
+  /// The points of `later`, which follow these in point order: the same bounds, bit for bit,
+  /// as adding them one by one (each fold keeps one of its operands, by position, on ties).
+  void add(const PositionBounds& later);
 };
 
 /// How write_las lays out a file: its records (the input's bytes kept, or point format 6-8

@@ -323,6 +323,20 @@ void PositionBounds::add(const Eigen::Vector3d& p) {
   }
 }
 
+void PositionBounds::add(const PositionBounds& later) {
+  if (later.empty) return;
+  if (empty) {
+    *this = later;
+    return;
+  }
+  lo = lo.cwiseMin(later.lo);
+  hi = hi.cwiseMax(later.hi);
+  for (int axis = 0; axis < 3; ++axis) {
+    min[axis] = std::min(min[axis], later.min[axis]);
+    max[axis] = std::max(max[axis], later.max[axis]);
+  }
+}
+
 LasPlan make_las_plan(const std::filesystem::path& path, const LasSource* source,
                       std::uint64_t count, bool normals, const std::vector<FieldInfo>& scalars,
                       const PositionBounds& bounds) {

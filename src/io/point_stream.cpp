@@ -449,10 +449,74 @@ PointCloud estimate_output(const PointCloud& input, std::span<const double> sigm
   return out;
 }
 
-StreamOutputLayout stream_output_layout(const PointStream& input,
-                                        const std::filesystem::path& output,
-                                        const StreamOutputOptions& options, std::size_t chunk) {
-  if (chunk == 0) throw std::invalid_argument("stream_output_layout: chunk must be positive");
+namespace {
+
+/// A tally of records [begin, end): the bounds of their positions, with las::PositionBounds'
+/// fold, and their counts per return number, with las::count_returns'. Tallies of consecutive
+/// ranges fold in range order to the whole input's, bit for bit.
+struct Tally {
+  detail::las::PositionBounds bounds;
+  std::array<std::uint64_t, 15> by_return{};
+};
+
+constexpr std::size_t kTallyBytes = 3 * 4 * sizeof(double) + 1 + 15 * sizeof(std::uint64_t);
+
+template <class T>
+void put(std::string& bytes, const T& value) {
+  bytes.append(reinterpret_cast<const char*>(&value), sizeof value);
+}
+template <class T>
+void get(std::string_view& bytes, T& value) {
+  std::memcpy(&value, bytes.data(), sizeof value);
+  bytes.remove_prefix(sizeof value);
+}
+
+std::string tally_bytes(const Tally& tally) {
+  std::string bytes;
+  const detail::las::PositionBounds& b = tally.bounds;
+  for (int axis = 0; axis < 3; ++axis) {
+    put(bytes, b.lo[axis]);
+    put(bytes, b.hi[axis]);
+    put(bytes, b.min[axis]);
+    put(bytes, b.max[axis]);
+  }
+  put(bytes, static_cast<char>(b.empty));
+  for (std::uint64_t n : tally.by_return) put(bytes, n);
+  return bytes;
+}
+
+/// The tallies of every range, in range order, folded; an empty tally (a PLY output's) counts
+/// as no records. std::invalid_argument for bytes that are no tally.
+Tally folded(std::span<const std::string> tallies) {
+  Tally total;
+  for (const std::string& bytes : tallies) {
+    if (bytes.empty()) continue;
+    if (bytes.size() != kTallyBytes) {
+      throw std::invalid_argument(fmt::format("stream_output_layout: a tally of {} bytes (not {})",
+                                              bytes.size(), kTallyBytes));
+    }
+    std::string_view rest = bytes;
+    Tally next;
+    detail::las::PositionBounds& b = next.bounds;
+    for (int axis = 0; axis < 3; ++axis) {
+      get(rest, b.lo[axis]);
+      get(rest, b.hi[axis]);
+      get(rest, b.min[axis]);
+      get(rest, b.max[axis]);
+    }
+    char empty = 1;
+    get(rest, empty);
+    b.empty = empty != 0;
+    for (std::uint64_t& n : next.by_return) get(rest, n);
+    total.bounds.add(next.bounds);
+    for (std::size_t r = 0; r < 15; ++r) total.by_return[r] += next.by_return[r];
+  }
+  return total;
+}
+
+std::shared_ptr<detail::StreamEncoder> output_encoder(const PointStream& input,
+                                                      const std::filesystem::path& output,
+                                                      const StreamOutputOptions& options) {
   const std::string extension = detail::to_lower(output.extension().string());
   if (extension != ".ply" && extension != ".las") {
     detail::fail(output, fmt::format("cannot write {} (supported: .ply .las)",
@@ -460,12 +524,102 @@ StreamOutputLayout stream_output_layout(const PointStream& input,
   }
   auto encoder = std::make_shared<detail::StreamEncoder>();
   encoder->source = detail::source_of(input);
-  const detail::StreamSource& source = *encoder->source;
   encoder->output = output;
   encoder->las = extension == ".las";
   encoder->lattice = options.lattice;
-  encoder->fields = detail::estimate_output_fields(source.scalars, encoder->las, options.lattice,
-                                                   options.quality);
+  encoder->fields = detail::estimate_output_fields(encoder->source->scalars, encoder->las,
+                                                   options.lattice, options.quality);
+  return encoder;
+}
+
+/// A LAS output's plan, from the bounds of all records (they set a new file's scale and offset).
+void plan_las_output(detail::StreamEncoder& encoder, const detail::las::PositionBounds& bounds) {
+  const detail::StreamSource& source = *encoder.source;
+  std::shared_ptr<LasSource> las_source;
+  if (source.las) {
+    const std::uint64_t records_end = source.data_offset + source.count * source.record_size;
+    las_source = detail::las::make_source(source.prefix, source.header, {}, [&] {
+      std::string trailer(source.file_size - records_end, '\0');
+      trailer.resize(source.read_at(records_end, trailer.size(), trailer.data()));
+      return trailer;
+    });
+  }
+  encoder.plan = detail::las::make_las_plan(encoder.output, las_source.get(), source.count,
+                                            source.normals, detail::infos(encoder.fields), bounds);
+}
+
+void check_range(const PointStream& input, std::uint64_t begin, std::uint64_t end,
+                 std::size_t chunk) {
+  if (chunk == 0) throw std::invalid_argument("stream_output_layout: chunk must be positive");
+  if (begin > end || end > input.size()) {
+    throw std::invalid_argument(
+        fmt::format("stream_output_layout: records [{}, {}) of {}", begin, end, input.size()));
+  }
+}
+
+}  // namespace
+
+std::string output_bounds_tally(const PointStream& input, const std::filesystem::path& output,
+                                const StreamOutputOptions& options, std::uint64_t begin,
+                                std::uint64_t end, std::size_t chunk) {
+  check_range(input, begin, end, chunk);
+  const auto encoder = output_encoder(input, output, options);
+  if (!encoder->las) return {};
+  // write_las puts the bounds of the positions and the counts per return number of the records
+  // written in the header, so they are computed here by a streamed pass in point order, with
+  // the writer's own folds: the input header's bounds and counts need not be the writer's.
+  const detail::StreamSource& source = *encoder->source;
+  Tally tally;
+  std::string records;
+  for (std::uint64_t at = begin; at < end; at += chunk) {
+    const auto n = static_cast<std::size_t>(std::min<std::uint64_t>(chunk, end - at));
+    source.read_records(at, n, records);
+    for (std::size_t i = 0; i < n; ++i) {
+      tally.bounds.add(source.position_of(records.data() + i * source.record_size, at + i));
+    }
+    // The records written start with the input's: their return numbers are the input's.
+    if (source.las) {
+      detail::las::count_returns(source.header.point_format, records, source.record_size,
+                                 tally.by_return);
+    }
+  }
+  return tally_bytes(tally);
+}
+
+std::string output_returns_tally(const PointStream& input, const std::filesystem::path& output,
+                                 const StreamOutputOptions& options,
+                                 std::span<const std::string> bounds, std::uint64_t begin,
+                                 std::uint64_t end, std::size_t chunk) {
+  check_range(input, begin, end, chunk);
+  const auto encoder = output_encoder(input, output, options);
+  if (!encoder->las || encoder->source->las) return {};  // none, or counted with the bounds
+  // Records made anew: count on them, as written.
+  plan_las_output(*encoder, folded(bounds).bounds);
+  StreamOutputLayout layout;
+  layout.record_size = encoder->plan.record_length;
+  layout.encoder = encoder;
+  Tally tally;
+  std::string records, encoded;
+  std::vector<double> zeros(std::min<std::uint64_t>(chunk, end - begin), 0.0);
+  for (std::uint64_t at = begin; at < end; at += chunk) {
+    const auto n = static_cast<std::size_t>(std::min<std::uint64_t>(chunk, end - at));
+    input.read_records(at, n, records);
+    const std::span<const double> values(zeros.data(), n);
+    encode_records(layout, at, records, values,
+                   options.lattice ? values : std::span<const double>(), encoded);
+    detail::las::count_returns(encoder->plan.point_format, encoded, layout.record_size,
+                               tally.by_return);
+  }
+  return tally_bytes(tally);
+}
+
+StreamOutputLayout stream_output_layout(const PointStream& input,
+                                        const std::filesystem::path& output,
+                                        const StreamOutputOptions& options,
+                                        std::span<const std::string> bounds,
+                                        std::span<const std::string> returns) {
+  const auto encoder = output_encoder(input, output, options);
+  const detail::StreamSource& source = *encoder->source;
   StreamOutputLayout layout;
   layout.count = source.count;
   if (!encoder->las) {
@@ -477,57 +631,27 @@ StreamOutputLayout stream_output_layout(const PointStream& input,
     }
     layout.header = detail::ply_header(ply, source.count);
     layout.record_size = detail::ply_record_size(ply);
-    layout.encoder = std::move(encoder);
+    layout.encoder = encoder;
     return layout;
   }
-  // LAS: write_las puts the bounds of the positions and the counts per return number of the
-  // records written in the header, so they are computed here by a streamed pass in point order,
-  // with the writer's own folds (las::PositionBounds, las::count_returns): the input header's
-  // bounds and counts need not be the writer's.
-  std::shared_ptr<LasSource> las_source;
-  if (source.las) {
-    const std::uint64_t records_end = source.data_offset + source.count * source.record_size;
-    las_source = detail::las::make_source(source.prefix, source.header, {}, [&] {
-      std::string trailer(source.file_size - records_end, '\0');
-      trailer.resize(source.read_at(records_end, trailer.size(), trailer.data()));
-      return trailer;
-    });
-  }
-  detail::las::PositionBounds bounds;
-  std::array<std::uint64_t, 15> by_return{};
-  std::string records;
-  for (std::uint64_t begin = 0; begin < source.count; begin += chunk) {
-    const auto n = static_cast<std::size_t>(std::min<std::uint64_t>(chunk, source.count - begin));
-    source.read_records(begin, n, records);
-    for (std::size_t i = 0; i < n; ++i) {
-      bounds.add(source.position_of(records.data() + i * source.record_size, begin + i));
-    }
-    // The records written start with the input's: their return numbers are the input's.
-    if (source.las) {
-      detail::las::count_returns(source.header.point_format, records, source.record_size,
-                                 by_return);
-    }
-  }
-  encoder->plan = detail::las::make_las_plan(output, las_source.get(), source.count, source.normals,
-                                             detail::infos(encoder->fields), bounds);
+  const Tally all = folded(bounds);
+  plan_las_output(*encoder, all.bounds);
+  const std::array<std::uint64_t, 15> by_return =
+      source.las ? all.by_return : folded(returns).by_return;
   layout.record_size = encoder->plan.record_length;
   layout.trailer = encoder->plan.trailer;
+  layout.header = detail::las::las_head(encoder->plan, source.count, all.bounds, by_return);
   layout.encoder = encoder;
-  if (!source.las) {  // records made anew: count on them, as written
-    std::string encoded;
-    std::vector<double> zeros(std::min<std::uint64_t>(chunk, source.count), 0.0);
-    for (std::uint64_t begin = 0; begin < source.count; begin += chunk) {
-      const auto n = static_cast<std::size_t>(std::min<std::uint64_t>(chunk, source.count - begin));
-      source.read_records(begin, n, records);
-      const std::span<const double> values(zeros.data(), n);
-      encode_records(layout, begin, records, values,
-                     options.lattice ? values : std::span<const double>(), encoded);
-      detail::las::count_returns(encoder->plan.point_format, encoded, layout.record_size,
-                                 by_return);
-    }
-  }
-  layout.header = detail::las::las_head(encoder->plan, source.count, bounds, by_return);
   return layout;
+}
+
+StreamOutputLayout stream_output_layout(const PointStream& input,
+                                        const std::filesystem::path& output,
+                                        const StreamOutputOptions& options, std::size_t chunk) {
+  const std::string bounds = output_bounds_tally(input, output, options, 0, input.size(), chunk);
+  const std::string returns =
+      output_returns_tally(input, output, options, {&bounds, 1}, 0, input.size(), chunk);
+  return stream_output_layout(input, output, options, {&bounds, 1}, {&returns, 1});
 }
 
 void encode_records(const StreamOutputLayout& layout, std::uint64_t begin,

@@ -181,12 +181,24 @@ void run(const cli::EstimateArgs& args, const EstimateOptions& options, const Ti
   }
 
   start = Clock::now();
+  // A LAS header holds the bounds and return counts of all records: each rank tallies its own
+  // range, and every rank folds the tallies in rank order (ranges are in rank order).
+  io::StreamOutputOptions output_options;
+  output_options.lattice = options.method == NoiseMethod::vb;
+  output_options.quality = args.quality;
+  const std::uint64_t end = share_begin(count, ranks(), rank() + 1);
+  std::string mine;
+  collective_step([&] {
+    mine = io::output_bounds_tally(*stream, args.output, output_options, local.begin, end);
+  });
+  const std::vector<std::string> bounds = all_gather(mine);
+  collective_step([&] {
+    mine = io::output_returns_tally(*stream, args.output, output_options, bounds, local.begin, end);
+  });
+  const std::vector<std::string> returns = all_gather(mine);
   std::optional<io::StreamOutputLayout> layout;
   collective_step([&] {
-    io::StreamOutputOptions output_options;
-    output_options.lattice = options.method == NoiseMethod::vb;
-    output_options.quality = args.quality;
-    layout.emplace(io::stream_output_layout(*stream, args.output, output_options));
+    layout.emplace(io::stream_output_layout(*stream, args.output, output_options, bounds, returns));
   });
   write_output(args.output, *stream, *layout, local.begin, estimate.sigma, estimate.lattice);
   const double write_s = seconds_since(start);

@@ -445,6 +445,28 @@ std::string reverse_order_output(const PointStream& stream, const std::filesyste
   return file;
 }
 
+/// The layout as processes that each hold one of the ranges [cuts[i], cuts[i + 1]) make it.
+io::StreamOutputLayout layout_of_ranges(const PointStream& stream, const std::filesystem::path& out,
+                                        const io::StreamOutputOptions& options,
+                                        const std::vector<std::uint64_t>& cuts) {
+  std::vector<std::string> bounds, returns;
+  for (std::size_t i = 0; i + 1 < cuts.size(); ++i) {
+    bounds.push_back(io::output_bounds_tally(stream, out, options, cuts[i], cuts[i + 1], 2));
+  }
+  for (std::size_t i = 0; i + 1 < cuts.size(); ++i) {
+    returns.push_back(
+        io::output_returns_tally(stream, out, options, bounds, cuts[i], cuts[i + 1], 2));
+  }
+  return io::stream_output_layout(stream, out, options, bounds, returns);
+}
+
+void expect_same_layout(const io::StreamOutputLayout& a, const io::StreamOutputLayout& b) {
+  EXPECT_EQ(a.header, b.header);
+  EXPECT_EQ(a.trailer, b.trailer);
+  EXPECT_EQ(a.record_size, b.record_size);
+  EXPECT_EQ(a.count, b.count);
+}
+
 void expect_streamed_output_as_in_memory(const std::filesystem::path& input,
                                          const std::string& extension,
                                          const io::StreamOutputOptions& options) {
@@ -472,6 +494,10 @@ void expect_streamed_output_as_in_memory(const std::filesystem::path& input,
   }
   expect_same_file(reverse_order_output(stream, folder / ("reversed" + extension), options),
                    expected);
+  // Three ranges, one of them empty, as vbnoise-mpi's ranks tally them.
+  const std::uint64_t n = stream.size();
+  expect_same_layout(layout_of_ranges(stream, memory, options, {0, n / 3, n / 3, n}),
+                     io::stream_output_layout(stream, memory, options));
 }
 
 TEST(StreamOutput, EqualsTheInMemoryWritersByteForByte) {
@@ -484,6 +510,36 @@ TEST(StreamOutput, EqualsTheInMemoryWritersByteForByte) {
       expect_streamed_output_as_in_memory(input, ".las", {lattice, false});
     }
   }
+}
+
+TEST(StreamOutput, RangesTallySignedZerosAsOnePassDoes) {
+  // The bounds fold keeps one of two equal values (0.0 and -0.0) by position; folding the
+  // ranges' tallies in range order keeps the same one, so the header's bytes do not depend on
+  // the cut.
+  TempDir dir;
+  PointCloud cloud;
+  const double zeros[] = {0.0, -0.0};
+  for (int i = 0; i < 12; ++i) {
+    cloud.positions.emplace_back(zeros[i % 2], zeros[(i / 2) % 2], i < 6 ? zeros[i % 2] : 1.0);
+  }
+  const auto input = dir / "zeros.ply";
+  io::write_point_cloud(input, cloud);
+  const PointStream stream(input);
+  for (const std::string extension : {".las", ".ply"}) {
+    const auto out = dir / ("out" + extension);
+    const io::StreamOutputLayout whole = io::stream_output_layout(stream, out, {});
+    for (std::uint64_t a = 0; a <= 12; ++a) {
+      for (std::uint64_t b = a; b <= 12; ++b) {
+        SCOPED_TRACE(extension + " cuts " + std::to_string(a) + " " + std::to_string(b));
+        expect_same_layout(layout_of_ranges(stream, out, {}, {0, a, b, 12}), whole);
+      }
+    }
+  }
+  EXPECT_THROW(io::output_bounds_tally(stream, dir / "out.las", {}, 5, 13), std::invalid_argument);
+  EXPECT_THROW(io::output_bounds_tally(stream, dir / "out.las", {}, 6, 5), std::invalid_argument);
+  const std::vector<std::string> junk = {"not a tally"};
+  EXPECT_THROW(io::stream_output_layout(stream, dir / "out.las", {}, junk, junk),
+               std::invalid_argument);
 }
 
 TEST(StreamOutput, UppercaseExtensionsAndOtherFormats) {

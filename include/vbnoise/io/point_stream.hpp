@@ -115,6 +115,32 @@ StreamOutputLayout stream_output_layout(const PointStream& input,
                                         const StreamOutputOptions& options,
                                         std::size_t chunk = 1 << 16);
 
+/// stream_output_layout where processes each hold a range of the input (vbnoise-mpi): a LAS
+/// output's header holds the bounds and the counts per return of all records, so each process
+/// tallies its own range [begin, end), and the tallies of every range, in range order, give
+/// every process stream_output_layout's layout, byte for byte:
+///   1. output_bounds_tally: the bounds of the range's positions (with a LAS input, also its
+///      counts per return, which are the records written);
+///   2. output_returns_tally, given every range's bounds tally: the counts per return of the
+///      records made anew from an input that is not LAS (they depend on the plan, which depends
+///      on the bounds), else empty;
+///   3. stream_output_layout with every range's tallies of both rounds.
+/// Tallies are opaque bytes, empty for a PLY output (nothing is read then). Each round reads
+/// records [begin, end) only, `chunk` at a time. Errors as stream_output_layout's; also
+/// std::invalid_argument for a range past the input or bytes that are no tally.
+std::string output_bounds_tally(const PointStream& input, const std::filesystem::path& output,
+                                const StreamOutputOptions& options, std::uint64_t begin,
+                                std::uint64_t end, std::size_t chunk = 1 << 16);
+std::string output_returns_tally(const PointStream& input, const std::filesystem::path& output,
+                                 const StreamOutputOptions& options,
+                                 std::span<const std::string> bounds, std::uint64_t begin,
+                                 std::uint64_t end, std::size_t chunk = 1 << 16);
+StreamOutputLayout stream_output_layout(const PointStream& input,
+                                        const std::filesystem::path& output,
+                                        const StreamOutputOptions& options,
+                                        std::span<const std::string> bounds,
+                                        std::span<const std::string> returns);
+
 /// The output records of input records [begin, begin + n): `input_records` their raw bytes
 /// (read_records), `sigma` n values, `lattice` n values when the layout's options have a
 /// lattice (else empty). Replaces `out` with n * layout.record_size bytes. Thread-safe.
