@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 namespace vbnoise {
@@ -46,16 +47,89 @@ std::size_t keep_centre_sheet(std::vector<std::pair<double, std::uint32_t>>& hei
   return lo;
 }
 
-/// The neighbours of `neighbours` on the centre's sheet, heights measured along `normal`.
-/// Returns how many of them lie below the sheet.
+/// A run of heights with no gap above max_gap inside: its extent and how many points it holds.
+struct HeightRun {
+  double low = 0.0, high = 0.0;
+  std::size_t count = 0;
+};
+
+/// The runs of `heights` (any order), in increasing height, found through bins of max_gap / 2:
+/// two heights in one bin are less than max_gap apart, so a gap above max_gap lies between the
+/// top of a bin and the bottom of the next non-empty one. O(n + bins), no sort. False (no runs)
+/// when the bins would outnumber the points many times (then sort).
+bool height_runs(std::span<const double> heights, double max_gap, std::vector<HeightRun>& runs) {
+  struct Bin {
+    double low, high;
+    std::size_t count;
+  };
+  thread_local std::vector<Bin> bins;
+  runs.clear();
+  const auto [lo, hi] = std::minmax_element(heights.begin(), heights.end());
+  const double width = 0.5 * max_gap;
+  const double span = (*hi - *lo) / width;
+  if (!(width > 0.0) || !(span < 4.0 * static_cast<double>(heights.size()) + 16.0)) return false;
+  bins.assign(static_cast<std::size_t>(span) + 1, {std::numeric_limits<double>::infinity(),
+                                                   -std::numeric_limits<double>::infinity(), 0});
+  for (const double h : heights) {
+    const auto b = std::min(bins.size() - 1, static_cast<std::size_t>((h - *lo) / width));
+    bins[b] = {std::min(bins[b].low, h), std::max(bins[b].high, h), bins[b].count + 1};
+  }
+  for (const Bin& bin : bins) {
+    if (bin.count == 0) continue;
+    if (!runs.empty() && bin.low - runs.back().high <= max_gap) {
+      runs.back().high = bin.high;
+      runs.back().count += bin.count;
+    } else {
+      runs.push_back({bin.low, bin.high, bin.count});
+    }
+  }
+  return true;
+}
+
+/// The neighbours of `neighbours` on the centre's sheet, heights measured along `normal`, in
+/// the order of `neighbours`: the sheet of keep_centre_sheet, found without sorting. Returns
+/// how many of them lie below the sheet.
 std::size_t neighbours_on_sheet(std::span<const Eigen::Vector3d> points,
                                 std::span<const std::uint32_t> neighbours,
                                 const Eigen::Vector3d& centre, const Eigen::Vector3d& normal,
                                 double max_gap, FitInputScratch& scratch) {
-  scratch.heights.clear();
-  for (std::uint32_t i : neighbours)
-    scratch.heights.emplace_back(normal.dot(points[i] - centre), i);
-  return keep_centre_sheet(scratch.heights, max_gap, scratch.sheet);
+  thread_local std::vector<double> heights;
+  thread_local std::vector<HeightRun> runs;
+  heights.clear();
+  for (std::uint32_t i : neighbours) heights.push_back(normal.dot(points[i] - centre));
+  if (!height_runs(heights, max_gap, runs)) {
+    scratch.heights.clear();
+    for (std::size_t j = 0; j < neighbours.size(); ++j) {
+      scratch.heights.emplace_back(heights[j], neighbours[j]);
+    }
+    return keep_centre_sheet(scratch.heights, max_gap, scratch.sheet);
+  }
+  // The centre's run (the centre is among its nearest neighbours, at height 0: fit_input calls
+  // this with r > 0, so fewer than k + 1 points coincide with it), then, with fewer than
+  // kMinSheetPoints (the centre is an outlier), its neighbouring runs across the smaller gap,
+  // as keep_centre_sheet joins them.
+  std::size_t first = 0;
+  while (runs[first].high < 0.0) ++first;
+  std::size_t last = first;
+  std::size_t count = runs[first].count;
+  while (count < kMinSheetPoints && (first > 0 || last + 1 < runs.size())) {
+    const bool down =
+        last + 1 == runs.size() || (first > 0 && runs[first].low - runs[first - 1].high <=
+                                                     runs[last + 1].low - runs[last].high);
+    count += down ? runs[--first].count : runs[++last].count;
+  }
+  const double low = runs[first].low, high = runs[last].high;
+  scratch.sheet.clear();
+  std::size_t below = 0;
+  for (std::size_t j = 0; j < neighbours.size(); ++j) {
+    const double h = heights[j];
+    if (h < low) {
+      ++below;
+    } else if (h <= high) {
+      scratch.sheet.push_back(neighbours[j]);
+    }
+  }
+  return below;
 }
 
 /// The frame at the centre from the neighbours of its own sheet.
