@@ -121,8 +121,10 @@ bool diff_fits(std::span<const Eigen::Vector3d> points, std::span<const FitInput
   std::vector<MemberResiduals> residuals(points.size());
   std::vector<double> reach(points.size(), -1.0);
   records.assign(groups.pooled, FitRecord{});
-  // As run_fits: small enough that a cancel is seen within a fraction of a second.
-  constexpr std::size_t kBatch = 512;
+  // Small enough that a cancel is seen within a fraction of a second (a pass costs tens of
+  // microseconds a fit), large enough that the wait at the end of each batch for its last
+  // fits, while the other threads idle, stays small (512 cost a few per cent of the passes).
+  constexpr std::size_t kBatch = 2048;
   const std::size_t total = inputs.size() + (exclude ? groups.checked : 0) + groups.pooled;
   std::size_t done = 0;
   const auto run = [&](std::size_t count, auto&& body) {
