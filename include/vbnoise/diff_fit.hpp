@@ -16,7 +16,7 @@ namespace vbnoise {
 struct DiffOptions {
   int neighbours = 10;         // s: tangentially nearest members that predict each member
   int degree = 1;              // polynomial of the prediction: 1 plane (3 terms), 2 quadric (6)
-  double weight_radius = 2.0;  // support of the bell that weighs members, units of r
+  double weight_radius = 4.0;  // support of the bell that weighs members, units of r
   double trim = 3.0;           // pseudo-residuals above trim^2 sigma^2 are left out (0: none)
   bool detrend = true;         // also try the heights minus the fit's quadric; keep the lower
   double exclude = 4.0;        // points whose own pseudo-residual is above exclude^2 sigma0^2
@@ -38,8 +38,8 @@ struct DiffFit {
 /// (0, 0) entry of (X^T X)^-1), so the pseudo-residual e = (z_q - a)^2 / (1 + h) has
 /// expectation sigma^2 when the polynomial follows the surface over the spacing. sigma^2 is
 /// the mean of e weighted by bell(|(x_q, y_q)|, weight_radius r) (the bell of Eq. 27, wider),
-/// so that the estimate belongs to the centre as the VB fit's does, while the edge members,
-/// predicted by extrapolation, count less. Then, for trim > 0, the mean is taken again over
+/// so that the estimate belongs to the centre as the VB fit's does (4 r: nearly flat over the
+/// square, where each member's own prediction comes from its home fit). Then, for trim > 0, the mean is taken again over
 /// the e <= trim^2 sigma^2 only and divided by E[chi2_1 | chi2_1 <= trim^2], until it settles:
 /// unbiased for Gaussian noise, while a sharp edge or an outlier, whose pseudo-residuals are
 /// far above the noise, no longer drags sigma up; and the members whose candidates held a wild
