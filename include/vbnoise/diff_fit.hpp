@@ -38,15 +38,16 @@ struct DiffFit {
 /// (0, 0) entry of (X^T X)^-1), so the pseudo-residual e = (z_q - a)^2 / (1 + h) has
 /// expectation sigma^2 when the polynomial follows the surface over the spacing. sigma^2 is
 /// the mean of e weighted by bell(|(x_q, y_q)|, weight_radius r) (the bell of Eq. 27, wider),
-/// so that the estimate belongs to the centre as the VB fit's does (4 r: nearly flat over the
-/// square, where each member's own prediction comes from its home fit). Then, for trim > 0, the mean is taken again over
-/// the e <= trim^2 sigma^2 only and divided by E[chi2_1 | chi2_1 <= trim^2], until it settles:
-/// unbiased for Gaussian noise, while a sharp edge or an outlier, whose pseudo-residuals are
-/// far above the noise, no longer drags sigma up; and the members whose candidates held a wild
-/// point (wild_points) are predicted again without the wild points, which spoil the predictions
-/// they take part in. Differences measure the shape at the scale
-/// of the point spacing, not of r: curvature that a polynomial over r would read as noise
-/// cancels. This is one neighbourhood on its own: `estimate` predicts each point in its home
+/// so that the estimate belongs to the centre as the VB fit's does (at 4 r a member at r weighs
+/// 0.72 and a corner member 0.52: in `estimate` each member's pseudo-residual comes from its
+/// home fit, where it lies near that fit's centre, so edge members are not extrapolations).
+/// Then, for trim > 0, the mean is taken again over the e <= trim^2 sigma^2 only and divided by
+/// E[chi2_1 | chi2_1 <= trim^2], until it settles: unbiased for Gaussian noise, while a sharp
+/// edge or an outlier, whose pseudo-residuals are far above the noise, no longer drags sigma
+/// up; and the members whose candidates held a wild point (wild_points) are predicted again
+/// without the wild points, which spoil the predictions they take part in. Differences measure
+/// the shape at the scale of the point spacing, not of r: curvature that a polynomial over r
+/// would read as noise cancels. This is one neighbourhood on its own: `estimate` predicts each point in its home
 /// fit only and pools there (diff_pooling.hpp), with predict_members and pool_residuals.
 /// More than 2048 points are thinned to 2048, evenly in their order (only a block of
 /// duplicates makes a neighbourhood that large; the search would visit it whole).
