@@ -47,12 +47,12 @@ struct DiffFit {
 /// up; and the members whose candidates held a wild point (wild_points) are predicted again
 /// without the wild points, which spoil the predictions they take part in. Differences measure
 /// the shape at the scale of the point spacing, not of r: curvature that a polynomial over r
-/// would read as noise cancels. This is one neighbourhood on its own: `estimate` predicts each point in its home
-/// fit only and pools there (diff_pooling.hpp), with predict_members and pool_residuals.
-/// More than 2048 points are thinned to 2048, evenly in their order (only a block of
-/// duplicates makes a neighbourhood that large; the search would visit it whole).
-/// Never throws: too_few_points below neighbours + 1 points, invalid_radius for r <= 0 or
-/// not finite, non_finite_input, degenerate_footprint when no prediction is well posed.
+/// would read as noise cancels. This is one neighbourhood on its own: `estimate` predicts each
+/// point in its home fit only and pools there (diff_pooling.hpp), with predict_members and
+/// pool_residuals. More than 2048 points are thinned to 2048, evenly in their order (only a block
+/// of duplicates makes a neighbourhood that large; the search would visit it whole). Never throws:
+/// too_few_points below neighbours + 1 points, invalid_radius for r <= 0 or not finite,
+/// non_finite_input, degenerate_footprint when no prediction is well posed.
 DiffFit fit_differences(std::span<const Eigen::Vector3d> points, double r,
                         const DiffOptions& options = {});
 
