@@ -11,6 +11,7 @@
 #include <cerrno>
 #include <cstring>
 #include <stdexcept>
+#include <type_traits>
 
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -459,29 +460,26 @@ struct Tally {
   std::array<std::uint64_t, 15> by_return{};
 };
 
-constexpr std::size_t kTallyBytes = 3 * 4 * sizeof(double) + 1 + 15 * sizeof(std::uint64_t);
-
-template <class T>
-void put(std::string& bytes, const T& value) {
-  bytes.append(reinterpret_cast<const char*>(&value), sizeof value);
-}
-template <class T>
-void get(std::string_view& bytes, T& value) {
-  std::memcpy(&value, bytes.data(), sizeof value);
-  bytes.remove_prefix(sizeof value);
-}
+/// A tally's bytes, little-endian whatever the machine (ranks may differ): per axis the bounds'
+/// lo, hi, min, max (doubles), the 15 counts (uint64), then 1 byte, 1 when no record was seen.
+constexpr std::size_t kTallyBytes = (3 * 4 + 15) * sizeof(std::uint64_t) + 1;
 
 std::string tally_bytes(const Tally& tally) {
-  std::string bytes;
+  std::string bytes(kTallyBytes, '\0');
+  std::size_t at = 0;
+  const auto put = [&](auto value) {
+    detail::las::store_le(bytes, at, value);
+    at += sizeof value;
+  };
   const detail::las::PositionBounds& b = tally.bounds;
   for (int axis = 0; axis < 3; ++axis) {
-    put(bytes, b.lo[axis]);
-    put(bytes, b.hi[axis]);
-    put(bytes, b.min[axis]);
-    put(bytes, b.max[axis]);
+    put(b.lo[axis]);
+    put(b.hi[axis]);
+    put(b.min[axis]);
+    put(b.max[axis]);
   }
-  put(bytes, static_cast<char>(b.empty));
-  for (std::uint64_t n : tally.by_return) put(bytes, n);
+  for (const std::uint64_t n : tally.by_return) put(n);
+  bytes[at] = b.empty ? 1 : 0;
   return bytes;
 }
 
@@ -495,19 +493,21 @@ Tally folded(std::span<const std::string> tallies) {
       throw std::invalid_argument(fmt::format("stream_output_layout: a tally of {} bytes (not {})",
                                               bytes.size(), kTallyBytes));
     }
-    std::string_view rest = bytes;
+    std::size_t at = 0;
+    const auto get = [&](auto& value) {
+      value = detail::las::load_le<std::remove_reference_t<decltype(value)>>(bytes, at);
+      at += sizeof value;
+    };
     Tally next;
     detail::las::PositionBounds& b = next.bounds;
     for (int axis = 0; axis < 3; ++axis) {
-      get(rest, b.lo[axis]);
-      get(rest, b.hi[axis]);
-      get(rest, b.min[axis]);
-      get(rest, b.max[axis]);
+      get(b.lo[axis]);
+      get(b.hi[axis]);
+      get(b.min[axis]);
+      get(b.max[axis]);
     }
-    char empty = 1;
-    get(rest, empty);
-    b.empty = empty != 0;
-    for (std::uint64_t& n : next.by_return) get(rest, n);
+    for (std::uint64_t& n : next.by_return) get(n);
+    b.empty = bytes[at] != 0;
     total.bounds.add(next.bounds);
     for (std::size_t r = 0; r < 15; ++r) total.by_return[r] += next.by_return[r];
   }
