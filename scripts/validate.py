@@ -16,6 +16,7 @@ the document then says so).
 """
 
 import argparse
+import shlex
 import datetime
 import json
 import os
@@ -94,8 +95,8 @@ def noise_of(set_name):
 
 
 class Runner:
-    def __init__(self, out, reuse):
-        self.out, self.reuse = out, reuse
+    def __init__(self, out, reuse, diff_args=()):
+        self.out, self.reuse, self.diff_args = out, reuse, tuple(diff_args)
 
     def fresh(self, path):
         return not (self.reuse and path.exists())
@@ -113,6 +114,8 @@ class Runner:
 
     def estimate(self, source, tag, method, extra=()):
         base = self.out / f"{tag}_{method}"
+        if method == "diff":
+            extra = (*extra, *self.diff_args)
         if self.fresh(base.with_suffix(".json")):
             run([VB, "estimate", source, "-o", base.with_suffix(".ply"), "--method", method, "--k",
                  K, "--quiet", "--json", base.with_suffix(".json"), *extra])
@@ -538,7 +541,12 @@ def main():
     parser.add_argument("--reuse", action="store_true",
                         help="keep the intermediate files of an earlier run")
     parser.add_argument("--only", default="", help="comma-separated model names (development)")
+    parser.add_argument("--diff-args", default="",
+                        help="more `estimate` options for every diff run, e.g. "
+                             "'--diff-weight-radius 2' (development: use with --only)")
     args = parser.parse_args()
+    if args.diff_args and not args.only:
+        sys.exit("validate: --diff-args is for development runs: give --only and an out folder")
     out = Path(args.out).resolve()
     out.mkdir(parents=True, exist_ok=True)
     data = Path(os.environ.get("VBNOISE_DATA", ROOT.parent / "shared" / "data"))
@@ -547,7 +555,7 @@ def main():
         log(f"{data} not found: only the sphere and torus are validated")
     if not VB.exists():
         sys.exit(f"validate: {VB} is missing; run bash scripts/build.sh first")
-    runner = Runner(out, args.reuse)
+    runner = Runner(out, args.reuse, shlex.split(args.diff_args))
     start = time.time()
     results = []
     only = set(filter(None, args.only.split(",")))

@@ -52,6 +52,24 @@ TEST(CliEstimate, VbWritesTheLatticeTooTheDefaultDoesNot) {
   EXPECT_EQ(io::read_point_cloud(diff).find_scalar("scalar_lattice"), nullptr);
 }
 
+TEST(CliEstimate, DiffWeightRadiusIsTheLibrarysOption) {
+  // The default is DiffOptions' (4 r), and another support changes the estimate.
+  TempDir dir;
+  const auto input = generated_sphere(dir);
+  const auto plain = dir / "plain.ply", four = dir / "four.ply", two = dir / "two.ply";
+  for (const auto& [output, extra] :
+       {std::pair{plain, std::vector<std::string>{}},
+        std::pair{four, std::vector<std::string>{"--diff-weight-radius", "4"}},
+        std::pair{two, std::vector<std::string>{"--diff-weight-radius", "2"}}}) {
+    std::vector<std::string> args = {"estimate", input.string(), "-o", output.string(), "--quiet"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    const CliResult result = run_cli(args);
+    ASSERT_EQ(result.exit_code, 0) << result.err;
+  }
+  EXPECT_EQ(read_file(plain), read_file(four));
+  EXPECT_NE(read_file(plain), read_file(two));
+}
+
 TEST(CliEstimate, WritesSigmaAndASummary) {
   TempDir dir;
   const auto input = generated_sphere(dir);
@@ -216,6 +234,7 @@ TEST(CliEstimateUsage, BadCommandLinesExitTwo) {
   EXPECT_EQ(run_cli({"estimate", in, "-o", out, "--normals", "maybe"}).exit_code, 2);
   EXPECT_EQ(run_cli({"estimate", in, "-o", out, "--k", "0"}).exit_code, 2);
   EXPECT_EQ(run_cli({"estimate", in, "-o", out, "--k", "many"}).exit_code, 2);
+  EXPECT_EQ(run_cli({"estimate", in, "-o", out, "--diff-weight-radius", "0"}).exit_code, 2);
   EXPECT_EQ(run_cli({"estimate", in, "-o", (dir / "o.txt").string()}).exit_code, 2);
   EXPECT_FALSE(std::filesystem::exists(out));
 }

@@ -40,6 +40,9 @@ void add_estimate_options(CLI::App& cmd, EstimateArgs& args) {
   cmd.add_option("--diff-degree", args.diff_degree,
                  "diff: degree of the predicting polynomial, 1 plane | 2 quadric (default 1)")
       ->check(CLI::Range(1, 2));
+  cmd.add_option("--diff-weight-radius", args.diff_weight_radius,
+                 "diff: support of the bell that weighs a fit's points, units of r (default 4)")
+      ->check(CLI::Range(0.5, 1e6));
   cmd.add_option("--fits", args.fits_csv, "Write one CSV row per local fit");
   cmd.add_option("--json", args.json, "Write the summary as JSON");
   cmd.add_option("--classes", args.classes,
@@ -67,6 +70,7 @@ std::string parse_estimate_args(const EstimateArgs& args, EstimateOptions& optio
   options.threads = args.threads;
   options.diff.neighbours = args.diff_neighbours;
   options.diff.degree = args.diff_degree;
+  options.diff.weight_radius = args.diff_weight_radius;
   if (!parse_normal_source(args.normals, options.normals)) {
     return "unknown --normals '" + args.normals + "'";
   }

@@ -21,11 +21,12 @@ struct EstimateArgs {
   std::string selection = "first-increase";        // lattice selection rule
   int diff_neighbours = DiffOptions{}.neighbours;  // diff: members predicting each member
   int diff_degree = DiffOptions{}.degree;          // diff: 1 plane, 2 quadric
-  std::string fits_csv;                            // optional per-fit table
-  std::string json;                                // optional machine-readable summary
-  std::string classes;                             // "2,6": estimate on these classes only
-  bool quality = false;                            // PLY: sigma also as the vertex `quality`
-  bool quiet = false;                              // no progress, no summary
+  double diff_weight_radius = DiffOptions{}.weight_radius;  // diff: pooling bell, units of r
+  std::string fits_csv;                                     // optional per-fit table
+  std::string json;                                         // optional machine-readable summary
+  std::string classes;                                      // "2,6": estimate on these classes only
+  bool quality = false;            // PLY: sigma also as the vertex `quality`
+  bool quiet = false;              // no progress, no summary
   bool progress = false;           // progress bar even when stderr is not a terminal
   std::string tile_size = "auto";  // tile core side in input units, auto, or none (one tile)
   std::string temp_dir;            // out of core: folder of the tile files (default: beside -o)
