@@ -67,6 +67,8 @@ add_library(vbnoise
   src/compare.cpp
   src/render.cpp
   src/summary.cpp
+  src/exact_sum.cpp
+  src/order_statistics.cpp
   src/point_selection.cpp
   src/huge_pages.cpp
 )

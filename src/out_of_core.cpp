@@ -231,6 +231,31 @@ TilePoints load_tile(const TileFiles& files, const TileGrid& grid, const CellKey
 }
 
 /// Writes `values[j]` at position ids[j] of a file of doubles.
+/// Doubles [begin, begin + count) of a file of one double per point, into `values`.
+void read_doubles(int fd, const std::filesystem::path& path, std::uint64_t begin, std::size_t count,
+                  std::vector<double>& values) {
+  values.resize(count);
+  const auto bytes = static_cast<ssize_t>(count * sizeof(double));
+  if (::pread(fd, values.data(), count * sizeof(double),
+              static_cast<off_t>(begin * sizeof(double))) != bytes) {
+    throw io::IoError(path.string() + ": read error");
+  }
+}
+
+/// The fit records of a file of them (none when it was never written), `chunk` at a time.
+void visit_records(const std::filesystem::path& path, std::size_t chunk, const FitChunk& visit) {
+  std::FILE* file = std::fopen(path.c_str(), "rb");
+  if (file == nullptr) return;
+  std::vector<FitRecord> records(chunk);
+  std::size_t got;
+  while ((got = std::fread(records.data(), sizeof(FitRecord), chunk, file)) > 0) {
+    visit(std::span<const FitRecord>(records).first(got));
+  }
+  const bool failed = std::ferror(file);
+  std::fclose(file);
+  if (failed) throw io::IoError(path.string() + ": read error");
+}
+
 void scatter_doubles(int fd, const std::filesystem::path& path, std::span<const std::uint64_t> ids,
                      std::span<const double> values) {
   for (std::size_t j = 0; j < ids.size(); ++j) {
@@ -329,6 +354,7 @@ OutOfCoreRun estimate_out_of_core(const io::PointStream& input, const std::files
   EstimateOptions tile_options = options;
   const std::filesystem::path sigma_path = folder.path() / "sigma";
   const std::filesystem::path lattice_path = folder.path() / "lattice";
+  const std::filesystem::path fits_path = folder.path() / "fits";  // the summary's fit records
   const int sigma_fd = ::open(sigma_path.c_str(), O_RDWR | O_CREAT | O_TRUNC, 0600);
   const int lattice_fd = ::open(lattice_path.c_str(), O_RDWR | O_CREAT | O_TRUNC, 0600);
   if (sigma_fd < 0 || lattice_fd < 0) throw io::IoError(sigma_path.string() + ": cannot create");
@@ -363,10 +389,13 @@ OutOfCoreRun estimate_out_of_core(const io::PointStream& input, const std::files
     run.tiling.largest_tile = std::max(run.tiling.largest_tile, tile.ids.size());
     spacing.add(fits.spacing);
     result.normals_given = fits.normals_given;
-    for (FitRecord record : fits.records) {
+    std::vector<FitRecord> records = fits.records;
+    for (FitRecord& record : records)
       record.centre = static_cast<std::uint32_t>(tile.ids[record.centre]);
-      result.fits.push_back(record);
-    }
+    append(fits_path,
+           std::string_view(reinterpret_cast<const char*>(records.data()),
+                            records.size() * sizeof(FitRecord)),
+           files.written);
     std::map<CellKey, std::string, CellKeyLess> outgoing;
     for (const ExportedFit& fit : exported_fits(tile, fits, grid))
       put_fit(outgoing[fit.tile], fit.fit);
@@ -416,16 +445,9 @@ OutOfCoreRun estimate_out_of_core(const io::PointStream& input, const std::files
   }
   result.times.fits = seconds_since(start);
   result.mean_spacing = spacing.mean(frame.unit);
-  std::sort(result.fits.begin(), result.fits.end(),
-            [](const FitRecord& a, const FitRecord& b) { return a.centre < b.centre; });
 
-  // The output, streamed in input order; sigma kept for the summary (8 bytes a point).
+  // The output, streamed in input order.
   start = Clock::now();
-  result.sigma.resize(box.count);
-  if (::pread(sigma_fd, result.sigma.data(), box.count * sizeof(double), 0) !=
-      static_cast<ssize_t>(box.count * sizeof(double))) {
-    throw io::IoError(sigma_path.string() + ": read error");
-  }
   const bool vb = options.method == NoiseMethod::vb;
   io::StreamOutputOptions output_options = files_options.output;
   output_options.lattice = vb;
@@ -433,19 +455,30 @@ OutOfCoreRun estimate_out_of_core(const io::PointStream& input, const std::files
       output, input, output_options,
       [&](std::uint64_t begin, std::size_t count, std::vector<double>& sigma,
           std::vector<double>& lattice) {
-        sigma.assign(result.sigma.begin() + begin, result.sigma.begin() + begin + count);
+        read_doubles(sigma_fd, sigma_path, begin, count, sigma);
         lattice.clear();
-        if (!vb) return;
-        lattice.resize(count);
-        if (::pread(lattice_fd, lattice.data(), count * sizeof(double),
-                    static_cast<off_t>(begin * sizeof(double))) !=
-            static_cast<ssize_t>(count * sizeof(double))) {
-          throw io::IoError(lattice_path.string() + ": read error");
-        }
+        if (vb) read_doubles(lattice_fd, lattice_path, begin, count, lattice);
       },
       chunk);
   run.write_s = seconds_since(start);
   run.temp_bytes = files.written + 8 * box.count * (vb ? 2 : 1);
+
+  // The summary, from the files: passes over sigma and the fits, a chunk at a time.
+  SummaryPart part;
+  const int source_field = input.field_index("point_source_id");
+  part.sources = source_field >= 0;
+  part.points = [&](const PointChunk& visit) {
+    std::vector<double> sigma, source_id;
+    for (std::uint64_t begin = 0; begin < box.count; begin += chunk) {
+      const auto count =
+          static_cast<std::size_t>(std::min<std::uint64_t>(chunk, box.count - begin));
+      read_doubles(sigma_fd, sigma_path, begin, count, sigma);
+      if (part.sources) input.read_scalar(std::size_t(source_field), begin, count, source_id);
+      visit(sigma, source_id);
+    }
+  };
+  part.fits = [&](const FitChunk& visit) { visit_records(fits_path, chunk, visit); };
+  run.summary = summary_figures(part, result.mean_spacing);
   return run;
 }
 

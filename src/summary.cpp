@@ -1,76 +1,234 @@
-// The estimate summary, shared by the CLI (text and --json) and the Python module.
+// The estimate summary, shared by the CLI (text and --json), vbnoise-mpi and the Python module.
 #include "vbnoise/summary.hpp"
 
 #include <fmt/core.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
 
+#include "vbnoise/exact_sum.hpp"
+
 namespace vbnoise {
 namespace {
 
-/// Mean and population variance of the finite values.
-struct Moments {
-  double mean = 0.0, variance = 0.0;
-  std::size_t count = 0;
-};
+using Limbs = std::array<std::int64_t, ExactSum::kLimbs>;
 
-template <class Values>
-Moments moments(const Values& values, double unit) {
-  Moments m;
-  for (double v : values) {
-    if (!std::isfinite(v)) continue;
-    ++m.count;
-    m.mean += v / unit;
-  }
-  if (m.count == 0) return m;
-  m.mean /= m.count;
-  for (double v : values) {
-    if (std::isfinite(v)) m.variance += (v / unit - m.mean) * (v / unit - m.mean);
-  }
-  m.variance /= m.count;
-  return m;
+void sum_over_parts(const SummaryPart& part, std::vector<std::int64_t>& values) {
+  if (part.sum) part.sum(values);
 }
 
-/// The q-quantile of sorted values, linear between order statistics (numpy's default).
-double quantile(const std::vector<double>& sorted, double q) {
-  if (sorted.empty()) return std::numeric_limits<double>::quiet_NaN();
-  const double at = q * static_cast<double>(sorted.size() - 1);
-  const auto below = static_cast<std::size_t>(std::floor(at));
-  const std::size_t above = std::min(below + 1, sorted.size() - 1);
-  return sorted[below] + (at - static_cast<double>(below)) * (sorted[above] - sorted[below]);
+void unite_over_parts(const SummaryPart& part, std::vector<long>& values) {
+  if (part.unite) part.unite(values);
 }
 
-/// What both forms of the summary report, computed once.
-struct Figures {
-  Moments per_point, per_fit;
-  std::size_t ok_fits = 0;
-  std::map<std::string, int> status_counts;
-  std::map<int, int> lattice_counts;
-  double total_s = 0.0;
-  std::vector<SourceSigma> sources;
+void put(std::vector<std::int64_t>& out, const ExactSum& sum) {
+  const Limbs limbs = sum.limbs();
+  out.insert(out.end(), limbs.begin(), limbs.end());
+}
+
+ExactSum take_sum(const std::int64_t*& in) {
+  Limbs limbs;
+  std::copy(in, in + ExactSum::kLimbs, limbs.begin());
+  in += ExactSum::kLimbs;
+  return ExactSum::from_limbs(limbs);
+}
+
+/// A source's ID as a key: NaN or out-of-range IDs have no source.
+bool source_key(double id, long& key) {
+  if (!(id >= static_cast<double>(std::numeric_limits<long>::min()) &&
+        id < static_cast<double>(std::numeric_limits<long>::max()))) {
+    return false;
+  }
+  key = static_cast<long>(id);
+  return true;
+}
+
+/// A point source's tally in the first pass.
+struct SourceTally {
+  std::uint64_t points = 0, count = 0;
+  ExactSum sigma;  // input units
 };
 
-Figures figures(const NoiseEstimate& e, const SummaryContext& c) {
-  Figures f;
-  const double d = e.mean_spacing;
-  f.per_point = moments(e.sigma, d);
-  std::vector<double> fit_sigma;
-  for (const FitRecord& fit : e.fits) {
-    ++f.status_counts[std::string(to_string(fit.status))];
-    if (fit.status != FitStatus::ok) continue;
-    fit_sigma.push_back(fit.sigma);
-    if (fit.m > 0) ++f.lattice_counts[fit.m];  // vb only: diff fits have no lattice
+/// The first pass over the points: count and sum of sigma / d, and the per-source tallies.
+/// Returns the sources' IDs over every part (sorted), the figures' sources filled in but for
+/// their median and p95.
+std::vector<long> tally_points(const SummaryPart& part, double d, SummaryFigures& f,
+                               ExactSum& sum) {
+  std::map<long, SourceTally> tallies;
+  std::uint64_t count = 0;
+  part.points([&](std::span<const double> sigma, std::span<const double> source_id) {
+    auto last = tallies.end();
+    for (std::size_t i = 0; i < sigma.size(); ++i) {
+      const bool finite = std::isfinite(sigma[i]);
+      if (finite) {
+        ++count;
+        sum.add(sigma[i] / d);
+      }
+      long key = 0;
+      if (i >= source_id.size() || !source_key(source_id[i], key)) continue;
+      if (last == tallies.end() || last->first != key) last = tallies.try_emplace(key).first;
+      ++last->second.points;
+      if (finite) {
+        ++last->second.count;
+        last->second.sigma.add(sigma[i]);
+      }
+    }
+  });
+  std::vector<long> ids;
+  for (const auto& [id, tally] : tallies) ids.push_back(id);
+  if (part.sources) unite_over_parts(part, ids);
+  std::vector<std::int64_t> totals{static_cast<std::int64_t>(count)};
+  put(totals, sum);
+  for (long id : ids) {
+    const SourceTally& tally = tallies[id];
+    totals.push_back(static_cast<std::int64_t>(tally.points));
+    totals.push_back(static_cast<std::int64_t>(tally.count));
+    put(totals, tally.sigma);
   }
-  f.ok_fits = fit_sigma.size();
-  f.per_fit = moments(fit_sigma, d);
+  sum_over_parts(part, totals);
+  const std::int64_t* in = totals.data();
+  f.per_point.count = static_cast<std::size_t>(*in++);
+  sum = take_sum(in);
+  for (long id : ids) {
+    SourceSigma s;
+    s.id = id;
+    s.points = static_cast<std::size_t>(*in++);
+    s.count = static_cast<std::size_t>(*in++);
+    const ExactSum sigma = take_sum(in);
+    s.mean = s.count == 0 ? std::numeric_limits<double>::quiet_NaN()
+                          : sigma.value() / static_cast<double>(s.count);
+    f.sources.push_back(s);
+  }
+  return ids;
+}
+
+/// The first pass over the fits: counts by status and lattice, and the sum of sigma / d.
+void tally_fits(const SummaryPart& part, double d, SummaryFigures& f, ExactSum& sum) {
+  constexpr int kStatuses = static_cast<int>(FitStatus::not_converged) + 1;
+  std::vector<std::int64_t> totals(1 + kStatuses, 0);
+  std::map<int, std::int64_t> lattices;
+  part.fits([&](std::span<const FitRecord> fits) {
+    for (const FitRecord& fit : fits) {
+      ++totals[0];
+      ++totals[1 + static_cast<int>(fit.status)];
+      if (fit.status != FitStatus::ok) continue;
+      sum.add(fit.sigma / d);
+      if (fit.m > 0) ++lattices[fit.m];  // vb only: diff fits have no lattice
+    }
+  });
+  std::vector<long> sides;
+  for (const auto& [m, count] : lattices) sides.push_back(m);
+  unite_over_parts(part, sides);
+  for (long m : sides) totals.push_back(lattices[static_cast<int>(m)]);
+  put(totals, sum);
+  sum_over_parts(part, totals);
+  f.fits = static_cast<std::size_t>(totals[0]);
+  for (int s = 0; s < kStatuses; ++s) {
+    if (totals[1 + s] > 0) {
+      f.status_counts[std::string(to_string(static_cast<FitStatus>(s)))] =
+          static_cast<std::size_t>(totals[1 + s]);
+    }
+  }
+  const std::int64_t* in = totals.data() + 1 + kStatuses;
+  for (long m : sides) f.lattice_counts[static_cast<int>(m)] = static_cast<std::size_t>(*in++);
+  sum = take_sum(in);
+  f.ok_fits = f.status_counts.count("ok") ? f.status_counts["ok"] : 0;
+  f.per_fit.count = f.ok_fits;
+}
+
+/// The second pass: the variances about the means, which the first pass fixed.
+void tally_deviations(const SummaryPart& part, double d, SummaryFigures& f) {
+  ExactSum points, fits;
+  const double point_mean = f.per_point.mean, fit_mean = f.per_fit.mean;
+  part.points([&](std::span<const double> sigma, std::span<const double>) {
+    for (double v : sigma) {
+      if (std::isfinite(v)) points.add((v / d - point_mean) * (v / d - point_mean));
+    }
+  });
+  part.fits([&](std::span<const FitRecord> records) {
+    for (const FitRecord& fit : records) {
+      if (fit.status != FitStatus::ok) continue;
+      fits.add((fit.sigma / d - fit_mean) * (fit.sigma / d - fit_mean));
+    }
+  });
+  std::vector<std::int64_t> totals;
+  put(totals, points);
+  put(totals, fits);
+  sum_over_parts(part, totals);
+  const std::int64_t* in = totals.data();
+  const double point_sum = take_sum(in).value(), fit_sum = take_sum(in).value();
+  if (f.per_point.count > 0) f.per_point.variance = point_sum / double(f.per_point.count);
+  if (f.per_fit.count > 0) f.per_fit.variance = fit_sum / double(f.per_fit.count);
+}
+
+/// Where the q-quantile of n sorted values lies: between order statistics below and below + 1
+/// (the last one at most), `fraction` of the way (numpy's default, linear).
+struct QuantileAt {
+  std::uint64_t below = 0, above = 0;
+  double fraction = 0.0;
+};
+QuantileAt quantile_at(std::size_t n, double q) {
+  const double at = q * static_cast<double>(n - 1);
+  QuantileAt where;
+  where.below = static_cast<std::uint64_t>(std::floor(at));
+  where.above = std::min<std::uint64_t>(where.below + 1, n - 1);
+  where.fraction = at - static_cast<double>(where.below);
+  return where;
+}
+
+/// Each source's median and p95, from exact order statistics over the parts.
+void source_quantiles(const SummaryPart& part, const std::vector<long>& ids, SummaryFigures& f) {
+  constexpr std::array<double, 2> kQuantiles = {0.5, 0.95};
+  std::vector<OrderTarget> targets;
+  for (std::uint32_t g = 0; g < f.sources.size(); ++g) {
+    if (f.sources[g].count == 0) continue;
+    for (double q : kQuantiles) {
+      const QuantileAt at = quantile_at(f.sources[g].count, q);
+      targets.push_back({g, at.below});
+      targets.push_back({g, at.above});
+    }
+  }
+  const GroupedValues values = [&](const GroupedChunk& chunk) {
+    std::vector<std::uint32_t> groups;
+    part.points([&](std::span<const double> sigma, std::span<const double> source_id) {
+      groups.assign(sigma.size(), static_cast<std::uint32_t>(ids.size()));  // no group
+      long last = 0;
+      std::uint32_t last_group = static_cast<std::uint32_t>(ids.size());
+      for (std::size_t i = 0; i < sigma.size() && i < source_id.size(); ++i) {
+        long key = 0;
+        if (!source_key(source_id[i], key)) continue;
+        if (last_group == ids.size() || key != last) {
+          last = key;
+          last_group = static_cast<std::uint32_t>(std::lower_bound(ids.begin(), ids.end(), key) -
+                                                  ids.begin());
+        }
+        groups[i] = last_group;
+      }
+      chunk(sigma, groups);
+    });
+  };
+  const std::vector<double> order = order_statistics(values, ids.size(), targets, part.sum);
+  std::size_t t = 0;
+  for (SourceSigma& s : f.sources) {
+    s.median = s.p95 = std::numeric_limits<double>::quiet_NaN();
+    if (s.count == 0) continue;
+    double* quantiles[] = {&s.median, &s.p95};
+    for (std::size_t q = 0; q < kQuantiles.size(); ++q, t += 2) {
+      const double fraction = quantile_at(s.count, kQuantiles[q]).fraction;
+      *quantiles[q] = order[t] + fraction * (order[t + 1] - order[t]);
+    }
+  }
+}
+
+/// The run's total time, as both forms of the summary report it.
+double total_seconds(const NoiseEstimate& e, const SummaryContext& c) {
   const StageTimes& t = e.times;
-  f.total_s = c.read_s + t.index + t.spacing + t.schedule + t.fits + t.merge + c.write_s;
-  if (!c.point_source_id.empty()) f.sources = sigma_by_source(e.sigma, c.point_source_id);
-  return f;
+  return c.read_s + t.index + t.spacing + t.schedule + t.fits + t.merge + c.write_s;
 }
 
 nlohmann::ordered_json sources_json(const std::vector<SourceSigma>& sources) {
@@ -88,34 +246,43 @@ nlohmann::ordered_json sources_json(const std::vector<SourceSigma>& sources) {
 
 }  // namespace
 
-std::vector<SourceSigma> sigma_by_source(const std::vector<double>& sigma,
-                                         const std::vector<double>& point_source_id) {
-  std::map<long, std::vector<double>> finite;
-  std::map<long, std::size_t> points;
-  for (std::size_t i = 0; i < sigma.size() && i < point_source_id.size(); ++i) {
-    const auto id = static_cast<long>(point_source_id[i]);
-    ++points[id];
-    std::vector<double>& values = finite[id];
-    if (std::isfinite(sigma[i])) values.push_back(sigma[i]);
+SummaryFigures summary_figures(const SummaryPart& part, double d) {
+  SummaryFigures f;
+  ExactSum point_sum, fit_sum;
+  const std::vector<long> ids = tally_points(part, d, f, point_sum);
+  tally_fits(part, d, f, fit_sum);
+  if (f.per_point.count > 0) f.per_point.mean = point_sum.value() / double(f.per_point.count);
+  if (f.per_fit.count > 0) f.per_fit.mean = fit_sum.value() / double(f.per_fit.count);
+  tally_deviations(part, d, f);
+  if (part.sources) {
+    source_quantiles(part, ids, f);
+  } else {
+    f.sources.clear();
   }
-  std::vector<SourceSigma> sources;
-  for (auto& [id, values] : finite) {
-    std::sort(values.begin(), values.end());
-    SourceSigma s;
-    s.id = id;
-    s.points = points[id];
-    s.count = values.size();
-    s.mean = values.empty() ? std::numeric_limits<double>::quiet_NaN() : 0.0;
-    for (double v : values) s.mean += v / values.size();
-    s.median = quantile(values, 0.5);
-    s.p95 = quantile(values, 0.95);
-    sources.push_back(s);
-  }
-  return sources;
+  return f;
+}
+
+SummaryFigures summary_figures(const NoiseEstimate& e, const std::vector<double>& point_source_id) {
+  SummaryPart whole;
+  const std::size_t n =
+      point_source_id.empty() ? e.sigma.size() : std::min(e.sigma.size(), point_source_id.size());
+  whole.points = [&](const PointChunk& chunk) {
+    chunk(std::span<const double>(e.sigma).first(n), point_source_id);
+  };
+  whole.fits = [&](const FitChunk& chunk) { chunk(e.fits); };
+  whole.sources = !point_source_id.empty();
+  return summary_figures(whole, e.mean_spacing);
 }
 
 std::string summary_json(const NoiseEstimate& e, const SummaryContext& c) {
-  const Figures f = figures(e, c);
+  return summary_json(e, summary_figures(e, c.point_source_id), c);
+}
+
+std::string summary_text(const NoiseEstimate& e, const SummaryContext& c) {
+  return summary_text(e, summary_figures(e, c.point_source_id), c);
+}
+
+std::string summary_json(const NoiseEstimate& e, const SummaryFigures& f, const SummaryContext& c) {
   const StageTimes& t = e.times;
   nlohmann::ordered_json json = {
       {"input", c.input},
@@ -126,7 +293,7 @@ std::string summary_json(const NoiseEstimate& e, const SummaryContext& c) {
       {"normals", e.normals_given ? "given" : "pca"},
       {"k", c.k},
       {"mean_spacing_d", e.mean_spacing},
-      {"fits", e.fits.size()},
+      {"fits", f.fits},
       {"fit_status", f.status_counts},
       {"points_without_estimate", e.without_estimate},
       {"sigma_over_d",
@@ -140,16 +307,15 @@ std::string summary_json(const NoiseEstimate& e, const SummaryContext& c) {
         {"fits", t.fits},
         {"merge", t.merge},
         {"write", c.write_s},
-        {"total", f.total_s}}}};
+        {"total", total_seconds(e, c)}}}};
   nlohmann::ordered_json lattice = nlohmann::ordered_json::object();
   for (const auto& [m, count] : f.lattice_counts) lattice[std::to_string(m)] = count;
   json["fit_lattice_m"] = lattice;
-  if (!c.point_source_id.empty()) json["sigma_by_point_source"] = sources_json(f.sources);
+  if (!f.sources.empty()) json["sigma_by_point_source"] = sources_json(f.sources);
   return json.dump(2);
 }
 
-std::string summary_text(const NoiseEstimate& e, const SummaryContext& c) {
-  const Figures f = figures(e, c);
+std::string summary_text(const NoiseEstimate& e, const SummaryFigures& f, const SummaryContext& c) {
   const double d = e.mean_spacing;
   const StageTimes& t = e.times;
   std::string lattice_text;
@@ -167,7 +333,7 @@ std::string summary_text(const NoiseEstimate& e, const SummaryContext& c) {
   s += fmt::format("normals:            {}\n",
                    e.normals_given ? "given" : "pca (k nearest neighbours)");
   s += fmt::format("d:                  {:.6g} (mean nearest-neighbour distance)\n", d);
-  if (scheduled) s += fmt::format("fits:               {} ({} ok)\n", e.fits.size(), f.ok_fits);
+  if (scheduled) s += fmt::format("fits:               {} ({} ok)\n", f.fits, f.ok_fits);
   s += fmt::format("sigma per point:    mean {:.6g} (input units)\n", f.per_point.mean * d);
   s += fmt::format("sigma/d per point:  mean {:.4f}  variance {:.4f}\n", f.per_point.mean,
                    f.per_point.variance);
@@ -183,7 +349,7 @@ std::string summary_text(const NoiseEstimate& e, const SummaryContext& c) {
   s += fmt::format(
       "time (s):           read {:.3f}  index {:.3f}  spacing {:.3f}  schedule {:.3f}  "
       "fits {:.3f}  merge {:.3f}  write {:.3f}  total {:.3f}\n",
-      c.read_s, t.index, t.spacing, t.schedule, t.fits, t.merge, c.write_s, f.total_s);
+      c.read_s, t.index, t.spacing, t.schedule, t.fits, t.merge, c.write_s, total_seconds(e, c));
   if (e.without_estimate > 0) {
     s += fmt::format("warning:            {} points have no estimate (NaN)\n", e.without_estimate);
   }

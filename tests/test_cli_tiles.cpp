@@ -6,6 +6,7 @@
 #include <fmt/core.h>
 
 #include <fstream>
+#include <nlohmann/json.hpp>
 
 #include "test_support.hpp"
 #include "vbnoise/io/point_io.hpp"
@@ -86,6 +87,35 @@ TEST(CliTiles, LasInputOutOfCoreEqualsUntiled) {
   ASSERT_EQ(result.exit_code, 0) << result.err;
   EXPECT_THAT(result.out, HasSubstr("(out of core)"));
   EXPECT_EQ(difference(tiled, whole), "");
+}
+
+TEST(CliTiles, OutOfCoreSummaryIsTheInMemoryOnes) {
+  // The out-of-core summary comes from passes over the tile files, with exact sums and exact
+  // medians, not from sigma held in memory: its per-point figures are the in-memory run's.
+  TempDir dir;
+  PointCloud cloud = io::read_point_cloud(generated_torus(dir, false));
+  ScalarField source{"point_source_id", {}, ScalarType::uint16};
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    source.values.push_back(i % 5 == 0 ? 7 : (cloud.positions[i].x() < 0 ? 1 : 2));
+  }
+  cloud.scalars = {source};
+  const auto las = dir / "lines.las";
+  io::write_las(las, cloud);
+  for (const char* tiles : {"none", "0.25"}) {
+    const CliResult result =
+        run_cli({"estimate", las.string(), "-o", (dir / fmt::format("{}.las", tiles)).string(),
+                 "--tile-size", tiles, "--json", (dir / fmt::format("{}.json", tiles)).string()});
+    ASSERT_EQ(result.exit_code, 0) << result.err;
+    EXPECT_EQ(result.out.find("(out of core)") != std::string::npos, tiles[0] != 'n');
+  }
+  const auto whole = nlohmann::json::parse(read_file(dir / "none.json"));
+  const auto tiled = nlohmann::json::parse(read_file(dir / "0.25.json"));
+  ASSERT_EQ(tiled["sigma_by_point_source"].size(), 3u);
+  EXPECT_EQ(tiled["sigma_by_point_source"], whole["sigma_by_point_source"]);
+  EXPECT_EQ(tiled["sigma_over_d"]["points"], whole["sigma_over_d"]["points"]);
+  EXPECT_EQ(tiled["points_without_estimate"], whole["points_without_estimate"]);
+  EXPECT_GT(tiled["fits"].get<int>(), 0);
+  EXPECT_EQ(tiled["fit_status"]["ok"], tiled["fits"]);
 }
 
 TEST(CliTiles, TextInputIsTiledInMemoryWithTheSameResult) {

@@ -219,23 +219,27 @@ TEST(MpiEstimate, SummaryAndJsonAreTheSingleProcesses) {
   args.insert(args.end(), common.begin(), common.end());
   const CliResult single = run_cli(args);
   ASSERT_EQ(single.exit_code, 0) << single.err;
-  args[3] = (dir / "out.las").string();
-  args[5] = (dir / "out.json").string();
-  const CliResult mpi = run_mpi(3, args);
-  ASSERT_EQ(mpi.exit_code, 0) << mpi.err;
   auto ref = nlohmann::json::parse(read_file(dir / "ref.json"));
-  auto out = nlohmann::json::parse(read_file(dir / "out.json"));
   ref.erase("times_s");
-  out.erase("times_s");
   ref.erase("output");
-  out.erase("output");
-  EXPECT_EQ(out, ref) << out.dump(2);
-  EXPECT_TRUE(out.contains("sigma_by_point_source"));
-  // The printed summary: the same lines but the times (and the output name, not printed).
-  auto without_times = [](const std::string& text) {
-    return text.substr(0, text.find("time (s):"));
-  };
-  EXPECT_EQ(without_times(mpi.out), without_times(single.out));
+  // Every rank tallies its own points and fits; the sums are exact and the medians exact
+  // order statistics, so the figures cannot depend on the split.
+  for (int p : {2, 3, 4}) {
+    args[3] = (dir / "out.las").string();
+    args[5] = (dir / "out.json").string();
+    const CliResult mpi = run_mpi(p, args);
+    ASSERT_EQ(mpi.exit_code, 0) << mpi.err;
+    auto out = nlohmann::json::parse(read_file(dir / "out.json"));
+    out.erase("times_s");
+    out.erase("output");
+    EXPECT_EQ(out, ref) << "P = " << p << "\n" << out.dump(2);
+    EXPECT_EQ(out["sigma_by_point_source"].size(), 2u);
+    // The printed summary: the same lines but the times (and the output name, not printed).
+    auto without_times = [](const std::string& text) {
+      return text.substr(0, text.find("time (s):"));
+    };
+    EXPECT_EQ(without_times(mpi.out), without_times(single.out)) << "P = " << p;
+  }
 }
 
 TEST(MpiEstimate, BadInputFailsEveryRankAndWritesNothing) {
@@ -332,19 +336,6 @@ TEST(MpiParts, MessagesReadBackWhatWasWritten) {
   ASSERT_EQ(points.size(), 1u);
   EXPECT_EQ(points[0].id, 99u);
   EXPECT_EQ(points[0].normal, point.normal);
-
-  bytes.clear();
-  std::vector<FitRecord> records(2);
-  records[1].centre = 7;
-  records[1].m = 5;
-  records[1].status = FitStatus::not_converged;
-  mpi::append_records(bytes, records);
-  std::vector<FitRecord> back;
-  mpi::read_records(bytes, back);
-  ASSERT_EQ(back.size(), 2u);
-  EXPECT_EQ(back[1].centre, 7u);
-  EXPECT_EQ(back[1].m, 5);
-  EXPECT_EQ(back[1].status, FitStatus::not_converged);
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 
 #include "vbnoise/estimate.hpp"
 #include "vbnoise/io/point_stream.hpp"
+#include "vbnoise/summary.hpp"
 #include "vbnoise/tiling.hpp"
 
 namespace vbnoise {
@@ -21,7 +22,9 @@ struct OutOfCoreOptions {
 
 /// What an out-of-core run produced besides the output file.
 struct OutOfCoreRun {
-  NoiseEstimate estimate;        // sigma (and lattice) per point, fits, d, times (no coverage)
+  NoiseEstimate estimate;        // d, times, points without an estimate, normals given: no
+                                 // per-point values (they are in the output) and no fits
+  SummaryFigures summary;        // the summary's figures, from the tile files
   TilingReport tiling;           // the tiles
   std::uint64_t temp_bytes = 0;  // bytes written to the temporary folder
   double read_s = 0.0;           // the two passes over the input (box, then binning)
@@ -40,7 +43,8 @@ StreamBox stream_box(const io::PointStream& input, std::size_t chunk);
 /// whose first halo holds it; phase one runs per tile (its halo doubled from the neighbours'
 /// files while a neighbourhood reaches past it), writing the merge sums of its core and the
 /// fits it shares to the tiles they cover; phase two adds those and writes sigma per point;
-/// the output is streamed in input order. The same bits as estimate_noise_tiled for the same
+/// the output is streamed in input order; the summary's figures come from passes over the
+/// files. Memory follows the tile, not n. The same bits as estimate_noise_tiled for the same
 /// tiling (and so, for diff and the peers, as estimate_noise). Throws std::invalid_argument
 /// as estimate_noise does, io::IoError for files.
 OutOfCoreRun estimate_out_of_core(const io::PointStream& input, const std::filesystem::path& output,

@@ -1,12 +1,18 @@
-// The summary of an estimate that `vbnoise estimate` prints and writes with --json, and that
-// the Python module's Estimate.summary() returns: one implementation for both.
+// The summary of an estimate that `vbnoise estimate` and vbnoise-mpi print and write with
+// --json, and that the Python module's Estimate.summary() returns: one implementation for all,
+// computed by passes over the points and fits of each part of a run (in memory, tile files or
+// ranks), with exact sums so that the split cannot change a bit.
 #pragma once
 
 #include <cstddef>
+#include <functional>
+#include <map>
+#include <span>
 #include <string>
 #include <vector>
 
 #include "vbnoise/estimate.hpp"
+#include "vbnoise/order_statistics.hpp"
 
 namespace vbnoise {
 
@@ -21,6 +27,7 @@ struct SummaryContext {
   double read_s = 0.0;                  // seconds spent reading the input
   double write_s = 0.0;                 // seconds spent writing the outputs
   std::vector<double> point_source_id;  // per point of the input, or empty: no per-source part
+                                        // (read only by the overloads without figures)
 };
 
 /// sigma (input units) over the points of one point source ID (a LiDAR flight line).
@@ -33,14 +40,65 @@ struct SourceSigma {
   double p95 = 0.0;        // 95th percentile, linear between order statistics
 };
 
-/// One SourceSigma per point source ID, in increasing ID order.
-std::vector<SourceSigma> sigma_by_source(const std::vector<double>& sigma,
-                                         const std::vector<double>& point_source_id);
+/// Mean and population variance of finite values.
+struct Moments {
+  double mean = 0.0;      // 0 when count is 0
+  double variance = 0.0;  // mean squared deviation from `mean`
+  std::size_t count = 0;  // finite values
+};
 
-/// The summary as JSON text (keys in a fixed order; the same for the CLI and Python).
-std::string summary_json(const NoiseEstimate& estimate, const SummaryContext& context);
+/// What the summary computes from sigma per point and from the fit records. Every sum is exact
+/// and every median an exact order statistic, so the figures have the same bits however the
+/// run was split into tiles or ranks.
+struct SummaryFigures {
+  std::size_t fits = 0;                              // fit records
+  std::size_t ok_fits = 0;                           // of those, status ok
+  Moments per_point;                                 // sigma / d over the points
+  Moments per_fit;                                   // sigma / d over the ok fits
+  std::map<std::string, std::size_t> status_counts;  // fits by status name (to_string)
+  std::map<int, std::size_t> lattice_counts;         // ok fits by lattice side m (vb only)
+  std::vector<SourceSigma> sources;                  // by increasing ID; empty without IDs
+};
+
+/// Runs of a part's sigma (input units) and their point source IDs (an empty span when the
+/// run has none).
+using PointChunk =
+    std::function<void(std::span<const double> sigma, std::span<const double> point_source_id)>;
+/// Runs of a part's fit records.
+using FitChunk = std::function<void(std::span<const FitRecord> fits)>;
+
+/// One part of a run's points and fits (a rank's share, or the whole run), and how the parts
+/// combine. Every part of a run calls summary_figures together.
+struct SummaryPart {
+  std::function<void(const PointChunk&)> points;  // visits the part's points, the same ones at
+                                                  // each of up to 10 passes
+  std::function<void(const FitChunk&)> fits;      // visits the part's fits (2 passes)
+  bool sources = false;                           // whether the run has point source IDs
+  SumOverParts sum;                               // element-wise sum over the parts, in place
+                                                  // (collective); empty: a single part
+  std::function<void(std::vector<long>&)> unite;  // sorted, distinct values over the parts, in
+                                                  // place (collective); empty: a single part
+};
+
+/// The summary figures over every part; `d` is the mean spacing (input units). Collective.
+SummaryFigures summary_figures(const SummaryPart& part, double d);
+
+/// The summary figures of an estimate held in memory, with a point source ID per point or
+/// none (`point_source_id` empty).
+SummaryFigures summary_figures(const NoiseEstimate& estimate,
+                               const std::vector<double>& point_source_id);
+
+/// The summary as JSON text (keys in a fixed order; the same for the CLI, MPI and Python):
+/// `figures` with the estimate's spacing, times and counts (its sigma and fits are not read).
+std::string summary_json(const NoiseEstimate& estimate, const SummaryFigures& figures,
+                         const SummaryContext& context);
 
 /// The summary as the CLI prints it, one "key: value" line each.
+std::string summary_text(const NoiseEstimate& estimate, const SummaryFigures& figures,
+                         const SummaryContext& context);
+
+/// The same, the figures from the estimate's own sigma and fits and context.point_source_id.
+std::string summary_json(const NoiseEstimate& estimate, const SummaryContext& context);
 std::string summary_text(const NoiseEstimate& estimate, const SummaryContext& context);
 
 }  // namespace vbnoise

@@ -86,18 +86,6 @@ bool use_out_of_core(const EstimateArgs& args, const TileOptions& tiles) {
   return tiles.tile_size > 0.0 || io::PointStream(args.input).size() > tiles.auto_points;
 }
 
-/// The values of the input's point_source_id field (LAS), or empty.
-std::vector<double> point_sources(const io::PointStream& input) {
-  const std::vector<ScalarField> fields = input.scalar_fields();
-  for (std::size_t f = 0; f < fields.size(); ++f) {
-    if (fields[f].name != "point_source_id") continue;
-    std::vector<double> values;
-    input.read_scalar(f, 0, static_cast<std::size_t>(input.size()), values);
-    return values;
-  }
-  return {};
-}
-
 int run_out_of_core(const EstimateArgs& args, const EstimateOptions& options,
                     const TileOptions& tiles, ProgressBar& bar) {
   const io::PointStream input(args.input);
@@ -115,13 +103,13 @@ int run_out_of_core(const EstimateArgs& args, const EstimateOptions& options,
   bar.finish();
   throw_if_interrupted();
   const std::size_t n = static_cast<std::size_t>(input.size());
-  SummaryContext context{args.input, args.output, args.method,         args.k, n, n,
-                         run.read_s, run.write_s, point_sources(input)};
+  const SummaryContext context{args.input, args.output, args.method, args.k, n,
+                               n,          run.read_s,  run.write_s, {}};
   if (!args.json.empty()) {
-    io::write_file_atomically(args.json, {summary_json(run.estimate, context), "\n"});
+    io::write_file_atomically(args.json, {summary_json(run.estimate, run.summary, context), "\n"});
   }
   if (!args.quiet) {
-    fmt::print("{}", summary_text(run.estimate, context));
+    fmt::print("{}", summary_text(run.estimate, run.summary, context));
     fmt::print(
         "tiles:              {} of {:.6g} (out of core), {} halos widened, largest {} "
         "points, {:.3g} GB of tile files\n",

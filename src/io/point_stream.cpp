@@ -387,6 +387,13 @@ std::vector<ScalarField> PointStream::scalar_fields() const {
   return fields;
 }
 
+int PointStream::field_index(std::string_view name) const {
+  for (std::size_t f = 0; f < source_->scalars.size(); ++f) {
+    if (source_->scalars[f].name == name) return static_cast<int>(f);
+  }
+  return -1;
+}
+
 void PointStream::read_records(std::uint64_t begin, std::size_t count, std::string& bytes) const {
   source_->read_records(begin, count, bytes);
 }

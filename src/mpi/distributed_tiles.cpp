@@ -232,6 +232,7 @@ DistributedEstimate single_tile(const LocalPoints& local, std::uint64_t count, c
       if (run.normals) reader.get_array(normals[begins[r]].data(), 3 * n);
     }
     result.whole = estimate_noise(positions, normals, run.options);
+    result.fits = std::move(result.whole.fits);
     for (int r = 0; r < run.ranks; ++r) {
       ByteWriter back(out[r]);
       const std::size_t n = begins[r + 1] - begins[r];
@@ -295,7 +296,6 @@ DistributedEstimate estimate_distributed(const LocalPoints& local, std::uint64_t
   // fetch the points of the wider box and start again, until none does.
   const bool scheduled = is_scheduled(options.method);
   std::vector<std::string> fits_out(run.ranks);
-  std::vector<FitRecord> records;
   while (true) {
     std::vector<std::size_t> widened;
     collective_step([&] {
@@ -315,7 +315,7 @@ DistributedEstimate estimate_distributed(const LocalPoints& local, std::uint64_t
         if (fits) {
           for (FitRecord record : tile.fits.records) {
             record.centre = static_cast<std::uint32_t>(tile.points.ids[record.centre]);
-            records.push_back(record);
+            result.fits.push_back(record);
           }
         }
         tile.fits.inputs = {};  // phase two needs the sums, not the neighbourhoods
@@ -389,15 +389,6 @@ DistributedEstimate estimate_distributed(const LocalPoints& local, std::uint64_t
   whole.mean_spacing = total.mean(run.frame.unit);
   whole.without_estimate = sum_over_ranks(without_estimate);
   whole.normals_given = any_rank(normals_given);
-  if (fits) {
-    std::string bytes;
-    append_records(bytes, records);
-    records = {};
-    const std::vector<std::string> parts = gather(bytes, 0);
-    for (const std::string& part : parts) read_records(part, whole.fits);
-    std::sort(whole.fits.begin(), whole.fits.end(),
-              [](const FitRecord& a, const FitRecord& b) { return a.centre < b.centre; });
-  }
   if (run.rank != 0) whole = {};
   return result;
 }

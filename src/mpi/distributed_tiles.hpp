@@ -29,18 +29,20 @@ std::uint64_t share_begin(std::uint64_t count, int ranks, int r);
 struct DistributedEstimate {
   std::vector<double> sigma;    // per point of this rank's share: as estimate_noise_tiled gives it
   std::vector<double> lattice;  // the same, vb only
-  /// On rank 0 only: the run's mean_spacing, without_estimate, normals_given and, when asked,
-  /// its fits (centre: global id, by increasing centre), as estimate_noise_tiled gives them;
-  /// no per-point values. With one tile, estimate_noise's result whole (times included).
+  /// On rank 0 only: the run's mean_spacing, without_estimate and normals_given, as
+  /// estimate_noise_tiled gives them; no per-point values and no fits. With one tile,
+  /// estimate_noise's result but those (times included).
   NoiseEstimate whole;
-  std::size_t tiles = 0;    // tiles with at least one core point (every rank)
-  std::size_t widened = 0;  // halo doublings over all tiles (every rank)
+  std::vector<FitRecord> fits;  // when asked: this rank's fit records (centre: global id), in
+                                // no particular order; with one tile, all of them on rank 0
+  std::size_t tiles = 0;        // tiles with at least one core point (every rank)
+  std::size_t widened = 0;      // halo doublings over all tiles (every rank)
 };
 
 /// The tiled estimate of the cloud whose shares the ranks hold: `count` points in all, with
 /// bounding box [lo, hi] (lo != hi), input already checked (check_estimate_input). `fits`:
-/// gather the fit records on rank 0. A computation that throws on some rank fails every rank
-/// (StepFailed). Collective.
+/// keep each rank's fit records (for the summary). A computation that throws on some rank fails
+/// every rank (StepFailed). Collective.
 DistributedEstimate estimate_distributed(const LocalPoints& local, std::uint64_t count,
                                          const Eigen::Vector3d& lo, const Eigen::Vector3d& hi,
                                          const EstimateOptions& options, const TileOptions& tiles,

@@ -2,6 +2,8 @@
 
 #include <mpi.h>
 
+#include "bytes.hpp"
+
 #include <algorithm>
 #include <climits>
 #include <cstddef>
@@ -114,6 +116,28 @@ bool any_rank(bool flag) {
 std::uint64_t sum_over_ranks(std::uint64_t value) {
   MPI_Allreduce(MPI_IN_PLACE, &value, 1, MPI_UINT64_T, MPI_SUM, MPI_COMM_WORLD);
   return value;
+}
+
+void sum_over_ranks(std::vector<std::int64_t>& values) {
+  const std::size_t piece = INT_MAX;
+  for (std::size_t start = 0; start < values.size(); start += piece) {
+    MPI_Allreduce(MPI_IN_PLACE, values.data() + start,
+                  static_cast<int>(std::min(piece, values.size() - start)), MPI_INT64_T, MPI_SUM,
+                  MPI_COMM_WORLD);
+  }
+}
+
+void unite_over_ranks(std::vector<long>& values) {
+  std::string mine;
+  ByteWriter(mine).put_array(values.data(), values.size());
+  values.clear();
+  for (const std::string& theirs : all_gather(mine)) {
+    const std::size_t before = values.size();
+    values.resize(before + theirs.size() / sizeof(long));
+    ByteReader(theirs).get_array(values.data() + before, theirs.size() / sizeof(long));
+  }
+  std::sort(values.begin(), values.end());
+  values.erase(std::unique(values.begin(), values.end()), values.end());
 }
 
 }  // namespace vbnoise::mpi

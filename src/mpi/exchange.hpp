@@ -32,4 +32,11 @@ bool any_rank(bool flag);
 /// The sum of `value` over the ranks, on every rank.
 std::uint64_t sum_over_ranks(std::uint64_t value);
 
+/// `values` summed element-wise over the ranks, in place, on every rank (the same length on
+/// every rank).
+void sum_over_ranks(std::vector<std::int64_t>& values);
+
+/// The sorted, distinct values that some rank holds, in place, on every rank.
+void unite_over_ranks(std::vector<long>& values);
+
 }  // namespace vbnoise::mpi

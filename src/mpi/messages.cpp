@@ -79,31 +79,4 @@ std::vector<ResultMessage> read_results(std::string_view bytes, bool lattice) {
   return results;
 }
 
-void append_records(std::string& out, const std::vector<FitRecord>& records) {
-  ByteWriter w(out);
-  for (const FitRecord& record : records) {
-    w.put(record.centre);
-    w.put(record.radius);
-    w.put(static_cast<std::int32_t>(record.point_count));
-    w.put(record.sigma);
-    w.put(static_cast<std::int32_t>(record.m));
-    w.put(record.c_kl);
-    w.put(static_cast<std::int32_t>(record.status));
-  }
-}
-
-void read_records(std::string_view bytes, std::vector<FitRecord>& records) {
-  ByteReader r(bytes);
-  while (!r.done()) {
-    FitRecord& record = records.emplace_back();
-    record.centre = r.get<std::uint32_t>();
-    record.radius = r.get<double>();
-    record.point_count = r.get<std::int32_t>();
-    record.sigma = r.get<double>();
-    record.m = r.get<std::int32_t>();
-    record.c_kl = r.get<double>();
-    record.status = static_cast<FitStatus>(r.get<std::int32_t>());
-  }
-}
-
 }  // namespace vbnoise::mpi

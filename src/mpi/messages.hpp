@@ -40,8 +40,4 @@ struct ResultMessage {
 void append_result(std::string& out, const ResultMessage& result, bool lattice);
 std::vector<ResultMessage> read_results(std::string_view bytes, bool lattice);
 
-/// Fit records (centre: global id), for the summary.
-void append_records(std::string& out, const std::vector<FitRecord>& records);
-void read_records(std::string_view bytes, std::vector<FitRecord>& records);
-
 }  // namespace vbnoise::mpi

@@ -103,22 +103,35 @@ void check_input(const std::string& input, const io::PointStream& stream,
   }
 }
 
-/// Rank 0: the point source ID of every point, when the input has the field (LAS).
-std::vector<double> point_source_ids(const io::PointStream& stream) {
-  const std::vector<ScalarField> fields = stream.scalar_fields();
+/// The point source IDs of points [begin, end), when the input has the field (LAS), else empty.
+std::vector<double> point_source_ids(const io::PointStream& stream, std::uint64_t begin,
+                                     std::uint64_t end) {
   std::vector<double> ids, part;
-  for (std::size_t f = 0; f < fields.size(); ++f) {
-    if (fields[f].name != "point_source_id") continue;
-    ids.reserve(stream.size());
-    for (std::uint64_t begin = 0; begin < stream.size(); begin += kChunk) {
-      const auto n =
-          static_cast<std::size_t>(std::min<std::uint64_t>(kChunk, stream.size() - begin));
-      stream.read_scalar(f, begin, n, part);
-      ids.insert(ids.end(), part.begin(), part.end());
-    }
-    break;
+  const int field = stream.field_index("point_source_id");
+  if (field < 0) return ids;
+  ids.reserve(end - begin);
+  for (std::uint64_t at = begin; at < end; at += kChunk) {
+    const auto n = static_cast<std::size_t>(std::min<std::uint64_t>(kChunk, end - at));
+    stream.read_scalar(static_cast<std::size_t>(field), at, n, part);
+    ids.insert(ids.end(), part.begin(), part.end());
   }
   return ids;
+}
+
+/// The summary's figures: each rank's sigma, source IDs and fits, summed over the ranks.
+/// Collective.
+SummaryFigures distributed_figures(const io::PointStream& stream,
+                                   const DistributedEstimate& estimate, std::uint64_t begin,
+                                   std::uint64_t end, double d) {
+  std::vector<double> ids;
+  collective_step([&] { ids = point_source_ids(stream, begin, end); });
+  SummaryPart part;
+  part.sources = stream.field_index("point_source_id") >= 0;
+  part.points = [&](const PointChunk& visit) { visit(estimate.sigma, ids); };
+  part.fits = [&](const FitChunk& visit) { visit(estimate.fits); };
+  part.sum = [](std::vector<std::int64_t>& values) { sum_over_ranks(values); };
+  part.unite = [](std::vector<long>& values) { unite_over_ranks(values); };
+  return summary_figures(part, d);
 }
 
 void run(const cli::EstimateArgs& args, const EstimateOptions& options, const TileOptions& tiles) {
@@ -155,7 +168,7 @@ void run(const cli::EstimateArgs& args, const EstimateOptions& options, const Ti
   });
   const double read_s = seconds_since(start);
 
-  // The summary needs every sigma and every fit: gathered on rank 0 only when it is wanted.
+  // The summary needs every rank's fits: kept only when it is wanted.
   const bool summary = !args.quiet || !args.json.empty();
   start = Clock::now();
   DistributedEstimate estimate =
@@ -164,22 +177,7 @@ void run(const cli::EstimateArgs& args, const EstimateOptions& options, const Ti
   local.positions = {};
   local.normals = {};
 
-  // The summary's per-point sigma, on rank 0.
   NoiseEstimate& whole = estimate.whole;
-  if (summary) {
-    std::string mine;
-    ByteWriter(mine).put_array(estimate.sigma.data(), estimate.sigma.size());
-    const std::vector<std::string> parts = gather(mine, 0);
-    if (root) {
-      whole.sigma.resize(count);
-      std::uint64_t at = 0;
-      for (const std::string& part : parts) {
-        ByteReader(part).get_array(whole.sigma.data() + at, part.size() / sizeof(double));
-        at += part.size() / sizeof(double);
-      }
-    }
-  }
-
   start = Clock::now();
   // A LAS header holds the bounds and return counts of all records: each rank tallies its own
   // range, and every rank folds the tallies in rank order (ranges are in rank order).
@@ -204,18 +202,22 @@ void run(const cli::EstimateArgs& args, const EstimateOptions& options, const Ti
   const double write_s = seconds_since(start);
   if (!summary) return;
 
-  SummaryContext context{args.input, args.output, args.method, args.k, count,
-                         count,      read_s,      write_s,     {}};
+  // Rank 0 alone knows d (the others' `whole` is empty).
+  std::string spacing;
+  ByteWriter(spacing).put(whole.mean_spacing);
+  broadcast(spacing, 0);
+  const double d = ByteReader(spacing).get<double>();
+  const SummaryFigures figures = distributed_figures(*stream, estimate, local.begin, end, d);
+  const SummaryContext context{args.input, args.output, args.method, args.k, count,
+                               count,      read_s,      write_s,     {}};
   if (estimate.tiles > 1) whole.times.fits = estimate_s;  // the tiled run's stages are one
   collective_step([&] {
-    if (!root) return;
-    context.point_source_id = point_source_ids(*stream);
-    if (!args.json.empty()) {
-      io::write_file_atomically(args.json, {summary_json(whole, context), "\n"});
+    if (root && !args.json.empty()) {
+      io::write_file_atomically(args.json, {summary_json(whole, figures, context), "\n"});
     }
   });
   if (root && !args.quiet) {
-    fmt::print("{}", summary_text(whole, context));
+    fmt::print("{}", summary_text(whole, figures, context));
     std::fflush(stdout);
   }
 }

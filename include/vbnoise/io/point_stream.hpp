@@ -53,6 +53,8 @@ class PointStream {
   std::size_t record_size() const;
   /// The scalar fields read_point_cloud gives, in its order, with their types; values empty.
   std::vector<ScalarField> scalar_fields() const;
+  /// The index in scalar_fields() of the field named `name`, or -1 when there is none.
+  int field_index(std::string_view name) const;
 
   /// Points [begin, begin + count): positions exactly as read_point_cloud gives them (the same
   /// doubles, bit for bit), normals when has_normals() (else `normals` is emptied). IoError
