@@ -7,7 +7,9 @@
 //   build/bench/bench_bunny [PATH/TO/bun.conf] [--repeat N]
 //
 // Each configuration runs in a child process of its own (this program with --run), so that
-// peak RSS is that run's alone; the figure per configuration is the median over the repeats.
+// peak RSS is that run's alone. The configurations run in rounds, one run of each per round
+// (--repeat N rounds); a row is each figure's median over the rounds, and a ratio the median of
+// the rounds' ratios, so that drift of a shared machine does not fall on one configuration.
 #include <fmt/core.h>
 #include <sys/resource.h>
 #include <tbb/task_arena.h>
@@ -110,19 +112,29 @@ Figures run_config(const std::string& self, const std::filesystem::path& conf,
   return figures;
 }
 
-/// Median of each figure over `repeat` runs.
-Figures median_run(const std::string& self, const std::filesystem::path& conf, const Config& config,
-                   int repeat) {
-  std::map<std::string, std::vector<double>> runs;
-  for (int r = 0; r < repeat; ++r) {
-    for (const auto& [key, value] : run_config(self, conf, config)) runs[key].push_back(value);
+/// The median of values (the upper one of an even count).
+double median_of(std::vector<double> values) {
+  std::sort(values.begin(), values.end());
+  return values[values.size() / 2];
+}
+
+/// Each figure's median over the rounds.
+Figures median_figures(const std::vector<Figures>& rounds) {
+  std::map<std::string, std::vector<double>> values;
+  for (const Figures& round : rounds) {
+    for (const auto& [key, value] : round) values[key].push_back(value);
   }
   Figures median;
-  for (auto& [key, values] : runs) {
-    std::sort(values.begin(), values.end());
-    median[key] = values[values.size() / 2];
-  }
+  for (auto& [key, list] : values) median[key] = median_of(list);
   return median;
+}
+
+/// The median over the rounds of a / b, each ratio of two runs of the same round.
+double median_ratio(const std::vector<Figures>& a, const std::vector<Figures>& b,
+                    const std::string& key) {
+  std::vector<double> ratios;
+  for (std::size_t r = 0; r < a.size(); ++r) ratios.push_back(a[r].at(key) / b[r].at(key));
+  return median_of(ratios);
 }
 
 std::string cpu_model() {
@@ -166,7 +178,7 @@ int main(int argc, char** argv) {
     return 0;
   }
   const std::string self = std::filesystem::canonical("/proc/self/exe").string();
-  fmt::print("vbnoise bunny benchmark: {}\nmachine: {}, {} hardware threads; median of {} runs\n",
+  fmt::print("vbnoise bunny benchmark: {}\nmachine: {}, {} hardware threads; median of {} rounds\n",
              conf.string(), cpu_model(), std::thread::hardware_concurrency(), repeat);
   const char* tunables = std::getenv("GLIBC_TUNABLES");
   fmt::print("heap: GLIBC_TUNABLES={} (the CLI's setting; VBNOISE_HUGE_PAGES=0 turns it off)\n\n",
@@ -174,28 +186,47 @@ int main(int argc, char** argv) {
   fmt::print("{:<22} {:>7} {:>6} {:>6} {:>6} {:>7} {:>8} {:>6} {:>6} {:>6} {:>6} {:>8} {:>7}\n",
              "config (wall s)", "points", "fits", "read", "index", "spacing", "schedule", "fits",
              "merge", "write", "total", "fits/s", "RSS MB");
-  const auto row = [&](const std::string& label, const Config& config) {
-    const Figures f = median_run(self, conf, config, repeat);
-    print_row(label, f);
-    return f;
+  // Rounds of every configuration in turn, so that the machine's drift (a shared host) falls
+  // on all of them alike, and each ratio is taken within a round.
+  const std::vector<std::pair<std::string, Config>> configs = {
+      {"diff, 1 thread", {"diff", 1, 1}},
+      {"diff, 2 threads", {"diff", 2, 1}},
+      {"vb, 1 thread", {"vb", 1, 1}},
+      {"vb, 2 threads", {"vb", 2, 1}},
+      {"plane peer, 1 thread", {"plane", 1, 1}},
+      {"plane peer, 2 threads", {"plane", 2, 1}},
+      {"jet4 peer, 2 threads", {"jet4", 2, 1}},
+      {"diff 1/4, 2 threads", {"diff", 2, 4}},
+      {"diff 1/2, 2 threads", {"diff", 2, 2}}};
+  std::map<std::string, std::vector<Figures>> rounds;
+  for (int r = 0; r < repeat; ++r) {
+    for (const auto& [label, config] : configs) {
+      rounds[label].push_back(run_config(self, conf, config));
+    }
+  }
+  std::map<std::string, Figures> median;
+  for (const auto& [label, config] : configs) {
+    median[label] = median_figures(rounds[label]);
+    print_row(label, median[label]);
+  }
+  const Figures& diff2 = median["diff, 2 threads"];
+  const Figures& vb2 = median["vb, 2 threads"];
+  const Figures& plane2 = median["plane peer, 2 threads"];
+  const Figures& quarter = median["diff 1/4, 2 threads"];
+  const Figures& half = median["diff 1/2, 2 threads"];
+  const auto ratio = [&](const std::string& a, const std::string& b) {
+    return median_ratio(rounds[a], rounds[b], "total");
   };
-  const Figures diff1 = row("diff, 1 thread", {"diff", 1, 1});
-  const Figures diff2 = row("diff, 2 threads", {"diff", 2, 1});
-  const Figures vb1 = row("vb, 1 thread", {"vb", 1, 1});
-  const Figures vb2 = row("vb, 2 threads", {"vb", 2, 1});
-  row("plane peer, 1 thread", {"plane", 1, 1});
-  const Figures plane2 = row("plane peer, 2 threads", {"plane", 2, 1});
-  const Figures jet4 = row("jet4 peer, 2 threads", {"jet4", 2, 1});
-  const Figures quarter = row("diff 1/4, 2 threads", {"diff", 2, 4});
-  const Figures half = row("diff 1/2, 2 threads", {"diff", 2, 2});
 
   const auto n_log_n = [](double n) { return n * std::log(n); };
-  fmt::print("\nspeedup 1 -> 2 threads: diff {:.2f}x (target >= 1.8), vb {:.2f}x\n",
-             diff1.at("total") / diff2.at("total"), vb1.at("total") / vb2.at("total"));
+  fmt::print("\nratios: the median over the rounds of each round's ratio\n");
+  fmt::print("speedup 1 -> 2 threads: diff {:.2f}x (target >= 1.8), vb {:.2f}x\n",
+             ratio("diff, 1 thread", "diff, 2 threads"), ratio("vb, 1 thread", "vb, 2 threads"));
   fmt::print("diff end to end, 2 threads: {:.2f} s (target <= 1.5 s)\n", diff2.at("total"));
   fmt::print("diff time / plane time (2 threads): {:.2f}  (target <= 1); vb {:.2f}, jet4 {:.2f}\n",
-             diff2.at("total") / plane2.at("total"), vb2.at("total") / plane2.at("total"),
-             jet4.at("total") / plane2.at("total"));
+             ratio("diff, 2 threads", "plane peer, 2 threads"),
+             ratio("vb, 2 threads", "plane peer, 2 threads"),
+             ratio("jet4 peer, 2 threads", "plane peer, 2 threads"));
   fmt::print("total, 2 threads: diff {:.2f} s, vb {:.2f} s, plane {:.2f} s (paper 299 s)\n",
              diff2.at("total"), vb2.at("total"), plane2.at("total"));
   fmt::print(
