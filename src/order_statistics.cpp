@@ -1,6 +1,7 @@
 // Order statistics by radix passes (see order_statistics.hpp).
 #include "vbnoise/order_statistics.hpp"
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <limits>
@@ -29,9 +30,11 @@ struct Search {
   bool exists = true;
 };
 
-}  // namespace
+/// Targets per round of passes: their histograms take 2 MB.
+constexpr std::size_t kBatch = 1024;
 
-std::vector<double> order_statistics(const GroupedValues& values, std::size_t groups,
+/// order_statistics for at most kBatch targets.
+std::vector<double> batch_statistics(const GroupedValues& values, std::size_t groups,
                                      std::span<const OrderTarget> targets,
                                      const SumOverParts& sum) {
   std::vector<std::vector<std::size_t>> of_group(groups);
@@ -75,6 +78,22 @@ std::vector<double> order_statistics(const GroupedValues& values, std::size_t gr
   for (std::size_t t = 0; t < targets.size(); ++t) {
     result[t] = search[t].exists ? from_order_key(search[t].prefix)
                                  : std::numeric_limits<double>::quiet_NaN();
+  }
+  return result;
+}
+
+}  // namespace
+
+std::vector<double> order_statistics(const GroupedValues& values, std::size_t groups,
+                                     std::span<const OrderTarget> targets,
+                                     const SumOverParts& sum) {
+  std::vector<double> result;
+  // Every part runs the same batches: the target count is the same on all of them.
+  for (std::size_t begin = 0; begin < targets.size(); begin += kBatch) {
+    const std::size_t count = std::min(kBatch, targets.size() - begin);
+    const std::vector<double> batch =
+        batch_statistics(values, groups, targets.subspan(begin, count), sum);
+    result.insert(result.end(), batch.begin(), batch.end());
   }
   return result;
 }

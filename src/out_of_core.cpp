@@ -230,7 +230,6 @@ TilePoints load_tile(const TileFiles& files, const TileGrid& grid, const CellKey
   return tile;
 }
 
-/// Writes `values[j]` at position ids[j] of a file of doubles.
 /// Doubles [begin, begin + count) of a file of one double per point, into `values`.
 void read_doubles(int fd, const std::filesystem::path& path, std::uint64_t begin, std::size_t count,
                   std::vector<double>& values) {
@@ -239,6 +238,16 @@ void read_doubles(int fd, const std::filesystem::path& path, std::uint64_t begin
   if (::pread(fd, values.data(), count * sizeof(double),
               static_cast<off_t>(begin * sizeof(double))) != bytes) {
     throw io::IoError(path.string() + ": read error");
+  }
+}
+
+/// Writes `values` at positions [begin, begin + values.size()) of a file of doubles.
+void write_doubles(int fd, const std::filesystem::path& path, std::uint64_t begin,
+                   std::span<const double> values) {
+  const auto bytes = static_cast<ssize_t>(values.size() * sizeof(double));
+  if (::pwrite(fd, values.data(), values.size() * sizeof(double),
+               static_cast<off_t>(begin * sizeof(double))) != bytes) {
+    throw io::IoError(fmt::format("{}: write error: {}", path.string(), std::strerror(errno)));
   }
 }
 
@@ -256,6 +265,7 @@ void visit_records(const std::filesystem::path& path, std::size_t chunk, const F
   if (failed) throw io::IoError(path.string() + ": read error");
 }
 
+/// Writes `values[j]` at position ids[j] of a file of doubles.
 void scatter_doubles(int fd, const std::filesystem::path& path, std::span<const std::uint64_t> ids,
                      std::span<const double> values) {
   for (std::size_t j = 0; j < ids.size(); ++j) {
@@ -389,9 +399,19 @@ OutOfCoreRun estimate_out_of_core(const io::PointStream& input, const std::files
     run.tiling.largest_tile = std::max(run.tiling.largest_tile, tile.ids.size());
     spacing.add(fits.spacing);
     result.normals_given = fits.normals_given;
-    std::vector<FitRecord> records = fits.records;
-    for (FitRecord& record : records)
-      record.centre = static_cast<std::uint32_t>(tile.ids[record.centre]);
+    // Field by field into zeroed records, so that the file holds no uninitialised padding.
+    std::vector<FitRecord> records(fits.records.size());
+    for (std::size_t j = 0; j < records.size(); ++j) {
+      const FitRecord& from = fits.records[j];
+      FitRecord& to = records[j];
+      to.centre = static_cast<std::uint32_t>(tile.ids[from.centre]);
+      to.radius = from.radius;
+      to.point_count = from.point_count;
+      to.sigma = from.sigma;
+      to.m = from.m;
+      to.c_kl = from.c_kl;
+      to.status = from.status;
+    }
     append(fits_path,
            std::string_view(reinterpret_cast<const char*>(records.data()),
                             records.size() * sizeof(FitRecord)),
@@ -460,25 +480,39 @@ OutOfCoreRun estimate_out_of_core(const io::PointStream& input, const std::files
         if (vb) read_doubles(lattice_fd, lattice_path, begin, count, lattice);
       },
       chunk);
-  run.write_s = seconds_since(start);
-  run.temp_bytes = files.written + 8 * box.count * (vb ? 2 : 1);
 
-  // The summary, from the files: passes over sigma and the fits, a chunk at a time.
+  // The summary, from the files: passes over sigma (and the point source IDs, copied once from
+  // the input into a file of their own, 8 bytes a point instead of a record) and the fits.
   SummaryPart part;
   const int source_field = input.field_index("point_source_id");
   part.sources = source_field >= 0;
+  const std::filesystem::path sources_path = folder.path() / "sources";
+  const int sources_fd =
+      part.sources ? ::open(sources_path.c_str(), O_RDWR | O_CREAT | O_TRUNC, 0600) : -1;
+  if (part.sources && sources_fd < 0) throw io::IoError(sources_path.string() + ": cannot create");
+  const Closer sources_closer{sources_fd, -1};
+  const auto chunk_count = [&](std::uint64_t begin) {
+    return static_cast<std::size_t>(std::min<std::uint64_t>(chunk, box.count - begin));
+  };
+  std::vector<double> source_id;
+  for (std::uint64_t begin = 0; part.sources && begin < box.count; begin += chunk) {
+    input.read_scalar(static_cast<std::size_t>(source_field), begin, chunk_count(begin), source_id);
+    write_doubles(sources_fd, sources_path, begin, source_id);
+    files.written += source_id.size() * sizeof(double);
+  }
   part.points = [&](const PointChunk& visit) {
-    std::vector<double> sigma, source_id;
+    std::vector<double> sigma;
     for (std::uint64_t begin = 0; begin < box.count; begin += chunk) {
-      const auto count =
-          static_cast<std::size_t>(std::min<std::uint64_t>(chunk, box.count - begin));
-      read_doubles(sigma_fd, sigma_path, begin, count, sigma);
-      if (part.sources) input.read_scalar(std::size_t(source_field), begin, count, source_id);
+      read_doubles(sigma_fd, sigma_path, begin, chunk_count(begin), sigma);
+      if (part.sources)
+        read_doubles(sources_fd, sources_path, begin, chunk_count(begin), source_id);
       visit(sigma, source_id);
     }
   };
   part.fits = [&](const FitChunk& visit) { visit_records(fits_path, chunk, visit); };
   run.summary = summary_figures(part, result.mean_spacing);
+  run.write_s = seconds_since(start);
+  run.temp_bytes = files.written + 8 * box.count * (vb ? 2 : 1);
   return run;
 }
 

@@ -16,7 +16,7 @@
 namespace vbnoise {
 namespace {
 
-using Limbs = std::array<std::int64_t, ExactSum::kLimbs>;
+using Words = ExactSum::Words;
 
 void sum_over_parts(const SummaryPart& part, std::vector<std::int64_t>& values) {
   if (part.sum) part.sum(values);
@@ -27,15 +27,15 @@ void unite_over_parts(const SummaryPart& part, std::vector<long>& values) {
 }
 
 void put(std::vector<std::int64_t>& out, const ExactSum& sum) {
-  const Limbs limbs = sum.limbs();
-  out.insert(out.end(), limbs.begin(), limbs.end());
+  const Words words = sum.words();
+  out.insert(out.end(), words.begin(), words.end());
 }
 
 ExactSum take_sum(const std::int64_t*& in) {
-  Limbs limbs;
-  std::copy(in, in + ExactSum::kLimbs, limbs.begin());
-  in += ExactSum::kLimbs;
-  return ExactSum::from_limbs(limbs);
+  Words words;
+  std::copy(in, in + ExactSum::kWords, words.begin());
+  in += ExactSum::kWords;
+  return ExactSum::from_words(words);
 }
 
 /// A source's ID as a key: NaN or out-of-range IDs have no source.
@@ -70,7 +70,7 @@ std::vector<long> tally_points(const SummaryPart& part, double d, SummaryFigures
         sum.add(sigma[i] / d);
       }
       long key = 0;
-      if (i >= source_id.size() || !source_key(source_id[i], key)) continue;
+      if (!part.sources || i >= source_id.size() || !source_key(source_id[i], key)) continue;
       if (last == tallies.end() || last->first != key) last = tallies.try_emplace(key).first;
       ++last->second.points;
       if (finite) {
@@ -115,7 +115,8 @@ void tally_fits(const SummaryPart& part, double d, SummaryFigures& f, ExactSum& 
   part.fits([&](std::span<const FitRecord> fits) {
     for (const FitRecord& fit : fits) {
       ++totals[0];
-      ++totals[1 + static_cast<int>(fit.status)];
+      const int status = static_cast<int>(fit.status);
+      if (status >= 0 && status < kStatuses) ++totals[1 + status];
       if (fit.status != FitStatus::ok) continue;
       sum.add(fit.sigma / d);
       if (fit.m > 0) ++lattices[fit.m];  // vb only: diff fits have no lattice
@@ -184,15 +185,29 @@ QuantileAt quantile_at(std::size_t n, double q) {
 /// Each source's median and p95, from exact order statistics over the parts.
 void source_quantiles(const SummaryPart& part, const std::vector<long>& ids, SummaryFigures& f) {
   constexpr std::array<double, 2> kQuantiles = {0.5, 0.95};
+  // Each source's order statistics, each once (below and above coincide at the end).
   std::vector<OrderTarget> targets;
   for (std::uint32_t g = 0; g < f.sources.size(); ++g) {
     if (f.sources[g].count == 0) continue;
+    std::vector<std::uint64_t> ranks;
     for (double q : kQuantiles) {
       const QuantileAt at = quantile_at(f.sources[g].count, q);
-      targets.push_back({g, at.below});
-      targets.push_back({g, at.above});
+      ranks.insert(ranks.end(), {at.below, at.above});
     }
+    std::sort(ranks.begin(), ranks.end());
+    ranks.erase(std::unique(ranks.begin(), ranks.end()), ranks.end());
+    for (std::uint64_t rank : ranks) targets.push_back({g, rank});
   }
+  // The value of source g's order statistic `rank`: the targets are sorted by (group, rank).
+  const auto order_statistic = [&](const std::vector<double>& order, std::uint32_t g,
+                                   std::uint64_t rank) {
+    const auto at =
+        std::lower_bound(targets.begin(), targets.end(), OrderTarget{g, rank},
+                         [](const OrderTarget& a, const OrderTarget& b) {
+                           return a.group != b.group ? a.group < b.group : a.rank < b.rank;
+                         });
+    return order[static_cast<std::size_t>(at - targets.begin())];
+  };
   const GroupedValues values = [&](const GroupedChunk& chunk) {
     std::vector<std::uint32_t> groups;
     part.points([&](std::span<const double> sigma, std::span<const double> source_id) {
@@ -213,14 +228,16 @@ void source_quantiles(const SummaryPart& part, const std::vector<long>& ids, Sum
     });
   };
   const std::vector<double> order = order_statistics(values, ids.size(), targets, part.sum);
-  std::size_t t = 0;
-  for (SourceSigma& s : f.sources) {
+  for (std::uint32_t g = 0; g < f.sources.size(); ++g) {
+    SourceSigma& s = f.sources[g];
     s.median = s.p95 = std::numeric_limits<double>::quiet_NaN();
     if (s.count == 0) continue;
     double* quantiles[] = {&s.median, &s.p95};
-    for (std::size_t q = 0; q < kQuantiles.size(); ++q, t += 2) {
-      const double fraction = quantile_at(s.count, kQuantiles[q]).fraction;
-      *quantiles[q] = order[t] + fraction * (order[t + 1] - order[t]);
+    for (std::size_t q = 0; q < kQuantiles.size(); ++q) {
+      const QuantileAt at = quantile_at(s.count, kQuantiles[q]);
+      const double below = order_statistic(order, g, at.below);
+      const double above = order_statistic(order, g, at.above);
+      *quantiles[q] = below + at.fraction * (above - below);
     }
   }
 }
@@ -254,21 +271,14 @@ SummaryFigures summary_figures(const SummaryPart& part, double d) {
   if (f.per_point.count > 0) f.per_point.mean = point_sum.value() / double(f.per_point.count);
   if (f.per_fit.count > 0) f.per_fit.mean = fit_sum.value() / double(f.per_fit.count);
   tally_deviations(part, d, f);
-  if (part.sources) {
-    source_quantiles(part, ids, f);
-  } else {
-    f.sources.clear();
-  }
+  f.by_source = part.sources;
+  if (part.sources) source_quantiles(part, ids, f);
   return f;
 }
 
 SummaryFigures summary_figures(const NoiseEstimate& e, const std::vector<double>& point_source_id) {
   SummaryPart whole;
-  const std::size_t n =
-      point_source_id.empty() ? e.sigma.size() : std::min(e.sigma.size(), point_source_id.size());
-  whole.points = [&](const PointChunk& chunk) {
-    chunk(std::span<const double>(e.sigma).first(n), point_source_id);
-  };
+  whole.points = [&](const PointChunk& chunk) { chunk(e.sigma, point_source_id); };
   whole.fits = [&](const FitChunk& chunk) { chunk(e.fits); };
   whole.sources = !point_source_id.empty();
   return summary_figures(whole, e.mean_spacing);
@@ -311,7 +321,7 @@ std::string summary_json(const NoiseEstimate& e, const SummaryFigures& f, const 
   nlohmann::ordered_json lattice = nlohmann::ordered_json::object();
   for (const auto& [m, count] : f.lattice_counts) lattice[std::to_string(m)] = count;
   json["fit_lattice_m"] = lattice;
-  if (!f.sources.empty()) json["sigma_by_point_source"] = sources_json(f.sources);
+  if (f.by_source) json["sigma_by_point_source"] = sources_json(f.sources);
   return json.dump(2);
 }
 

@@ -45,10 +45,21 @@ TEST(ExactSum, KnownAnswers) {
   EXPECT_EQ(exact_sum({most, most}), std::numeric_limits<double>::infinity());
   EXPECT_EQ(exact_sum({-most, -most}), -std::numeric_limits<double>::infinity());
   EXPECT_EQ(exact_sum({most, least, -most}), least);
+  // Infinite and NaN terms give what IEEE addition gives, however many finite terms there are.
+  const double inf = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(exact_sum({1.0, inf, -most}), inf);
+  EXPECT_EQ(exact_sum({-inf, 2.0}), -inf);
+  EXPECT_TRUE(std::isnan(exact_sum({inf, -inf})));
+  EXPECT_TRUE(std::isnan(exact_sum({1.0, std::numeric_limits<double>::quiet_NaN()})));
+  ExactSum a, b;
+  a.add(inf);
+  b.add(-inf);
+  a.add(b);
+  EXPECT_TRUE(std::isnan(a.value()));
 }
 
 TEST(ExactSum, EqualsIntegerArithmeticOnDyadicTerms) {
-  // Terms that are multiples of 2^-30 below 2^40 in magnitude: their exact sum fits an int128,
+  // Terms that are multiples of 2^-30 below 2^32 in magnitude: their exact sum fits an int128,
   // so the correctly rounded double is known.
   std::mt19937_64 rng(1);
   std::uniform_int_distribution<std::int64_t> units(-(std::int64_t{1} << 62),
@@ -89,12 +100,12 @@ TEST(ExactSum, AnyOrderAndAnySplitGiveTheSameBits) {
   joined.add(parts[0]);
   joined.add(parts[1]);
   EXPECT_EQ(joined.value(), reference);
-  auto limbs = parts[0].limbs();
+  ExactSum::Words words = parts[0].words();
   for (int p = 1; p < 3; ++p) {
-    const auto more = parts[p].limbs();
-    for (int i = 0; i < ExactSum::kLimbs; ++i) limbs[i] += more[i];
+    const ExactSum::Words more = parts[p].words();
+    for (int i = 0; i < ExactSum::kWords; ++i) words[i] += more[i];
   }
-  EXPECT_EQ(ExactSum::from_limbs(limbs).value(), reference);
+  EXPECT_EQ(ExactSum::from_words(words).value(), reference);
 }
 
 /// `parts` threads that meet at every collective sum and union, as MPI ranks do.
@@ -105,7 +116,8 @@ class ThreadParts {
     {
       std::lock_guard lock(mutex_);
       if (sum_.empty()) sum_.assign(values.size(), 0);
-      for (std::size_t i = 0; i < values.size(); ++i) sum_[i] += values[i];
+      EXPECT_EQ(values.size(), sum_.size()) << "the parts' collective sums do not match";
+      for (std::size_t i = 0; i < values.size() && i < sum_.size(); ++i) sum_[i] += values[i];
     }
     sync_.arrive_and_wait();
     values = sum_;
@@ -288,6 +300,14 @@ TEST(SummaryFigures, InMemoryFiguresAreTheSortedAndSummedValues) {
       if (in.source[i] == double(s.id)) mine.push_back(in.sigma[i]);
     }
     EXPECT_EQ(s.points, mine.size());
+    double total = 0.0;
+    std::size_t finite = 0;
+    for (double v : mine) {
+      if (std::isfinite(v)) total += v, ++finite;
+    }
+    if (finite > 0) {
+      EXPECT_NEAR(s.mean, total / double(finite), 1e-13 * s.mean) << s.id;
+    }
     EXPECT_EQ(std::bit_cast<std::uint64_t>(s.median),
               std::bit_cast<std::uint64_t>(sorted_quantile(mine, 0.5)))
         << s.id;
@@ -298,6 +318,14 @@ TEST(SummaryFigures, InMemoryFiguresAreTheSortedAndSummedValues) {
   EXPECT_EQ(f.sources[2].id, 9);
   EXPECT_EQ(f.sources[2].count, 0u);
   EXPECT_TRUE(std::isnan(f.sources[2].mean) && std::isnan(f.sources[2].median));
+  EXPECT_TRUE(f.by_source);
+  // IDs given but none usable: a run with sources, none listed.
+  const std::vector<double> unusable(in.sigma.size(), std::numeric_limits<double>::quiet_NaN());
+  const SummaryFigures none = summary_figures(e, unusable);
+  EXPECT_TRUE(none.by_source);
+  EXPECT_TRUE(none.sources.empty());
+  EXPECT_EQ(none.per_point.mean, f.per_point.mean);
+  EXPECT_FALSE(summary_figures(e, {}).by_source);
 }
 
 TEST(SummaryFigures, SplitIntoPartsGiveTheWholeRunsBits) {
@@ -309,12 +337,12 @@ TEST(SummaryFigures, SplitIntoPartsGiveTheWholeRunsBits) {
   const SummaryFigures whole = summary_figures(e, in.source);
   for (int parts : {2, 3, 4}) {
     // Contiguous shares of the points (as ranks read them), fits dealt round; a part may hold
-    // no fit, or none of a source.
+    // no fit, or none of a source, and with 4 parts the first holds no point.
     ThreadParts meet(parts);
     std::vector<SummaryFigures> figures(parts);
     on_parts(parts, [&](int p) {
-      const std::size_t begin = in.sigma.size() * p / parts,
-                        end = in.sigma.size() * (p + 1) / parts;
+      const std::size_t begin = parts == 4 && p < 2 ? 0 : in.sigma.size() * p / parts,
+                        end = parts == 4 && p == 0 ? 0 : in.sigma.size() * (p + 1) / parts;
       std::vector<FitRecord> fits;
       for (std::size_t f = p; f < in.fits.size() && p + 1 < parts; f += parts - 1) {
         fits.push_back(in.fits[f]);

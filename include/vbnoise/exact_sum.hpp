@@ -7,32 +7,35 @@
 
 namespace vbnoise {
 
-/// The exact sum of finite doubles, held in fixed point over the whole double range: 2^-1074
-/// (the least subnormal) to beyond DBL_MAX, in 32-bit limbs. Adding is integer arithmetic, so
-/// the sum does not depend on the order of the terms, and two sums add exactly. value() rounds
-/// it once, to nearest (correctly wherever the result is a normal double).
+/// The exact sum of doubles, held in fixed point over the whole double range: 2^-1074 (the
+/// least subnormal) to beyond DBL_MAX, in 32-bit limbs, with counts of the infinite and NaN
+/// terms beside. Adding is integer arithmetic, so the sum does not depend on the order of the
+/// terms, and two sums add exactly. value() rounds it once, to nearest.
 class ExactSum {
  public:
-  static constexpr int kLimbs = 68;  // 2,176 bits: 2,098 of range, the rest for carries
+  static constexpr int kLimbs = 68;          // 2,176 bits: 2,098 of range, the rest for carries
+  static constexpr int kWords = kLimbs + 3;  // the limbs, then the +inf, -inf and NaN counts
+  using Words = std::array<std::int64_t, kWords>;
 
-  /// Adds a finite term (a NaN or infinite one would be meaningless here: the caller skips it).
+  /// Adds a term. An infinite or NaN term makes the sum what IEEE addition would make it:
+  /// value() is then ±inf, or NaN (a NaN term, or infinities of both signs).
   void add(double term);
   /// Adds another sum.
   void add(const ExactSum& other);
-  /// The sum rounded to the nearest double (even on a tie; ±inf beyond DBL_MAX; a subnormal
-  /// result may be rounded twice).
+  /// The sum rounded to the nearest double (even on a tie; ±inf beyond DBL_MAX).
   double value() const;
 
-  /// The limbs in canonical form: limb i counts units of 2^(32 i - 1074), every limb but the
-  /// last in [0, 2^32), the last signed. Limbs of sums from several processes may be added
-  /// element-wise (up to 2^31 sums) and given back to from_limbs.
-  std::array<std::int64_t, kLimbs> limbs() const;
-  static ExactSum from_limbs(const std::array<std::int64_t, kLimbs>& limbs);
+  /// The sum's words in canonical form: limb i counts units of 2^(32 i - 1074), every limb but
+  /// the last in [0, 2^32), the last signed; then the special terms' counts. Words of sums from
+  /// several processes may be added element-wise (up to 2^31 sums, as an MPI all-reduce does)
+  /// and given back to from_words.
+  Words words() const;
+  static ExactSum from_words(const Words& words);
 
  private:
-  void normalise() const;
-  mutable std::array<std::int64_t, kLimbs> limb_{};
-  mutable std::uint32_t pending_ = 0;  // additions since the carries were last propagated
+  void normalise();
+  Words word_{};
+  std::uint32_t pending_ = 0;  // additions since the carries were last propagated
 };
 
 }  // namespace vbnoise

@@ -31,8 +31,8 @@ using GroupedValues = std::function<void(const GroupedChunk& chunk)>;
 using SumOverParts = std::function<void(std::vector<std::int64_t>& counts)>;
 
 /// The value of each target, or NaN where its group has `rank` or fewer finite values.
-/// Eight passes over the values, each summing a histogram of 256 counts per target over the
-/// parts. Zeros are read as +0.
+/// Eight passes over the values for each batch of 1,024 targets, each pass summing a histogram
+/// of 256 counts per target over the parts. Zeros are read as +0.
 std::vector<double> order_statistics(const GroupedValues& values, std::size_t groups,
                                      std::span<const OrderTarget> targets,
                                      const SumOverParts& sum = {});

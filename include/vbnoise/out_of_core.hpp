@@ -28,7 +28,7 @@ struct OutOfCoreRun {
   TilingReport tiling;           // the tiles
   std::uint64_t temp_bytes = 0;  // bytes written to the temporary folder
   double read_s = 0.0;           // the two passes over the input (box, then binning)
-  double write_s = 0.0;          // streaming the output
+  double write_s = 0.0;          // streaming the output, and the summary's passes
 };
 
 /// Bounding box and point count of a streamable input (the first pass).

@@ -57,6 +57,7 @@ struct SummaryFigures {
   Moments per_fit;                                   // sigma / d over the ok fits
   std::map<std::string, std::size_t> status_counts;  // fits by status name (to_string)
   std::map<int, std::size_t> lattice_counts;         // ok fits by lattice side m (vb only)
+  bool by_source = false;                            // whether the run has point source IDs
   std::vector<SourceSigma> sources;                  // by increasing ID; empty without IDs
 };
 

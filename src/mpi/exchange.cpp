@@ -2,11 +2,11 @@
 
 #include <mpi.h>
 
-#include "bytes.hpp"
-
 #include <algorithm>
 #include <climits>
 #include <cstddef>
+
+#include "bytes.hpp"
 
 namespace vbnoise::mpi {
 
