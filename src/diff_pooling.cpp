@@ -10,6 +10,7 @@
 #include <utility>
 
 #include "vbnoise/diff_fit.hpp"
+#include "vbnoise/first_touch.hpp"
 
 namespace vbnoise {
 
@@ -118,8 +119,12 @@ bool diff_fits(std::span<const Eigen::Vector3d> points, std::span<const FitInput
                const EstimateOptions& options, std::vector<FitRecord>& records) {
   tbb::task_arena arena(options.threads > 0 ? options.threads : tbb::task_arena::automatic);
   const bool exclude = options.diff.exclude > 0.0;
-  std::vector<MemberResiduals> residuals(points.size());
-  std::vector<double> reach(points.size(), -1.0);
+  std::vector<MemberResiduals> residuals;
+  reserve_touched(residuals, points.size(), arena);
+  residuals.resize(points.size());
+  std::vector<double> reach;
+  reserve_touched(reach, points.size(), arena);
+  reach.assign(points.size(), -1.0);
   records.assign(groups.pooled, FitRecord{});
   // Small enough that a cancel is seen within a fraction of a second (a pass costs tens of
   // microseconds a fit), large enough that the wait at the end of each batch for its last

@@ -12,6 +12,8 @@
 #include <cmath>
 #include <numbers>
 
+#include "vbnoise/first_touch.hpp"
+
 namespace vbnoise {
 
 CellKey top_cell(const Eigen::Vector3d& p, double cell) {
@@ -130,9 +132,10 @@ struct TopCells {
 };
 
 TopCells group_by_top_cell(std::span<const Eigen::Vector3d> points,
-                           std::span<const std::uint8_t> owned, double cell) {
+                           std::span<const std::uint8_t> owned, double cell,
+                           tbb::task_arena& arena) {
   std::vector<std::pair<CellKey, std::uint32_t>> keyed;
-  keyed.reserve(points.size());
+  reserve_touched(keyed, points.size(), arena);
   for (std::size_t i = 0; i < points.size(); ++i) {
     if (owned.empty() || owned[i]) {
       keyed.emplace_back(top_cell(points[i], cell), static_cast<std::uint32_t>(i));
@@ -170,7 +173,8 @@ Schedule grid_schedule(const PointIndex& index, std::span<const Eigen::Vector3d>
   Schedule schedule;
   cancelled = false;
   tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
-  TopCells cells = arena.execute([&] { return group_by_top_cell(points, owned, options.cell); });
+  TopCells cells =
+      arena.execute([&] { return group_by_top_cell(points, owned, options.cell, arena); });
   const std::size_t count = cells.keys.size();
   std::vector<std::vector<FitInput>> fits(count);
   std::vector<std::vector<std::span<const std::uint32_t>>> leaves(count);
@@ -198,6 +202,10 @@ Schedule grid_schedule(const PointIndex& index, std::span<const Eigen::Vector3d>
       return schedule;
     }
   }
+  std::size_t total = 0;
+  for (const std::vector<FitInput>& cell_fits : fits) total += cell_fits.size();
+  reserve_touched(schedule.fits, total, arena);
+  reserve_touched(schedule.home, points.size(), arena);
   schedule.home.assign(points.size(), Schedule::kNoHome);
   for (std::size_t c = 0; c < count; ++c) {
     schedule.escaped += escaped[c];

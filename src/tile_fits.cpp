@@ -2,6 +2,7 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_invoke.h>
 #include <tbb/parallel_reduce.h>
 #include <tbb/parallel_sort.h>
 #include <tbb/task_arena.h>
@@ -11,8 +12,10 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <optional>
 
 #include "vbnoise/diff_pooling.hpp"
+#include "vbnoise/first_touch.hpp"
 
 #include "vbnoise/point_index.hpp"
 
@@ -72,10 +75,10 @@ std::vector<std::uint8_t> coincident_points(std::span<const Eigen::Vector3d> poi
 }
 
 /// Nearest-neighbour distances of the core points, summed exactly.
-SpacingSum core_spacing(const PointIndex& index, const TilePoints& tile, double unit,
+SpacingSum core_spacing(const PointIndex& index, const TilePoints& tile,
+                        std::span<const std::uint8_t> coincident, double unit,
                         tbb::task_arena& arena, std::size_t& escaped) {
   const auto points = index.points();
-  const std::vector<std::uint8_t> coincident = coincident_points(points, arena);
   struct Partial {
     SpacingSum sum;
     std::size_t escaped = 0;
@@ -183,6 +186,7 @@ namespace {
 /// took a tenth of the run at 2 threads).
 void add_own(const TilePoints& tile, const GlobalFrame& frame, tbb::task_arena& arena,
              TileFits& fits) {
+  reserve_touched(fits.sums, tile.positions.size(), arena);
   fits.sums.assign(tile.positions.size(), MergeSums{});
   std::vector<std::atomic_flag> locks(tile.positions.size());  // clear when constructed
   const auto& points = tile.positions;
@@ -287,8 +291,15 @@ TileFits tile_fits(const TilePoints& tile, const GlobalFrame& frame,
     return result;
   }
   tbb::task_arena arena(options.threads > 0 ? options.threads : tbb::task_arena::automatic);
-  const PointIndex index(tile.positions);
-  result.spacing = core_spacing(index, tile, frame.unit, arena, result.escaped);
+  // nanoflann 1.4.2 builds its k-d tree on one thread: the duplicates' sort runs beside it.
+  std::optional<PointIndex> tree;
+  std::vector<std::uint8_t> coincident;
+  arena.execute([&] {
+    tbb::parallel_invoke([&] { tree.emplace(tile.positions); },
+                         [&] { coincident = coincident_points(tile.positions, arena); });
+  });
+  const PointIndex& index = *tree;
+  result.spacing = core_spacing(index, tile, coincident, frame.unit, arena, result.escaped);
   if (!is_scheduled(options.method)) {
     std::size_t escaped = 0;
     result.peer_sigma = peer_noise_sigma(index, options.k, options.method, options.threads,
@@ -320,11 +331,13 @@ TileFits tile_fits(const TilePoints& tile, const GlobalFrame& frame,
     std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
       return result.inputs[a].centre < result.inputs[b].centre;
     });
-    std::vector<FitInput> inputs(order.size());
-    std::vector<FitRecord> records(order.size());
-    for (std::size_t j = 0; j < order.size(); ++j) {
-      inputs[j] = std::move(result.inputs[order[j]]);
-      records[j] = result.records[order[j]];
+    std::vector<FitInput> inputs;
+    std::vector<FitRecord> records;
+    reserve_touched(inputs, order.size(), arena);
+    reserve_touched(records, order.size(), arena);
+    for (std::size_t j : order) {
+      inputs.push_back(std::move(result.inputs[j]));
+      records.push_back(result.records[j]);
     }
     result.inputs = std::move(inputs);
     result.records = std::move(records);
