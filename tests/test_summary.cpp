@@ -275,12 +275,18 @@ void expect_same_bits(const SummaryFigures& a, const SummaryFigures& b) {
   }
 }
 
-TEST(SummaryFigures, InMemoryFiguresAreTheSortedAndSummedValues) {
-  const SummaryInputs in = summary_inputs();
+/// An in-memory run's estimate holding `in`'s sigma and fits, with d = 0.01.
+NoiseEstimate estimate_of(const SummaryInputs& in) {
   NoiseEstimate e;
   e.sigma = in.sigma;
   e.fits = in.fits;
   e.mean_spacing = 0.01;
+  return e;
+}
+
+TEST(SummaryFigures, InMemoryFiguresAreTheSortedAndSummedValues) {
+  const SummaryInputs in = summary_inputs();
+  const NoiseEstimate e = estimate_of(in);
   const SummaryFigures f = summary_figures(e, in.source);
   double mean = 0.0, count = 0.0;
   for (double v : in.sigma) {
@@ -330,10 +336,7 @@ TEST(SummaryFigures, InMemoryFiguresAreTheSortedAndSummedValues) {
 
 TEST(SummaryFigures, SplitIntoPartsGiveTheWholeRunsBits) {
   const SummaryInputs in = summary_inputs();
-  NoiseEstimate e;
-  e.sigma = in.sigma;
-  e.fits = in.fits;
-  e.mean_spacing = 0.01;
+  const NoiseEstimate e = estimate_of(in);
   const SummaryFigures whole = summary_figures(e, in.source);
   for (int parts : {2, 3, 4}) {
     // Contiguous shares of the points (as ranks read them), fits dealt round; a part may hold
