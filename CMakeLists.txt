@@ -49,6 +49,7 @@ add_library(vbnoise
   src/bspline_basis.cpp
   src/vb_fit.cpp
   src/diff_fit.cpp
+  src/surface_trend.cpp
   src/diff_pooling.cpp
   src/model_selection.cpp
   src/synthetic.cpp

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "vbnoise/fit_input.hpp"
+#include "vbnoise/surface_trend.hpp"
 
 namespace vbnoise {
 
@@ -279,7 +280,7 @@ void add_outer_product(Eigen::Matrix<double, Terms, Terms>& normal,
 }
 
 /// The two pseudo-residuals of one point: of the heights as they are, and of the heights
-/// minus the fit's quadric trend.
+/// minus the fit's trend (surface_trend).
 struct PseudoResiduals {
   double raw = std::numeric_limits<double>::quiet_NaN();
   double detrended = std::numeric_limits<double>::quiet_NaN();
@@ -290,8 +291,9 @@ struct PseudoResiduals {
 /// slope of the surface at q. Noise along the normal of a surface tilted by theta in the frame
 /// reads 1 / cos theta larger in z; dividing by 1 + |grad|^2 = 1 / cos^2 theta measures it
 /// along the normal again. NaN when the candidates' footprint cannot carry the polynomial.
-/// `trend` holds the fit's quadric trend and `slope_squared` its |grad|^2 at every point (the
-/// slope of a few noisy neighbours would be mostly noise), or both are empty.
+/// `trend` holds the fit's trend height and `slope_squared` its quadric's |grad|^2 at every
+/// point (surface_trend; the slope of a few noisy neighbours would be mostly noise), or both
+/// are empty.
 template <int Terms>
 PseudoResiduals pseudo_residuals(std::span<const Eigen::Vector3d> points,
                                  std::span<const double> trend,
@@ -416,42 +418,6 @@ double trimmed_variance(std::span<const Weighted> residuals, double mean, double
   return variance;
 }
 
-/// The least-squares quadric z = Q(x, y) over all points: its value and its squared slope
-/// |grad Q|^2 at each point. Both empty when the footprint cannot carry a quadric.
-struct Trend {
-  std::vector<double> height;
-  std::vector<double> slope_squared;
-};
-
-Trend quadric_trend(std::span<const Eigen::Vector3d> points, double r) {
-  using Vector6 = Eigen::Matrix<double, 6, 1>;
-  Eigen::Matrix<double, 6, 6> normal = Eigen::Matrix<double, 6, 6>::Zero();
-  Vector6 rhs = Vector6::Zero();
-  for (const Eigen::Vector3d& p : points) {
-    const Vector6 t = terms<6>(p.x() / r, p.y() / r);
-    add_outer_product<6>(normal, t);
-    rhs += t * p.z();
-  }
-  const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> solver(normal.selfadjointView<Eigen::Lower>());
-  const auto pivots = solver.vectorD().cwiseAbs();
-  if (solver.info() != Eigen::Success || !(pivots.minCoeff() > kMinPivot * pivots.maxCoeff())) {
-    return {};
-  }
-  // Q = c0 + c1 u + c2 v + c3 u^2 + c4 u v + c5 v^2 with u = x / r, v = y / r.
-  const Vector6 c = solver.solve(rhs);
-  Trend trend;
-  trend.height.reserve(points.size());
-  trend.slope_squared.reserve(points.size());
-  for (const Eigen::Vector3d& p : points) {
-    const double u = p.x() / r, v = p.y() / r;
-    trend.height.push_back(terms<6>(u, v).dot(c));
-    const double du = (c(1) + 2.0 * c(3) * u + c(4) * v) / r;
-    const double dv = (c(2) + c(4) * u + 2.0 * c(5) * v) / r;
-    trend.slope_squared.push_back(du * du + dv * dv);
-  }
-  return trend;
-}
-
 /// The bell-weighted mean of the values, then trimmed when `trim` > 0.
 double pooled_variance(std::span<const Weighted> residuals, double trim) {
   double weighted = 0.0, weight = 0.0;
@@ -555,7 +521,7 @@ void predict_members(std::span<const Eigen::Vector3d> points, double r, const Di
       if (excluded[i] && position[i] >= 0) mask[position[i]] = 1;
     }
   }
-  const Trend trend = quadric_trend(points, r);
+  const SurfaceTrend trend = surface_trend(points, r);
   const Predictions context{
       points,
       bucket(points),

@@ -18,7 +18,7 @@ struct DiffOptions {
   int degree = 1;              // polynomial of the prediction: 1 plane (3 terms), 2 quadric (6)
   double weight_radius = 4.0;  // support of the bell that weighs members, units of r
   double trim = 3.0;           // pseudo-residuals above trim^2 sigma^2 are left out (0: none)
-  bool detrend = true;         // also try the heights minus the fit's quadric; keep the lower
+  bool detrend = true;         // also try the heights minus the fit's quartic; keep the lower
   double exclude = 4.0;        // points whose own pseudo-residual is above exclude^2 sigma0^2
                                // (sigma0^2: the median over the fit / 0.4549) predict no other
                                // point (0: never)
@@ -62,9 +62,9 @@ FitStatus neighbourhood_status(std::span<const Eigen::Vector3d> points, double r
                                const DiffOptions& options);
 
 /// The two pseudo-residuals of one point predicted in one neighbourhood: of its heights as
-/// they are, and of its heights minus the neighbourhood's quadric trend (the raw one where the
-/// neighbourhood carries no quadric, or detrending is off). NaN when the point's prediction is
-/// not well posed.
+/// they are, and of its heights minus the neighbourhood's trend (surface_trend; the raw one
+/// where the neighbourhood carries no quadric, or detrending is off). NaN when the point's
+/// prediction is not well posed.
 struct MemberResiduals {
   double raw = std::numeric_limits<double>::quiet_NaN();
   double detrended = std::numeric_limits<double>::quiet_NaN();
