@@ -120,11 +120,9 @@ bool diff_fits(std::span<const Eigen::Vector3d> points, std::span<const FitInput
   tbb::task_arena arena(options.threads > 0 ? options.threads : tbb::task_arena::automatic);
   const bool exclude = options.diff.exclude > 0.0;
   std::vector<MemberResiduals> residuals;
-  reserve_touched(residuals, points.size(), arena);
-  residuals.resize(points.size());
+  assign_touched(residuals, points.size(), MemberResiduals{}, arena);
   std::vector<double> reach;
-  reserve_touched(reach, points.size(), arena);
-  reach.assign(points.size(), -1.0);
+  assign_touched(reach, points.size(), -1.0, arena);
   records.assign(groups.pooled, FitRecord{});
   // Small enough that a cancel is seen within a fraction of a second (a pass costs tens of
   // microseconds a fit), large enough that the wait at the end of each batch for its last

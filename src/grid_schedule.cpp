@@ -205,8 +205,7 @@ Schedule grid_schedule(const PointIndex& index, std::span<const Eigen::Vector3d>
   std::size_t total = 0;
   for (const std::vector<FitInput>& cell_fits : fits) total += cell_fits.size();
   reserve_touched(schedule.fits, total, arena);
-  reserve_touched(schedule.home, points.size(), arena);
-  schedule.home.assign(points.size(), Schedule::kNoHome);
+  assign_touched(schedule.home, points.size(), Schedule::kNoHome, arena);
   for (std::size_t c = 0; c < count; ++c) {
     schedule.escaped += escaped[c];
     for (std::size_t leaf = 0; leaf < fits[c].size(); ++leaf) {

@@ -186,8 +186,7 @@ namespace {
 /// took a tenth of the run at 2 threads).
 void add_own(const TilePoints& tile, const GlobalFrame& frame, tbb::task_arena& arena,
              TileFits& fits) {
-  reserve_touched(fits.sums, tile.positions.size(), arena);
-  fits.sums.assign(tile.positions.size(), MergeSums{});
+  assign_touched(fits.sums, tile.positions.size(), MergeSums{}, arena);
   std::vector<std::atomic_flag> locks(tile.positions.size());  // clear when constructed
   const auto& points = tile.positions;
   arena.execute([&] {

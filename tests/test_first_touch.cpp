@@ -4,6 +4,7 @@
 #include <sys/mman.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <vector>
 
@@ -35,6 +36,17 @@ TEST(FirstTouch, ReservesAndFaultsInEveryPageOfTheRoom) {
   EXPECT_LE(pages_not_resident(values.data() + values.size(), bytes), 1u);
   values.assign(kCount, 0.5);  // and the room takes elements as usual
   EXPECT_EQ(values[kCount - 1], 0.5);
+}
+
+TEST(FirstTouch, AssignFillsTheTouchedRoom) {
+  tbb::task_arena arena(2);
+  std::vector<double> values = {9.0};
+  constexpr std::size_t kCount = std::size_t{1} << 20;  // 8 MiB: several tasks
+  vbnoise::assign_touched(values, kCount, -1.0, arena);
+  ASSERT_EQ(values.size(), kCount);
+  EXPECT_EQ(values.front(), -1.0);
+  EXPECT_EQ(values.back(), -1.0);
+  EXPECT_EQ(std::count(values.begin(), values.end(), -1.0), static_cast<long>(kCount));
 }
 
 TEST(FirstTouch, LeavesAVectorWithRoomEnoughAsItIs) {

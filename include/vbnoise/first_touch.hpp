@@ -39,4 +39,13 @@ void reserve_touched(std::vector<T>& values, std::size_t count, tbb::task_arena&
   });
 }
 
+/// `values` = `count` copies of `value` (vector::assign), its pages faulted in first as
+/// reserve_touched does.
+template <class T>
+void assign_touched(std::vector<T>& values, std::size_t count, const T& value,
+                    tbb::task_arena& arena) {
+  reserve_touched(values, count, arena);
+  values.assign(count, value);
+}
+
 }  // namespace vbnoise
