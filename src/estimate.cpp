@@ -50,6 +50,10 @@ void check_estimate_input(std::span<const Eigen::Vector3d> positions,
   if (options.normals == NormalSource::given && normals.empty()) {
     throw std::invalid_argument("normals were requested but the input has none");
   }
+  if (options.method == NoiseMethod::diff && !(options.diff.merge_radius >= 1.0)) {
+    // Below about 0.9 the points of a leaf cell could get no weight from their own fit.
+    throw std::invalid_argument("diff's merge_radius must be >= 1 (units of r)");
+  }
   if (!(options.lmax_step > 0.0 && options.lmax_step <= 1.0)) {
     throw std::invalid_argument("lmax_step must be in (0, 1]");
   }

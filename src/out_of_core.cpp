@@ -456,7 +456,7 @@ OutOfCoreRun estimate_out_of_core(const io::PointStream& input, const std::files
                   std::min(sums.size(), fits.sums.size() * sizeof(MergeSums)));
       const std::string inbox = read_whole(files.inbox(key));
       const std::vector<SharedFit> imported = take_fits(inbox);
-      add_imported(tile, frame, imported, fits.sums);
+      add_imported(tile, frame, imported, options, fits.sums);
       const TileResult done = finish_tile(tile, frame, fits, options);
       scatter_doubles(sigma_fd, sigma_path, done.ids, done.sigma);
       if (!done.lattice.empty()) scatter_doubles(lattice_fd, lattice_path, done.ids, done.lattice);

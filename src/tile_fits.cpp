@@ -184,8 +184,8 @@ namespace {
 /// The own fits' terms at the core points, summed. The sums are integers, exact in any order,
 /// so the fits add theirs in parallel; a spin lock per point guards its sums (serial, this
 /// took a tenth of the run at 2 threads).
-void add_own(const TilePoints& tile, const GlobalFrame& frame, tbb::task_arena& arena,
-             TileFits& fits) {
+void add_own(const TilePoints& tile, const GlobalFrame& frame, const EstimateOptions& options,
+             tbb::task_arena& arena, TileFits& fits) {
   assign_touched(fits.sums, tile.positions.size(), MergeSums{}, arena);
   std::vector<std::atomic_flag> locks(tile.positions.size());  // clear when constructed
   const auto& points = tile.positions;
@@ -196,11 +196,12 @@ void add_own(const TilePoints& tile, const GlobalFrame& frame, tbb::task_arena& 
                           const FitInput& input = fits.inputs[j];
                           const FitRecord& record = fits.records[j];
                           const Eigen::Vector3d& centre = points[input.centre];
+                          const double support = merge_support(options, record.radius);
                           for (std::uint32_t i : input.members) {
                             if (!tile.core[i]) continue;
-                            const MergeSums terms = MergeSums::of(
-                                bell_weight((points[i] - centre).norm(), record.radius),
-                                record.status, record.sigma, record.m, frame.unit);
+                            const MergeSums terms =
+                                MergeSums::of(bell_weight((points[i] - centre).norm(), support),
+                                              record.status, record.sigma, record.m, frame.unit);
                             while (locks[i].test_and_set(std::memory_order_acquire)) {
                             }
                             fits.sums[i].add(terms);
@@ -321,7 +322,7 @@ TileFits tile_fits(const TilePoints& tile, const GlobalFrame& frame,
                          : !run_fits(tile.positions, schedule.fits, options, result.records);
   result.inputs = std::move(schedule.fits);
   if (result.cancelled) return result;
-  add_own(tile, frame, arena, result);
+  add_own(tile, frame, options, arena, result);
   {
     // Centre order in every tile: the grid's cell order and the sweeps' order are not
     // tile-wide (the sums are exact in any order; the fit records are listed by centre).
@@ -417,16 +418,22 @@ std::vector<ExportedFit> exported_fits(const TilePoints& tile, const TileFits& f
   return exported;
 }
 
+double merge_support(const EstimateOptions& options, double radius) {
+  return options.method == NoiseMethod::diff ? options.diff.merge_radius * radius : radius;
+}
+
 void add_imported(const TilePoints& tile, const GlobalFrame& frame,
-                  std::span<const SharedFit> imported, std::vector<MergeSums>& sums) {
+                  std::span<const SharedFit> imported, const EstimateOptions& options,
+                  std::vector<MergeSums>& sums) {
   for (const SharedFit& fit : imported) {
     for (std::uint64_t id : fit.members) {
       const auto at = std::lower_bound(tile.ids.begin(), tile.ids.end(), id);
       if (at == tile.ids.end() || *at != id) continue;
       const std::size_t i = static_cast<std::size_t>(at - tile.ids.begin());
       if (!tile.core[i]) continue;
-      sums[i].add(bell_weight((tile.positions[i] - fit.centre).norm(), fit.radius), fit.status,
-                  fit.sigma, fit.m, frame.unit);
+      sums[i].add(
+          bell_weight((tile.positions[i] - fit.centre).norm(), merge_support(options, fit.radius)),
+          fit.status, fit.sigma, fit.m, frame.unit);
     }
   }
 }

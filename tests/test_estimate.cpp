@@ -325,16 +325,29 @@ TEST_P(Estimate, DuplicatedPointsStillGetAnEstimate) {
   for (double sigma : estimate.sigma) ASSERT_TRUE(std::isfinite(sigma));
 }
 
-TEST_P(Estimate, ABlockOfMoreThanKCoincidentPointsGetsNaNNotACrash) {
+// r = 0 at the block, so it has no fit of its own. vb's bells of support r reach it from no
+// other fit: NaN. diff's of 1.5 r reach it from the surface fits whose squares hold it.
+TEST_P(Estimate, ABlockOfMoreThanKCoincidentPointsHasNoFitOfItsOwn) {
   NoisySphere sphere = noisy_sphere(3000, 1.0, 1.0, 16);
   const std::size_t clean = sphere.positions.size();
   sphere.positions.insert(sphere.positions.end(), 150, sphere.positions[10]);  // r = 0 there
   const NoiseEstimate estimate = run(sphere.positions);
-  EXPECT_GE(estimate.without_estimate, 150u);
   EXPECT_LT(estimate.without_estimate, 200u);
   std::size_t finite = 0;
   for (std::size_t i = 0; i < clean; ++i) finite += std::isfinite(estimate.sigma[i]);
   EXPECT_GE(finite, clean - 50);
+  std::vector<double> surface_sigma(estimate.sigma.begin(), estimate.sigma.begin() + clean);
+  std::erase_if(surface_sigma, [](double s) { return std::isnan(s); });
+  std::nth_element(surface_sigma.begin(), surface_sigma.begin() + surface_sigma.size() / 2,
+                   surface_sigma.end());
+  const double surface = surface_sigma[surface_sigma.size() / 2];
+  for (std::size_t i = clean; i < sphere.positions.size(); ++i) {
+    if (GetParam() == NoiseMethod::vb) {
+      ASSERT_TRUE(std::isnan(estimate.sigma[i])) << i;
+    } else {
+      ASSERT_NEAR(estimate.sigma[i] / surface, 1.0, 0.3) << i;  // NaN fails too
+    }
+  }
   for (double coverage : estimate.coverage) ASSERT_GE(coverage, minimum_coverage(GetParam()));
 }
 
@@ -418,6 +431,30 @@ TEST(EstimateDiff, ProfileLinesReadTheNoiseInTheirPlane) {
   EXPECT_NEAR(read, 1.0, 0.1);
 }
 
+// The merge bell of support 1.5 r gives every member of a fit's square a weight (the corners lie
+// at sqrt(2) r): the estimates average more fits, which follows a smooth ramp more closely.
+TEST(EstimateDiff, TheWiderMergeBellFollowsTheRampMoreClosely) {
+  const NoisySphere sphere = noisy_sphere(20000, 0.25, 2.5, 7);
+  EstimateOptions narrow;
+  narrow.diff.merge_radius = 1.0;
+  const NoiseEstimate paper_bell = estimate_with(NoiseMethod::diff, sphere.positions, {}, narrow);
+  const NoiseEstimate wide = estimate_with(NoiseMethod::diff, sphere.positions);
+  const double narrow_pearson = pearson(paper_bell.sigma, sphere.true_sigma);
+  const double wide_pearson = pearson(wide.sigma, sphere.true_sigma);
+  std::printf("ramp Pearson: merge bell of r %.4f, of 1.5 r %.4f\n", narrow_pearson, wide_pearson);
+  EXPECT_GT(wide_pearson, narrow_pearson + 0.001);
+  EXPECT_NEAR(mean(wide.sigma) / mean(paper_bell.sigma), 1.0, 0.01);
+}
+
+TEST(EstimateVb, TheDiffMergeRadiusLeavesVbAlone) {
+  const NoisySphere sphere = noisy_sphere(3000, 1.0, 1.0, 21);
+  EstimateOptions wide;
+  wide.diff.merge_radius = 3.0;
+  const NoiseEstimate plain = estimate_with(NoiseMethod::vb, sphere.positions);
+  const NoiseEstimate other = estimate_with(NoiseMethod::vb, sphere.positions, {}, wide);
+  EXPECT_EQ(plain.sigma, other.sigma);
+}
+
 TEST(EstimateInput, BadInputThrowsInvalidArgument) {
   const NoisySphere sphere = noisy_sphere(100, 1.0, 1.0, 14);
   EXPECT_THROW(estimate_noise(sphere.positions, {}), std::invalid_argument);  // < k + 1
@@ -434,6 +471,9 @@ TEST(EstimateInput, BadInputThrowsInvalidArgument) {
   plane.method = NoiseMethod::plane;
   plane.k = 2;  // three coefficients need at least three neighbours
   EXPECT_THROW(estimate_noise(bigger.positions, {}, plane), std::invalid_argument);
+  EstimateOptions narrow_merge;
+  narrow_merge.diff.merge_radius = 0.5;  // a leaf's points could get no weight from their fit
+  EXPECT_THROW(estimate_noise(bigger.positions, {}, narrow_merge), std::invalid_argument);
 }
 
 }  // namespace

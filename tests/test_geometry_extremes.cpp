@@ -84,7 +84,9 @@ TEST(GeometryExtremes, DensitiesDifferingBy1000xEachGetTheirNoise) {
   EXPECT_NEAR(median_sigma(e, 3000, 6000) / (0.18 / std::sqrt(1000.0)), 1.0, 0.3);
 }
 
-TEST(GeometryExtremes, ManyDuplicatesOfOnePointGetNaNTheSurfaceAnEstimate) {
+// The block has no fit of its own (r = 0); diff's merge bell of 1.5 r gives it the sigma of the
+// surface fits whose squares hold it, where there are some.
+TEST(GeometryExtremes, ManyDuplicatesOfOnePointGetTheSurfacesEstimateOrNaN) {
   // 10^4 copies of one point on a noisy square (10^6 take about 13 s with 2 threads; see
   // docs/reliability.md).
   std::mt19937 random(4);
@@ -96,9 +98,14 @@ TEST(GeometryExtremes, ManyDuplicatesOfOnePointGetNaNTheSurfaceAnEstimate) {
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   expect_sane(e, points.size());
-  for (std::size_t i = 3000; i < points.size(); ++i) EXPECT_TRUE(std::isnan(e.sigma[i])) << i;
-  EXPECT_GE(e.without_estimate, 10000u);
-  EXPECT_LT(e.without_estimate, 10000u + 300u);  // the surface away from the block is estimated
+  std::size_t estimated = 0;
+  for (std::size_t i = 3000; i < points.size(); ++i) {
+    if (std::isnan(e.sigma[i])) continue;
+    ++estimated;
+    ASSERT_NEAR(e.sigma[i] / 0.002, 1.0, 0.3) << i;
+  }
+  std::printf("duplicates with an estimate: %zu of 10000\n", estimated);
+  EXPECT_LT(e.without_estimate, 300u + (10000u - estimated));  // the surface is estimated
   EXPECT_LT(seconds, 120.0);
 }
 

@@ -22,6 +22,8 @@ struct DiffOptions {
   double exclude = 4.0;        // points whose own pseudo-residual is above exclude^2 sigma0^2
                                // (sigma0^2: the median over the fit / 0.4549) predict no other
                                // point (0: never)
+  double merge_radius = 1.5;   // support of the bell that merges a fit into its members, units
+                               // of r: 1.5 reaches the square's corners (sqrt 2 r); vb's is 1
 };
 
 /// Result of fit_differences. sigma is NaN exactly when status is not ok.

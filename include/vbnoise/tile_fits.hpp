@@ -125,10 +125,15 @@ struct ExportedFit {
 std::vector<ExportedFit> exported_fits(const TilePoints& tile, const TileFits& fits,
                                        const TileGrid& grid);
 
+/// The support of the bell that merges a fit of radius `radius` into its members, input
+/// units: the radius itself for vb (Eq. 27), DiffOptions::merge_radius times it for diff.
+double merge_support(const EstimateOptions& options, double radius);
+
 /// Adds fits of other tiles to the sums of the tile's core points (members outside the core
-/// are ignored). Any order: the sums are exact.
+/// are ignored), with the bells of merge_support. Any order: the sums are exact.
 void add_imported(const TilePoints& tile, const GlobalFrame& frame,
-                  std::span<const SharedFit> imported, std::vector<MergeSums>& sums);
+                  std::span<const SharedFit> imported, const EstimateOptions& options,
+                  std::vector<MergeSums>& sums);
 
 /// Per core point of a tile, in id order.
 struct TileResult {

@@ -43,6 +43,10 @@ void add_estimate_options(CLI::App& cmd, EstimateArgs& args) {
   cmd.add_option("--diff-weight-radius", args.diff_weight_radius,
                  "diff: support of the bell that weighs a fit's points, units of r (default 4)")
       ->check(CLI::Range(0.5, 1e6));
+  cmd.add_option("--diff-merge-radius", args.diff_merge_radius,
+                 "diff: support of the bell that merges a fit into its points, units of r "
+                 "(default 1.5; vb's is 1)")
+      ->check(CLI::Range(1.0, 1e6));
   cmd.add_option("--fits", args.fits_csv, "Write one CSV row per local fit");
   cmd.add_option("--json", args.json, "Write the summary as JSON");
   cmd.add_option("--classes", args.classes,
@@ -71,6 +75,7 @@ std::string parse_estimate_args(const EstimateArgs& args, EstimateOptions& optio
   options.diff.neighbours = args.diff_neighbours;
   options.diff.degree = args.diff_degree;
   options.diff.weight_radius = args.diff_weight_radius;
+  options.diff.merge_radius = args.diff_merge_radius;
   if (!parse_normal_source(args.normals, options.normals)) {
     return "unknown --normals '" + args.normals + "'";
   }
