@@ -63,9 +63,18 @@ std::vector<double> as_vector(const py::object& object, std::size_t size, const 
 }
 
 /// The options, parsed by the library exactly as the CLI parses them.
+/// diff's options, named as the CLI's --diff-* options.
+struct PyDiffOptions {
+  int neighbours;
+  int degree;
+  double weight_radius;
+  double merge_radius;
+};
+
 EstimateOptions make_options(const std::optional<std::string>& method, int k, int threads,
                              const std::optional<std::string>& normal_source,
-                             const std::optional<std::string>& selection) {
+                             const std::optional<std::string>& selection,
+                             const PyDiffOptions& diff) {
   EstimateOptions options;
   if (method && !parse_noise_method(*method, options.method)) {
     throw py::value_error("unknown method '" + *method + "'");
@@ -78,6 +87,10 @@ EstimateOptions make_options(const std::optional<std::string>& method, int k, in
   }
   options.k = k;
   options.threads = threads;
+  options.diff.neighbours = diff.neighbours;
+  options.diff.degree = diff.degree;
+  options.diff.weight_radius = diff.weight_radius;
+  options.diff.merge_radius = diff.merge_radius;
   return options;
 }
 
@@ -112,11 +125,15 @@ PyEstimate estimate(const DoubleArray& points, const std::optional<DoubleArray>&
                     const std::optional<std::string>& method, int k, int threads,
                     const py::object& progress, const std::optional<std::string>& normal_source,
                     const std::optional<std::string>& selection, const py::object& classes,
-                    const py::object& classification, const py::object& point_source_id) {
+                    const py::object& classification, const py::object& point_source_id,
+                    int diff_neighbours, int diff_degree, double diff_weight_radius,
+                    double diff_merge_radius) {
   const std::span<const Eigen::Vector3d> positions = as_points(points, "points");
   std::span<const Eigen::Vector3d> given;
   if (normals) given = as_points(*normals, "normals");
-  EstimateOptions options = make_options(method, k, threads, normal_source, selection);
+  EstimateOptions options =
+      make_options(method, k, threads, normal_source, selection,
+                   {diff_neighbours, diff_degree, diff_weight_radius, diff_merge_radius});
   PyEstimate result;
   result.context.method = std::string(to_string(options.method));
   result.context.k = options.k;
@@ -255,7 +272,9 @@ CLI's options, parsed by the library; None takes the library default.
 progress: None or progress(stage, fraction), called with the GIL held.
 classes, classification: estimate on the points whose classification is in classes only
 (the others get NaN), as --classes. point_source_id: per point, for the summary's
-sigma_by_point_source. The GIL is released while it computes; Ctrl-C cancels.
+sigma_by_point_source. diff_neighbours, diff_degree, diff_weight_radius, diff_merge_radius:
+diff's options, as the CLI's --diff-neighbours, --diff-degree, --diff-weight-radius and
+--diff-merge-radius. The GIL is released while it computes; Ctrl-C cancels.
 Bad input raises ValueError with the CLI's message.)";
 
 }  // namespace
@@ -292,7 +311,11 @@ PYBIND11_MODULE(vbnoise, m) {
         py::arg("threads") = defaults.threads, py::arg("progress") = py::none(),
         py::arg("normal_source") = py::none(), py::arg("selection") = py::none(),
         py::arg("classes") = py::none(), py::arg("classification") = py::none(),
-        py::arg("point_source_id") = py::none());
+        py::arg("point_source_id") = py::none(),
+        py::arg("diff_neighbours") = defaults.diff.neighbours,
+        py::arg("diff_degree") = defaults.diff.degree,
+        py::arg("diff_weight_radius") = defaults.diff.weight_radius,
+        py::arg("diff_merge_radius") = defaults.diff.merge_radius);
   m.def("read", &read_arrays, py::arg("path"),
         "Reads a point file (any format the CLI reads) into a dict of numpy arrays: positions "
         "(n, 3), normals (n, 3) when present, and every other attribute by name in its type.");

@@ -7,6 +7,7 @@
 #include <tbb/task_arena.h>
 
 #include <chrono>
+#include <cmath>
 #include <stdexcept>
 
 #include "vbnoise/point_index.hpp"
@@ -27,9 +28,30 @@ bool parse_normal_source(std::string_view text, NormalSource& source) {
   return true;
 }
 
-void check_estimate_input(std::span<const Eigen::Vector3d> positions,
-                          std::span<const Eigen::Vector3d> normals,
-                          const EstimateOptions& options) {
+namespace {
+
+void check_diff_options(const DiffOptions& diff) {
+  if (diff.degree != 1 && diff.degree != 2) {
+    throw std::invalid_argument(fmt::format("diff's degree must be 1 or 2, not {}", diff.degree));
+  }
+  const int terms = diff.degree == 1 ? 3 : 6;
+  if (diff.neighbours < terms) {
+    throw std::invalid_argument(
+        fmt::format("diff's degree {} needs at least {} neighbours (its terms), not {}",
+                    diff.degree, terms, diff.neighbours));
+  }
+  if (!(diff.weight_radius > 0.0 && std::isfinite(diff.weight_radius))) {
+    throw std::invalid_argument("diff's weight_radius must be positive and finite (units of r)");
+  }
+  // Below about 0.9 the points of a leaf cell could get no weight from their own fit.
+  if (!(diff.merge_radius >= 1.0 && std::isfinite(diff.merge_radius))) {
+    throw std::invalid_argument("diff's merge_radius must be >= 1 and finite (units of r)");
+  }
+}
+
+}  // namespace
+
+void check_estimate_options(const EstimateOptions& options) {
   if (options.k < 1) throw std::invalid_argument(fmt::format("k must be >= 1, not {}", options.k));
   if (options.method == NoiseMethod::jet2 && options.k < 6) {
     throw std::invalid_argument("jet2 needs k >= 6 (six coefficients per neighbourhood)");
@@ -40,6 +62,16 @@ void check_estimate_input(std::span<const Eigen::Vector3d> positions,
   if (options.method == NoiseMethod::plane && options.k < 3) {
     throw std::invalid_argument("plane needs k >= 3 (three coefficients per neighbourhood)");
   }
+  if (options.method == NoiseMethod::diff) check_diff_options(options.diff);
+  if (!(options.lmax_step > 0.0 && options.lmax_step <= 1.0)) {
+    throw std::invalid_argument("lmax_step must be in (0, 1]");
+  }
+}
+
+void check_estimate_input(std::span<const Eigen::Vector3d> positions,
+                          std::span<const Eigen::Vector3d> normals,
+                          const EstimateOptions& options) {
+  check_estimate_options(options);
   if (positions.size() < static_cast<std::size_t>(options.k) + 1) {
     throw std::invalid_argument(
         fmt::format("{} points: at least k + 1 = {} are needed", positions.size(), options.k + 1));
@@ -49,13 +81,6 @@ void check_estimate_input(std::span<const Eigen::Vector3d> positions,
   }
   if (options.normals == NormalSource::given && normals.empty()) {
     throw std::invalid_argument("normals were requested but the input has none");
-  }
-  if (options.method == NoiseMethod::diff && !(options.diff.merge_radius >= 1.0)) {
-    // Below about 0.9 the points of a leaf cell could get no weight from their own fit.
-    throw std::invalid_argument("diff's merge_radius must be >= 1 (units of r)");
-  }
-  if (!(options.lmax_step > 0.0 && options.lmax_step <= 1.0)) {
-    throw std::invalid_argument("lmax_step must be in (0, 1]");
   }
   for (const Eigen::Vector3d& p : positions) {
     if (!p.allFinite()) throw std::invalid_argument("a coordinate is NaN or infinite");

@@ -299,6 +299,7 @@ StreamBox stream_box(const io::PointStream& input, std::size_t chunk) {
 OutOfCoreRun estimate_out_of_core(const io::PointStream& input, const std::filesystem::path& output,
                                   const EstimateOptions& options, const TileOptions& tiles,
                                   const OutOfCoreOptions& files_options) {
+  check_estimate_options(options);
   OutOfCoreRun run;
   NoiseEstimate& result = run.estimate;
   const std::size_t chunk = std::max<std::size_t>(1, files_options.chunk);

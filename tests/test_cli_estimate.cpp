@@ -235,7 +235,20 @@ TEST(CliEstimateUsage, BadCommandLinesExitTwo) {
   EXPECT_EQ(run_cli({"estimate", in, "-o", out, "--k", "0"}).exit_code, 2);
   EXPECT_EQ(run_cli({"estimate", in, "-o", out, "--k", "many"}).exit_code, 2);
   EXPECT_EQ(run_cli({"estimate", in, "-o", out, "--diff-weight-radius", "0"}).exit_code, 2);
+  EXPECT_EQ(run_cli({"estimate", in, "-o", out, "--diff-merge-radius", "0.5"}).exit_code, 2);
   EXPECT_EQ(run_cli({"estimate", in, "-o", (dir / "o.txt").string()}).exit_code, 2);
+  EXPECT_FALSE(std::filesystem::exists(out));
+}
+
+// Each option in its range, but a quadric needs six predicting neighbours: the library says so.
+TEST(CliEstimateBadInputOptions, AQuadricOfFourNeighbours) {
+  TempDir dir;
+  write_text(dir / "c.xyz", sphere_text(300));
+  const auto out = dir / "o.ply";
+  const CliResult result = run_cli({"estimate", (dir / "c.xyz").string(), "-o", out.string(),
+                                    "--diff-degree", "2", "--diff-neighbours", "4"});
+  EXPECT_EQ(result.exit_code, 1);
+  EXPECT_THAT(result.err, HasSubstr("needs at least 6 neighbours"));
   EXPECT_FALSE(std::filesystem::exists(out));
 }
 

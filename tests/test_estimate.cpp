@@ -471,9 +471,20 @@ TEST(EstimateInput, BadInputThrowsInvalidArgument) {
   plane.method = NoiseMethod::plane;
   plane.k = 2;  // three coefficients need at least three neighbours
   EXPECT_THROW(estimate_noise(bigger.positions, {}, plane), std::invalid_argument);
-  EstimateOptions narrow_merge;
-  narrow_merge.diff.merge_radius = 0.5;  // a leaf's points could get no weight from their fit
-  EXPECT_THROW(estimate_noise(bigger.positions, {}, narrow_merge), std::invalid_argument);
+  const auto diff_refused = [&](auto change) {
+    EstimateOptions options;
+    change(options.diff);
+    EXPECT_THROW(estimate_noise(bigger.positions, {}, options), std::invalid_argument);
+  };
+  diff_refused([](DiffOptions& d) { d.merge_radius = 0.5; });  // a leaf could get no weight
+  diff_refused([](DiffOptions& d) { d.merge_radius = std::nan(""); });
+  diff_refused([](DiffOptions& d) { d.weight_radius = 0.0; });
+  diff_refused([](DiffOptions& d) { d.degree = 3; });
+  diff_refused([](DiffOptions& d) { d.neighbours = 2; });  // a plane has three terms
+  diff_refused([](DiffOptions& d) {
+    d.degree = 2;
+    d.neighbours = 5;  // a quadric has six
+  });
 }
 
 }  // namespace

@@ -71,7 +71,12 @@ struct NoiseEstimate {
   StageTimes times;
 };
 
-/// The checks of estimate_noise's input; throws std::invalid_argument as described there.
+/// The checks of the options alone (k for the method, lmax_step, diff's options); throws
+/// std::invalid_argument with the reason.
+void check_estimate_options(const EstimateOptions& options);
+
+/// The checks of estimate_noise's input, the options' included; throws std::invalid_argument
+/// as described there.
 void check_estimate_input(std::span<const Eigen::Vector3d> positions,
                           std::span<const Eigen::Vector3d> normals, const EstimateOptions& options);
 
@@ -79,7 +84,8 @@ void check_estimate_input(std::span<const Eigen::Vector3d> positions,
 /// `normals` is empty or one vector per point. Computation happens on a copy recentred on the
 /// bounding-box centre, so georeferenced coordinates keep their precision.
 /// Throws std::invalid_argument when the set has fewer than k + 1 points, all points
-/// coincide, k < 1, normals are required but absent, or sizes disagree.
+/// coincide, k < 1 (or too small for a peer's terms), normals are required but absent, sizes
+/// disagree, or an option is out of range (check_estimate_options).
 NoiseEstimate estimate_noise(std::span<const Eigen::Vector3d> positions,
                              std::span<const Eigen::Vector3d> normals,
                              const EstimateOptions& options = {});

@@ -79,6 +79,21 @@ def test_bad_input_raises_value_error_with_the_cli_message(sphere):
         vbnoise.estimate(sphere, normal_source="given")
 
 
+def test_diff_options_are_the_clis(tmp_path, cli, sphere):
+    vbnoise.write(tmp_path / "in.ply", {"positions": sphere})
+    cli("estimate", tmp_path / "in.ply", "-o", tmp_path / "out.las", "--quiet", "--k", "60",
+        "--diff-neighbours", "12", "--diff-weight-radius", "3", "--diff-merge-radius", "2")
+    result = vbnoise.estimate(sphere, k=60, diff_neighbours=12, diff_weight_radius=3,
+                              diff_merge_radius=2)
+    assert np.array_equal(result.sigma, vbnoise.read(tmp_path / "out.las")["sigma"],
+                          equal_nan=True)
+    assert not np.array_equal(result.sigma, vbnoise.estimate(sphere, k=60).sigma)
+    with pytest.raises(ValueError, match="needs at least 6 neighbours"):
+        vbnoise.estimate(sphere, diff_degree=2, diff_neighbours=4)
+    with pytest.raises(ValueError, match="merge_radius must be >= 1"):
+        vbnoise.estimate(sphere, diff_merge_radius=0.5)
+
+
 def test_given_normals(sphere):
     normals = sphere / np.linalg.norm(sphere, axis=1, keepdims=True)
     result = vbnoise.estimate(sphere, normals=normals, normal_source="given", k=40)
