@@ -63,18 +63,9 @@ std::vector<double> as_vector(const py::object& object, std::size_t size, const 
 }
 
 /// The options, parsed by the library exactly as the CLI parses them.
-/// diff's options, named as the CLI's --diff-* options.
-struct PyDiffOptions {
-  int neighbours;
-  int degree;
-  double weight_radius;
-  double merge_radius;
-};
-
 EstimateOptions make_options(const std::optional<std::string>& method, int k, int threads,
                              const std::optional<std::string>& normal_source,
-                             const std::optional<std::string>& selection,
-                             const PyDiffOptions& diff) {
+                             const std::optional<std::string>& selection, const DiffOptions& diff) {
   EstimateOptions options;
   if (method && !parse_noise_method(*method, options.method)) {
     throw py::value_error("unknown method '" + *method + "'");
@@ -87,10 +78,7 @@ EstimateOptions make_options(const std::optional<std::string>& method, int k, in
   }
   options.k = k;
   options.threads = threads;
-  options.diff.neighbours = diff.neighbours;
-  options.diff.degree = diff.degree;
-  options.diff.weight_radius = diff.weight_radius;
-  options.diff.merge_radius = diff.merge_radius;
+  options.diff = diff;
   return options;
 }
 
@@ -131,9 +119,12 @@ PyEstimate estimate(const DoubleArray& points, const std::optional<DoubleArray>&
   const std::span<const Eigen::Vector3d> positions = as_points(points, "points");
   std::span<const Eigen::Vector3d> given;
   if (normals) given = as_points(*normals, "normals");
-  EstimateOptions options =
-      make_options(method, k, threads, normal_source, selection,
-                   {diff_neighbours, diff_degree, diff_weight_radius, diff_merge_radius});
+  DiffOptions diff;  // the options Python names; the others keep their defaults
+  diff.neighbours = diff_neighbours;
+  diff.degree = diff_degree;
+  diff.weight_radius = diff_weight_radius;
+  diff.merge_radius = diff_merge_radius;
+  EstimateOptions options = make_options(method, k, threads, normal_source, selection, diff);
   PyEstimate result;
   result.context.method = std::string(to_string(options.method));
   result.context.k = options.k;

@@ -426,14 +426,14 @@ void add_imported(const TilePoints& tile, const GlobalFrame& frame,
                   std::span<const SharedFit> imported, const EstimateOptions& options,
                   std::vector<MergeSums>& sums) {
   for (const SharedFit& fit : imported) {
+    const double support = merge_support(options, fit.radius);
     for (std::uint64_t id : fit.members) {
       const auto at = std::lower_bound(tile.ids.begin(), tile.ids.end(), id);
       if (at == tile.ids.end() || *at != id) continue;
       const std::size_t i = static_cast<std::size_t>(at - tile.ids.begin());
       if (!tile.core[i]) continue;
-      sums[i].add(
-          bell_weight((tile.positions[i] - fit.centre).norm(), merge_support(options, fit.radius)),
-          fit.status, fit.sigma, fit.m, frame.unit);
+      sums[i].add(bell_weight((tile.positions[i] - fit.centre).norm(), support), fit.status,
+                  fit.sigma, fit.m, frame.unit);
     }
   }
 }

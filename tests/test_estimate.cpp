@@ -88,11 +88,24 @@ std::string method_name(const ::testing::TestParamInfo<NoiseMethod>& info) {
   return std::string(to_string(info.param));
 }
 
+/// The median of the values whose flag is set.
+double median_where(const std::vector<double>& values, const std::vector<bool>& flagged) {
+  std::vector<double> kept;
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    if (flagged[i]) kept.push_back(values[i]);
+  }
+  std::nth_element(kept.begin(), kept.begin() + kept.size() / 2, kept.end());
+  return kept[kept.size() / 2];
+}
+
 /// The invariances and behaviours that every scheduled method (diff, vb) must have.
 /// The least coverage L a schedule guarantees: the paper's sweeps reach 1 everywhere; the grid
-/// schedule of diff gives each point at least bell(leaf_reach r, r) from its own cell's fit.
+/// schedule of diff gives each point at least bell(leaf_reach r, merge_radius r) from its own
+/// cell's fit.
 double minimum_coverage(NoiseMethod method) {
-  return method == NoiseMethod::vb ? 1.0 : bell_weight(GridScheduleOptions{}.leaf_reach, 1.0);
+  return method == NoiseMethod::vb
+             ? 1.0
+             : bell_weight(GridScheduleOptions{}.leaf_reach, DiffOptions{}.merge_radius);
 }
 
 class Estimate : public ::testing::TestWithParam<NoiseMethod> {
@@ -336,11 +349,9 @@ TEST_P(Estimate, ABlockOfMoreThanKCoincidentPointsHasNoFitOfItsOwn) {
   std::size_t finite = 0;
   for (std::size_t i = 0; i < clean; ++i) finite += std::isfinite(estimate.sigma[i]);
   EXPECT_GE(finite, clean - 50);
-  std::vector<double> surface_sigma(estimate.sigma.begin(), estimate.sigma.begin() + clean);
-  std::erase_if(surface_sigma, [](double s) { return std::isnan(s); });
-  std::nth_element(surface_sigma.begin(), surface_sigma.begin() + surface_sigma.size() / 2,
-                   surface_sigma.end());
-  const double surface = surface_sigma[surface_sigma.size() / 2];
+  std::vector<bool> on_surface(sphere.positions.size(), false);
+  for (std::size_t i = 0; i < clean; ++i) on_surface[i] = std::isfinite(estimate.sigma[i]);
+  const double surface = median_where(estimate.sigma, on_surface);
   for (std::size_t i = clean; i < sphere.positions.size(); ++i) {
     if (GetParam() == NoiseMethod::vb) {
       ASSERT_TRUE(std::isnan(estimate.sigma[i])) << i;
@@ -367,15 +378,6 @@ INSTANTIATE_TEST_SUITE_P(Scheduled, Estimate, ::testing::Values(NoiseMethod::dif
                          method_name);
 
 /// The median of the values at the flagged indices.
-double median_where(const std::vector<double>& values, const std::vector<bool>& flagged) {
-  std::vector<double> kept;
-  for (std::size_t i = 0; i < values.size(); ++i) {
-    if (flagged[i]) kept.push_back(values[i]);
-  }
-  std::nth_element(kept.begin(), kept.begin() + kept.size() / 2, kept.end());
-  return kept[kept.size() / 2];
-}
-
 TEST(EstimateDiff, WildPointsNearTheSurfaceDoNotSpoilTheirNeighbours) {
   // A noisy unit square, every 10th point with 6 times the noise (mixed pixels): the wild
   // points stay on the surface's sheet, so they are members of the neighbourhoods, and spoil the
