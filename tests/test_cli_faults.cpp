@@ -13,6 +13,7 @@
 #include <memory>
 #include <thread>
 
+#include "sanitizers.hpp"
 #include "test_support.hpp"
 
 namespace vbnoise::test {
@@ -143,7 +144,7 @@ TEST(CliFaults, DiskFullKeepsTheEarlierFileAndLeavesNoTemporary) {
 
 // ---------------------------------------------------------------- signals
 
-#if defined(__SANITIZE_ADDRESS__)
+#if VBNOISE_TEST_ASAN
 // The fits report progress once per batch of 4096 fits (src/estimate.cpp), about every 3.5 s
 // under ASan on 2 cores: there the bound only checks that the signal is honoured at all.
 constexpr double kStopWithinSeconds = 10.0;

@@ -13,6 +13,7 @@
 
 #include <fcntl.h>
 
+#include "sanitizers.hpp"
 #include "test_support.hpp"
 
 namespace vbnoise::test {
@@ -20,11 +21,7 @@ namespace {
 
 using ::testing::HasSubstr;
 
-#if defined(__SANITIZE_ADDRESS__)
-constexpr bool kAddressSanitizer = true;
-#else
-constexpr bool kAddressSanitizer = false;
-#endif
+constexpr bool kAddressSanitizer = VBNOISE_TEST_ASAN;
 
 constexpr rlim_t kAddressSpaceLimit = 64ull << 20;  // a whole small estimate runs in 20 MB
 constexpr long kMaxRssKib = 16 * 1024;
