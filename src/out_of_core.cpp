@@ -135,6 +135,7 @@ class TileFiles {
 
   std::filesystem::path points(const CellKey& key) const { return name(key, "points"); }
   std::filesystem::path sums(const CellKey& key) const { return name(key, "sums"); }
+  std::filesystem::path homes(const CellKey& key) const { return name(key, "homes"); }
   std::filesystem::path inbox(const CellKey& key) const { return name(key, "inbox"); }
   std::size_t point_bytes() const { return normals_ ? 56 : 32; }
 
@@ -424,11 +425,14 @@ OutOfCoreRun estimate_out_of_core(const io::PointStream& input, const std::files
       append(files.inbox(destination), bytes, files.written);
     }
     if (is_scheduled(options.method)) {
-      std::string sums;
+      std::string sums, homes;
       for (std::size_t i = 0; i < tile.ids.size(); ++i) {
-        if (tile.core[i]) put(sums, fits.sums[i]);
+        if (!tile.core[i]) continue;
+        put(sums, fits.sums[i]);
+        if (!fits.home_radius.empty()) put(homes, fits.home_radius[i]);
       }
       append(files.sums(key), sums, files.written);
+      append(files.homes(key), homes, files.written);
     } else {
       const TileResult done = finish_tile(tile, frame, fits, options);
       scatter_doubles(sigma_fd, sigma_path, done.ids, done.sigma);
@@ -455,9 +459,13 @@ OutOfCoreRun estimate_out_of_core(const io::PointStream& input, const std::files
       fits.sums.resize(tile.ids.size());
       std::memcpy(static_cast<void*>(fits.sums.data()), sums.data(),
                   std::min(sums.size(), fits.sums.size() * sizeof(MergeSums)));
+      const std::string homes = read_whole(files.homes(key));
+      fits.home_radius.assign(tile.ids.size(), 0.0);
+      std::memcpy(static_cast<void*>(fits.home_radius.data()), homes.data(),
+                  std::min(homes.size(), fits.home_radius.size() * sizeof(double)));
       const std::string inbox = read_whole(files.inbox(key));
       const std::vector<SharedFit> imported = take_fits(inbox);
-      add_imported(tile, frame, imported, options, fits.sums);
+      add_imported(tile, frame, imported, fits.home_radius, options, fits.sums);
       const TileResult done = finish_tile(tile, frame, fits, options);
       scatter_doubles(sigma_fd, sigma_path, done.ids, done.sigma);
       if (!done.lattice.empty()) scatter_doubles(lattice_fd, lattice_path, done.ids, done.lattice);

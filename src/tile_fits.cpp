@@ -189,6 +189,7 @@ void add_own(const TilePoints& tile, const GlobalFrame& frame, const EstimateOpt
   assign_touched(fits.sums, tile.positions.size(), MergeSums{}, arena);
   std::vector<std::atomic_flag> locks(tile.positions.size());  // clear when constructed
   const auto& points = tile.positions;
+  const bool diff = options.method == NoiseMethod::diff;
   arena.execute([&] {
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, fits.inputs.size(), 64),
                       [&](const tbb::blocked_range<std::size_t>& range) {
@@ -199,9 +200,11 @@ void add_own(const TilePoints& tile, const GlobalFrame& frame, const EstimateOpt
                           const double support = merge_support(options, record.radius);
                           for (std::uint32_t i : input.members) {
                             if (!tile.core[i]) continue;
-                            const MergeSums terms =
-                                MergeSums::of(bell_weight((points[i] - centre).norm(), support),
-                                              record.status, record.sigma, record.m, frame.unit);
+                            const double phi =
+                                bell_weight((points[i] - centre).norm(), support) *
+                                (diff ? wide_fit_factor(record.radius, fits.home_radius[i]) : 1.0);
+                            const MergeSums terms = MergeSums::of(phi, record.status, record.sigma,
+                                                                  record.m, frame.unit);
                             while (locks[i].test_and_set(std::memory_order_acquire)) {
                             }
                             fits.sums[i].add(terms);
@@ -275,6 +278,12 @@ bool run_diff(const PointIndex& index, const TilePoints& tile, const GlobalFrame
   if (cancelled) return false;
   const bool done =
       diff_fits(tile.positions, schedule.fits, schedule.home, groups, options, result.records);
+  // Before the rings go: the home fits of the pooled fits' members beyond the core are there.
+  result.home_radius.assign(tile.positions.size(), 0.0);
+  for (std::size_t i = 0; i < tile.positions.size(); ++i) {
+    if (schedule.home[i] != Schedule::kNoHome)
+      result.home_radius[i] = schedule.fits[schedule.home[i]].radius;
+  }
   schedule.fits.resize(groups.pooled);
   return done;
 }
@@ -422,9 +431,17 @@ double merge_support(const EstimateOptions& options, double radius) {
   return options.method == NoiseMethod::diff ? options.diff.merge_radius * radius : radius;
 }
 
+double wide_fit_factor(double radius, double home_radius) {
+  // The square of the reach: the bell's area, against that of a fit as wide as twice the
+  // member's own (1.5 to 2 times is common along the edges and sparse parts of a surface).
+  const double reach = 2.0 * home_radius;
+  return home_radius > 0.0 && radius > reach ? (reach / radius) * (reach / radius) : 1.0;
+}
+
 void add_imported(const TilePoints& tile, const GlobalFrame& frame,
-                  std::span<const SharedFit> imported, const EstimateOptions& options,
-                  std::vector<MergeSums>& sums) {
+                  std::span<const SharedFit> imported, std::span<const double> home_radius,
+                  const EstimateOptions& options, std::vector<MergeSums>& sums) {
+  const bool diff = options.method == NoiseMethod::diff;
   for (const SharedFit& fit : imported) {
     const double support = merge_support(options, fit.radius);
     for (std::uint64_t id : fit.members) {
@@ -432,8 +449,9 @@ void add_imported(const TilePoints& tile, const GlobalFrame& frame,
       if (at == tile.ids.end() || *at != id) continue;
       const std::size_t i = static_cast<std::size_t>(at - tile.ids.begin());
       if (!tile.core[i]) continue;
-      sums[i].add(bell_weight((tile.positions[i] - fit.centre).norm(), support), fit.status,
-                  fit.sigma, fit.m, frame.unit);
+      const double phi = bell_weight((tile.positions[i] - fit.centre).norm(), support) *
+                         (diff ? wide_fit_factor(fit.radius, home_radius[i]) : 1.0);
+      sums[i].add(phi, fit.status, fit.sigma, fit.m, frame.unit);
     }
   }
 }

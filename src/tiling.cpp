@@ -137,7 +137,7 @@ NoiseEstimate estimate_noise_tiled(std::span<const Eigen::Vector3d> positions,
   for (auto& [key, tile] : done) {
     spacing.add(tile.fits.spacing);
     if (is_scheduled(options.method)) {
-      add_imported(tile.points, frame, inbox[key], options, tile.fits.sums);
+      add_imported(tile.points, frame, inbox[key], tile.fits.home_radius, options, tile.fits.sums);
     }
     const TileResult merged = finish_tile(tile.points, frame, tile.fits, options);
     for (std::size_t j = 0; j < merged.ids.size(); ++j) {

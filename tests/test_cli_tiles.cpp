@@ -72,6 +72,27 @@ INSTANTIATE_TEST_SUITE_P(Methods, TiledOutput,
                            return std::get<0>(info.param) + std::get<1>(info.param).substr(1);
                          });
 
+// Outliers make fits that reach far, whose bells diff scales down by their members' home fits:
+// the out-of-core run carries those radii from its first pass over the tiles to its second.
+TEST(CliTiles, OutliersOutOfCoreEqualUntiled) {
+  TempDir dir;
+  const auto input = dir / "torus_o.ply";
+  ASSERT_EQ(run_cli({"generate", "torus", "-o", input.string(), "--points", "8000", "--sigma", "1",
+                     "--outliers", "0.03", "--seed", "5"})
+                .exit_code,
+            0);
+  const auto whole = dir / "whole.ply", tiled = dir / "tiled.ply";
+  ASSERT_EQ(
+      run_cli({"estimate", input.string(), "-o", whole.string(), "--tile-size", "none", "--quiet"})
+          .exit_code,
+      0);
+  const CliResult result =
+      run_cli({"estimate", input.string(), "-o", tiled.string(), "--tile-size", "0.3"});
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  EXPECT_THAT(result.out, HasSubstr("(out of core)"));
+  EXPECT_EQ(difference(tiled, whole), "");
+}
+
 TEST(CliTiles, LasInputOutOfCoreEqualsUntiled) {
   TempDir dir;
   const auto ply = generated_torus(dir, false);

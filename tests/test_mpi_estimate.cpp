@@ -165,6 +165,19 @@ TEST(MpiEstimate, PlyWithNormalsDiffEqualsTheSingleProcessForOneToFourRanks) {
   expect_identical(dir, (dir / "in.ply").string(), ".ply", {"--tile-size", "0.5"}, {1, 2, 3, 4});
 }
 
+// Fits centred on outliers, scaled down by their members' home fits (wide_fit_factor), which
+// each rank knows for its own tiles' points only.
+TEST(MpiEstimate, OutliersDiffEqualsTheSingleProcess) {
+  SKIP_WITHOUT_MPI();
+  TempDir dir;
+  const std::string input = (dir / "torus_o.ply").string();
+  ASSERT_EQ(run_cli({"generate", "torus", "-o", input, "--points", "8000", "--sigma", "1",
+                     "--outliers", "0.03", "--seed", "5"})
+                .exit_code,
+            0);
+  expect_identical(dir, input, ".ply", {"--tile-size", "0.3"}, {3});
+}
+
 TEST(MpiEstimate, Jet4EqualsTheSingleProcessForOneToFourRanks) {
   SKIP_WITHOUT_MPI();
   TempDir dir;

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "vbnoise/estimate.hpp"
+#include "vbnoise/tile_fits.hpp"
 #include "vbnoise/tiling.hpp"
 
 namespace vbnoise {
@@ -88,6 +89,51 @@ INSTANTIATE_TEST_SUITE_P(Local, TiledMethod,
                          ::testing::Values(NoiseMethod::diff, NoiseMethod::jet4,
                                            NoiseMethod::plane),
                          [](const auto& info) { return std::string(to_string(info.param)); });
+
+/// `points` with every 1/share-th point replaced by an outlier uniform in the sphere's box, as
+/// `perturb --outliers` makes them.
+Points with_outliers(Points points, double share, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> box(-1.05, 1.05);
+  const auto step = static_cast<std::size_t>(std::lround(1.0 / share));
+  for (std::size_t i = 0; i < points.size(); i += step) {
+    points[i] = Eigen::Vector3d(box(rng), box(rng), box(rng));
+  }
+  return points;
+}
+
+// A fit centred on an outlier reaches far for its k neighbours, and diff scales its bell down
+// at each member by the member's own home fit's radius (wide_fit_factor), which a tile knows
+// for its own points only: the result must still not depend on the tiling.
+TEST(Tiling, OutliersInTheBoxEqualTheUntiledRunBitForBit) {
+  const Points points = with_outliers(scene(12000, 5), 0.03, 9);
+  EstimateOptions options;  // diff
+  const NoiseEstimate whole = estimate_noise(points, {}, options);
+  std::vector<double> radii;
+  for (const FitRecord& fit : whole.fits) radii.push_back(fit.radius);
+  std::sort(radii.begin(), radii.end());
+  const double median = radii[radii.size() / 2];
+  const auto wide =
+      std::count_if(radii.begin(), radii.end(), [&](double r) { return r > 2.5 * median; });
+  std::printf("%zu fits, median r %.4f, %td wider than 2.5 times it\n", radii.size(), median, wide);
+  EXPECT_GT(wide, 10) << "no fit wide enough for wide_fit_factor to scale it";
+  for (double size : {0.5, 0.37}) {
+    TileOptions tiles;
+    tiles.tile_size = size;
+    const NoiseEstimate tiled = estimate_noise_tiled(points, {}, options, tiles);
+    EXPECT_TRUE(same_bits(tiled.sigma, whole.sigma)) << "tile " << size;
+    EXPECT_TRUE(same_bits(tiled.coverage, whole.coverage)) << "tile " << size;
+    EXPECT_TRUE(same_records(tiled.fits, whole.fits)) << "tile " << size;
+  }
+}
+
+TEST(Tiling, WideFitFactorScalesByTheSquareOfTheReachBeyondTwiceTheHomeFit) {
+  EXPECT_EQ(wide_fit_factor(1.0, 1.0), 1.0);
+  EXPECT_EQ(wide_fit_factor(2.0, 1.0), 1.0);
+  EXPECT_DOUBLE_EQ(wide_fit_factor(4.0, 1.0), 0.25);
+  EXPECT_DOUBLE_EQ(wide_fit_factor(6.0, 1.5), 0.25);  // scale-free
+  EXPECT_EQ(wide_fit_factor(8.0, 0.0), 1.0);          // no home fit known: the bell alone
+}
 
 TEST(Tiling, GivenNormalsTooEqualTheUntiledRun) {
   const Points points = scene(12000, 7);

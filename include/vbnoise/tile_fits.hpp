@@ -82,14 +82,15 @@ struct MergeSums {
 
 /// Phase one of a tile: everything computed from its own points.
 struct TileFits {
-  std::vector<FitInput> inputs;    // fits centred in the core, by increasing centre id
-  std::vector<FitRecord> records;  // their outcomes (centre: tile index)
-  std::vector<MergeSums> sums;     // per tile point: the own fits' sums (core points only)
-  std::vector<double> peer_sigma;  // peers: sigma of every core point (NaN for halo points)
-  SpacingSum spacing;              // nearest-neighbour distances of the core points
-  std::size_t escaped = 0;         // computations that reached past `loaded`: widen the halo
-  bool normals_given = false;      // the frames used the input's normals
-  bool cancelled = false;          // the progress callback stopped the run
+  std::vector<FitInput> inputs;     // fits centred in the core, by increasing centre id
+  std::vector<FitRecord> records;   // their outcomes (centre: tile index)
+  std::vector<MergeSums> sums;      // per tile point: the own fits' sums (core points only)
+  std::vector<double> peer_sigma;   // peers: sigma of every core point (NaN for halo points)
+  std::vector<double> home_radius;  // diff: per tile point, r of its home fit (0: none known)
+  SpacingSum spacing;               // nearest-neighbour distances of the core points
+  std::size_t escaped = 0;          // computations that reached past `loaded`: widen the halo
+  bool normals_given = false;       // the frames used the input's normals
+  bool cancelled = false;           // the progress callback stopped the run
 };
 
 /// Runs the VB fits (vb) of `inputs` on `points` in parallel, in batches so that progress ("fits")
@@ -129,11 +130,18 @@ std::vector<ExportedFit> exported_fits(const TilePoints& tile, const TileFits& f
 /// units: the radius itself for vb (Eq. 27), DiffOptions::merge_radius times it for diff.
 double merge_support(const EstimateOptions& options, double radius);
 
+/// diff: the factor on the merge bell of a fit of radius `radius` (input units) at a member
+/// whose home fit has radius `home_radius`: 1 up to twice the home fit's radius, then
+/// (2 home_radius / radius)^2. A fit centred on an outlier off the surface reaches far for its k
+/// neighbours; its bell would spread over the square of that reach. 1 when home_radius is 0.
+double wide_fit_factor(double radius, double home_radius);
+
 /// Adds fits of other tiles to the sums of the tile's core points (members outside the core
-/// are ignored), with the bells of merge_support. Any order: the sums are exact.
+/// are ignored), with the bells of merge_support (diff: times wide_fit_factor, from
+/// `home_radius`, per tile point as TileFits::home_radius). Any order: the sums are exact.
 void add_imported(const TilePoints& tile, const GlobalFrame& frame,
-                  std::span<const SharedFit> imported, const EstimateOptions& options,
-                  std::vector<MergeSums>& sums);
+                  std::span<const SharedFit> imported, std::span<const double> home_radius,
+                  const EstimateOptions& options, std::vector<MergeSums>& sums);
 
 /// Per core point of a tile, in id order.
 struct TileResult {

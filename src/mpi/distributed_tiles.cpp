@@ -348,7 +348,10 @@ DistributedEstimate estimate_distributed(const LocalPoints& local, std::uint64_t
       OwnTile& tile = own[slot];
       spacing.add(tile.fits.spacing);
       normals_given = normals_given || tile.fits.normals_given;
-      if (scheduled) add_imported(tile.points, run.frame, imported[slot], options, tile.fits.sums);
+      if (scheduled) {
+        add_imported(tile.points, run.frame, imported[slot], tile.fits.home_radius, options,
+                     tile.fits.sums);
+      }
       imported[slot] = {};
       const TileResult merged = finish_tile(tile.points, run.frame, tile.fits, options);
       without_estimate += merged.without_estimate;
