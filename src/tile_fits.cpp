@@ -189,7 +189,6 @@ void add_own(const TilePoints& tile, const GlobalFrame& frame, const EstimateOpt
   assign_touched(fits.sums, tile.positions.size(), MergeSums{}, arena);
   std::vector<std::atomic_flag> locks(tile.positions.size());  // clear when constructed
   const auto& points = tile.positions;
-  const bool diff = options.method == NoiseMethod::diff;
   arena.execute([&] {
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, fits.inputs.size(), 64),
                       [&](const tbb::blocked_range<std::size_t>& range) {
@@ -197,12 +196,11 @@ void add_own(const TilePoints& tile, const GlobalFrame& frame, const EstimateOpt
                           const FitInput& input = fits.inputs[j];
                           const FitRecord& record = fits.records[j];
                           const Eigen::Vector3d& centre = points[input.centre];
-                          const double support = merge_support(options, record.radius);
                           for (std::uint32_t i : input.members) {
                             if (!tile.core[i]) continue;
                             const double phi =
-                                bell_weight((points[i] - centre).norm(), support) *
-                                (diff ? wide_fit_factor(record.radius, fits.home_radius[i]) : 1.0);
+                                merge_weight(options, (points[i] - centre).norm(), record.radius,
+                                             fits.home_radius.empty() ? 0.0 : fits.home_radius[i]);
                             const MergeSums terms = MergeSums::of(phi, record.status, record.sigma,
                                                                   record.m, frame.unit);
                             while (locks[i].test_and_set(std::memory_order_acquire)) {
@@ -427,10 +425,6 @@ std::vector<ExportedFit> exported_fits(const TilePoints& tile, const TileFits& f
   return exported;
 }
 
-double merge_support(const EstimateOptions& options, double radius) {
-  return options.method == NoiseMethod::diff ? options.diff.merge_radius * radius : radius;
-}
-
 double wide_fit_factor(double radius, double home_radius) {
   // The square of the reach: the bell's area, against that of a fit as wide as twice the
   // member's own (1.5 to 2 times is common along the edges and sparse parts of a surface).
@@ -438,20 +432,26 @@ double wide_fit_factor(double radius, double home_radius) {
   return home_radius > 0.0 && radius > reach ? (reach / radius) * (reach / radius) : 1.0;
 }
 
+double merge_weight(const EstimateOptions& options, double distance, double radius,
+                    double home_radius) {
+  if (options.method != NoiseMethod::diff) return bell_weight(distance, radius);  // Eq. 27
+  return bell_weight(distance, options.diff.merge_radius * radius) *
+         wide_fit_factor(radius, home_radius);
+}
+
 void add_imported(const TilePoints& tile, const GlobalFrame& frame,
                   std::span<const SharedFit> imported, std::span<const double> home_radius,
                   const EstimateOptions& options, std::vector<MergeSums>& sums) {
-  const bool diff = options.method == NoiseMethod::diff;
   for (const SharedFit& fit : imported) {
-    const double support = merge_support(options, fit.radius);
     for (std::uint64_t id : fit.members) {
       const auto at = std::lower_bound(tile.ids.begin(), tile.ids.end(), id);
       if (at == tile.ids.end() || *at != id) continue;
       const std::size_t i = static_cast<std::size_t>(at - tile.ids.begin());
       if (!tile.core[i]) continue;
-      const double phi = bell_weight((tile.positions[i] - fit.centre).norm(), support) *
-                         (diff ? wide_fit_factor(fit.radius, home_radius[i]) : 1.0);
-      sums[i].add(phi, fit.status, fit.sigma, fit.m, frame.unit);
+      const double distance = (tile.positions[i] - fit.centre).norm();
+      sums[i].add(
+          merge_weight(options, distance, fit.radius, home_radius.empty() ? 0.0 : home_radius[i]),
+          fit.status, fit.sigma, fit.m, frame.unit);
     }
   }
 }

@@ -45,6 +45,16 @@ std::string difference(const std::filesystem::path& a, const std::filesystem::pa
                      b.string(), y.size(), at);
 }
 
+/// `vbnoise estimate input` untiled into dir/whole.ply, then with --tile-size 0.3 into
+/// dir/tiled.ply; the tiled run's result.
+CliResult estimate_whole_then_tiled(const std::filesystem::path& input, const TempDir& dir) {
+  const CliResult whole = run_cli({"estimate", input.string(), "-o", (dir / "whole.ply").string(),
+                                   "--tile-size", "none", "--quiet"});
+  EXPECT_EQ(whole.exit_code, 0) << whole.err;
+  return run_cli(
+      {"estimate", input.string(), "-o", (dir / "tiled.ply").string(), "--tile-size", "0.3"});
+}
+
 class TiledOutput : public ::testing::TestWithParam<std::tuple<std::string, std::string>> {};
 
 TEST_P(TiledOutput, OutOfCoreEqualsUntiledByteForByte) {
@@ -81,16 +91,10 @@ TEST(CliTiles, OutliersOutOfCoreEqualUntiled) {
                      "--outliers", "0.03", "--seed", "5"})
                 .exit_code,
             0);
-  const auto whole = dir / "whole.ply", tiled = dir / "tiled.ply";
-  ASSERT_EQ(
-      run_cli({"estimate", input.string(), "-o", whole.string(), "--tile-size", "none", "--quiet"})
-          .exit_code,
-      0);
-  const CliResult result =
-      run_cli({"estimate", input.string(), "-o", tiled.string(), "--tile-size", "0.3"});
+  const CliResult result = estimate_whole_then_tiled(input, dir);
   ASSERT_EQ(result.exit_code, 0) << result.err;
   EXPECT_THAT(result.out, HasSubstr("(out of core)"));
-  EXPECT_EQ(difference(tiled, whole), "");
+  EXPECT_EQ(difference(dir / "tiled.ply", dir / "whole.ply"), "");
 }
 
 TEST(CliTiles, LasInputOutOfCoreEqualsUntiled) {
@@ -149,16 +153,10 @@ TEST(CliTiles, TextInputIsTiledInMemoryWithTheSameResult) {
     text << fmt::format("{:.17g} {:.17g} {:.17g}\n", p.x(), p.y(), p.z());
   }
   text.close();
-  const auto whole = dir / "whole.ply", tiled = dir / "tiled.ply";
-  ASSERT_EQ(
-      run_cli({"estimate", xyz.string(), "-o", whole.string(), "--tile-size", "none", "--quiet"})
-          .exit_code,
-      0);
-  const CliResult result =
-      run_cli({"estimate", xyz.string(), "-o", tiled.string(), "--tile-size", "0.3"});
+  const CliResult result = estimate_whole_then_tiled(xyz, dir);
   ASSERT_EQ(result.exit_code, 0) << result.err;
   EXPECT_THAT(result.out, ::testing::Not(HasSubstr("(out of core)")));
-  EXPECT_EQ(difference(tiled, whole), "");
+  EXPECT_EQ(difference(dir / "tiled.ply", dir / "whole.ply"), "");
 }
 
 TEST(CliTiles, VbRunsPerTile) {

@@ -98,7 +98,6 @@ double median_where(const std::vector<double>& values, const std::vector<bool>& 
   return kept[kept.size() / 2];
 }
 
-/// The invariances and behaviours that every scheduled method (diff, vb) must have.
 /// The least coverage L a schedule guarantees: the paper's sweeps reach 1 everywhere; the grid
 /// schedule of diff gives each point at least bell(leaf_reach r, merge_radius r) from its own
 /// cell's fit.
@@ -108,6 +107,7 @@ double minimum_coverage(NoiseMethod method) {
              : bell_weight(GridScheduleOptions{}.leaf_reach, DiffOptions{}.merge_radius);
 }
 
+/// The invariances and behaviours that every scheduled method (diff, vb) must have.
 class Estimate : public ::testing::TestWithParam<NoiseMethod> {
  protected:
   NoiseEstimate run(const Points& positions, const Points& normals = {},
@@ -377,7 +377,6 @@ TEST_P(Estimate, NonFiniteOrZeroGivenNormalsFallBackToPca) {
 INSTANTIATE_TEST_SUITE_P(Scheduled, Estimate, ::testing::Values(NoiseMethod::diff, NoiseMethod::vb),
                          method_name);
 
-/// The median of the values at the flagged indices.
 TEST(EstimateDiff, WildPointsNearTheSurfaceDoNotSpoilTheirNeighbours) {
   // A noisy unit square, every 10th point with 6 times the noise (mixed pixels): the wild
   // points stay on the surface's sheet, so they are members of the neighbourhoods, and spoil the

@@ -126,19 +126,21 @@ struct ExportedFit {
 std::vector<ExportedFit> exported_fits(const TilePoints& tile, const TileFits& fits,
                                        const TileGrid& grid);
 
-/// The support of the bell that merges a fit of radius `radius` into its members, input
-/// units: the radius itself for vb (Eq. 27), DiffOptions::merge_radius times it for diff.
-double merge_support(const EstimateOptions& options, double radius);
-
 /// diff: the factor on the merge bell of a fit of radius `radius` (input units) at a member
 /// whose home fit has radius `home_radius`: 1 up to twice the home fit's radius, then
 /// (2 home_radius / radius)^2. A fit centred on an outlier off the surface reaches far for its k
 /// neighbours; its bell would spread over the square of that reach. 1 when home_radius is 0.
 double wide_fit_factor(double radius, double home_radius);
 
+/// The weight phi of a fit of radius `radius` at a member `distance` from its centre (input
+/// units): for vb the paper's bell of support r (Eq. 27); for diff a bell of support
+/// DiffOptions::merge_radius r, times wide_fit_factor(radius, home_radius).
+double merge_weight(const EstimateOptions& options, double distance, double radius,
+                    double home_radius);
+
 /// Adds fits of other tiles to the sums of the tile's core points (members outside the core
-/// are ignored), with the bells of merge_support (diff: times wide_fit_factor, from
-/// `home_radius`, per tile point as TileFits::home_radius). Any order: the sums are exact.
+/// are ignored), weighted by merge_weight with `home_radius` (per tile point, as
+/// TileFits::home_radius). Any order: the sums are exact.
 void add_imported(const TilePoints& tile, const GlobalFrame& frame,
                   std::span<const SharedFit> imported, std::span<const double> home_radius,
                   const EstimateOptions& options, std::vector<MergeSums>& sums);
