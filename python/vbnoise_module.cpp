@@ -115,7 +115,7 @@ PyEstimate estimate(const DoubleArray& points, const std::optional<DoubleArray>&
                     const std::optional<std::string>& selection, const py::object& classes,
                     const py::object& classification, const py::object& point_source_id,
                     int diff_neighbours, int diff_degree, double diff_weight_radius,
-                    double diff_merge_radius) {
+                    double diff_merge_radius, double diff_sheet_split) {
   const std::span<const Eigen::Vector3d> positions = as_points(points, "points");
   std::span<const Eigen::Vector3d> given;
   if (normals) given = as_points(*normals, "normals");
@@ -124,6 +124,7 @@ PyEstimate estimate(const DoubleArray& points, const std::optional<DoubleArray>&
   diff.degree = diff_degree;
   diff.weight_radius = diff_weight_radius;
   diff.merge_radius = diff_merge_radius;
+  diff.sheet_split = diff_sheet_split;
   EstimateOptions options = make_options(method, k, threads, normal_source, selection, diff);
   PyEstimate result;
   result.context.method = std::string(to_string(options.method));
@@ -263,9 +264,9 @@ CLI's options, parsed by the library; None takes the library default.
 progress: None or progress(stage, fraction), called with the GIL held.
 classes, classification: estimate on the points whose classification is in classes only
 (the others get NaN), as --classes. point_source_id: per point, for the summary's
-sigma_by_point_source. diff_neighbours, diff_degree, diff_weight_radius, diff_merge_radius:
-diff's options, as the CLI's --diff-neighbours, --diff-degree, --diff-weight-radius and
---diff-merge-radius. The GIL is released while it computes; Ctrl-C cancels.
+sigma_by_point_source. diff_neighbours, diff_degree, diff_weight_radius, diff_merge_radius,
+diff_sheet_split: diff's options, as the CLI's --diff-neighbours, --diff-degree,
+--diff-weight-radius, --diff-merge-radius and --diff-sheet-split. The GIL is released while it computes; Ctrl-C cancels.
 Bad input raises ValueError with the CLI's message.)";
 
 }  // namespace
@@ -306,7 +307,8 @@ PYBIND11_MODULE(vbnoise, m) {
         py::arg("diff_neighbours") = defaults.diff.neighbours,
         py::arg("diff_degree") = defaults.diff.degree,
         py::arg("diff_weight_radius") = defaults.diff.weight_radius,
-        py::arg("diff_merge_radius") = defaults.diff.merge_radius);
+        py::arg("diff_merge_radius") = defaults.diff.merge_radius,
+        py::arg("diff_sheet_split") = defaults.diff.sheet_split);
   m.def("read", &read_arrays, py::arg("path"),
         "Reads a point file (any format the CLI reads) into a dict of numpy arrays: positions "
         "(n, 3), normals (n, 3) when present, and every other attribute by name in its type.");

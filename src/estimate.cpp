@@ -47,6 +47,9 @@ void check_diff_options(const DiffOptions& diff) {
   if (!(diff.merge_radius >= 1.0 && std::isfinite(diff.merge_radius))) {
     throw std::invalid_argument("diff's merge_radius must be >= 1 and finite (units of r)");
   }
+  if (!(diff.sheet_split >= 0.0 && diff.sheet_split < 1.0)) {
+    throw std::invalid_argument("diff's sheet_split must be in [0, 1) (0: never split)");
+  }
 }
 
 }  // namespace

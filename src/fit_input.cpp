@@ -1,5 +1,6 @@
 #include "vbnoise/fit_input.hpp"
 
+#include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -172,6 +173,122 @@ LocalFrame sheet_frame(std::span<const Eigen::Vector3d> points, const Eigen::Vec
   return local_frame(points, scratch.sheet, p, nullptr);
 }
 
+/// A split needs this many members, and leaves at least max(kMinSplitGroup, kMinSplitShare n)
+/// of the n on each side: a few points off the surface are the trimming's business, not a sheet.
+constexpr std::size_t kMinSplitMembers = 30;
+constexpr std::size_t kMinSplitGroup = 10;
+constexpr double kMinSplitShare = 0.1;
+/// Rounds of splitting: the second can part a third sheet from the centre's.
+constexpr int kSplitRounds = 2;
+
+/// The heights of the points `local` (frame coordinates) about their least-squares quadric in
+/// (x / r, y / r), in their order: the quadric follows a curved shell, so that a second wall
+/// sits at a steady offset from it. `centre_height` is the centre's (the frame's origin). False
+/// when the quadric is not well posed (points along a line).
+bool heights_about_quadric(std::span<const Eigen::Vector3d> local, double r,
+                           std::vector<double>& heights, double& centre_height) {
+  using Terms = Eigen::Matrix<double, 6, 1>;
+  const auto terms = [r](const Eigen::Vector3d& q) {
+    const double u = q.x() / r, v = q.y() / r;
+    return (Terms() << 1.0, u, v, u * u, u * v, v * v).finished();
+  };
+  Eigen::Matrix<double, 6, 6> normal = Eigen::Matrix<double, 6, 6>::Zero();
+  Terms rhs = Terms::Zero();
+  for (const Eigen::Vector3d& q : local) {
+    const Terms t = terms(q);
+    normal += t * t.transpose();
+    rhs += t * q.z();
+  }
+  const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> solver(normal);
+  const auto pivots = solver.vectorD().cwiseAbs();
+  if (solver.info() != Eigen::Success || !(pivots.minCoeff() > 1e-12 * pivots.maxCoeff())) {
+    return false;
+  }
+  const Terms quadric = solver.solve(rhs);
+  if (!quadric.allFinite()) return false;
+  heights.clear();
+  for (const Eigen::Vector3d& q : local) heights.push_back(q.z() - quadric.dot(terms(q)));
+  centre_height = -quadric(0);
+  return true;
+}
+
+/// The best cut of ascending heights in two groups: the one with the least within-group sum of
+/// squares, each group at least max(kMinSplitGroup, kMinSplitShare n) long.
+struct HeightCut {
+  double level = 0.0;   // halfway between the two groups
+  double within = 1.0;  // their within-group sum of squares over the total (1: no cut)
+  double apart = 0.0;   // the distance between their mean heights
+};
+
+HeightCut best_cut(std::span<const double> sorted) {
+  const std::size_t n = sorted.size();
+  double sum = 0.0, squares = 0.0;
+  for (const double h : sorted) {
+    sum += h;
+    squares += h * h;
+  }
+  const auto spread = [](double s, double q, std::size_t m) {  // sum of squares about the mean
+    return q - s * s / static_cast<double>(m);
+  };
+  HeightCut cut;
+  const double total = spread(sum, squares, n);
+  if (!(total > 0.0)) return cut;
+  const std::size_t least =
+      std::max(kMinSplitGroup, static_cast<std::size_t>(kMinSplitShare * static_cast<double>(n)));
+  double best = total, below = 0.0, below_squares = 0.0;
+  std::size_t at = 0;
+  double best_below = 0.0;
+  for (std::size_t j = 0; j + least <= n; ++j) {
+    if (j >= least) {  // the first j heights below the cut
+      const double within =
+          spread(below, below_squares, j) + spread(sum - below, squares - below_squares, n - j);
+      if (within < best) {
+        best = within;
+        at = j;
+        best_below = below;
+      }
+    }
+    below += sorted[j];
+    below_squares += sorted[j] * sorted[j];
+  }
+  if (at == 0) return cut;
+  cut.level = 0.5 * (sorted[at - 1] + sorted[at]);
+  cut.within = best / total;
+  cut.apart =
+      (sum - best_below) / static_cast<double>(n - at) - best_below / static_cast<double>(at);
+  return cut;
+}
+
+/// Keeps, of `members`, the centre's group while their heights about a quadric fall in two
+/// groups with a within-group sum of squares below `share` of the total and mean heights at
+/// least `min_apart` apart (FitInputOptions::sheet_split). The order of the members (by height
+/// in the frame) is kept.
+void split_centre_sheet(std::span<const Eigen::Vector3d> points, const LocalFrame& frame, double r,
+                        double share, double min_apart, std::vector<std::uint32_t>& members) {
+  thread_local std::vector<Eigen::Vector3d> local;
+  thread_local std::vector<double> heights, sorted;
+  local.clear();
+  for (const std::uint32_t i : members) local.push_back(frame.to_local(points[i]));
+  for (int round = 0; round < kSplitRounds && members.size() >= kMinSplitMembers; ++round) {
+    double centre_height = 0.0;
+    if (!heights_about_quadric(local, r, heights, centre_height)) return;
+    sorted.assign(heights.begin(), heights.end());
+    std::sort(sorted.begin(), sorted.end());
+    const HeightCut cut = best_cut(sorted);
+    if (!(cut.within < share) || !(cut.apart >= min_apart)) return;
+    const bool centre_below = centre_height < cut.level;
+    std::size_t kept = 0;
+    for (std::size_t k = 0; k < members.size(); ++k) {
+      if ((heights[k] < cut.level) != centre_below) continue;
+      members[kept] = members[k];
+      local[kept] = local[k];
+      ++kept;
+    }
+    members.resize(kept);
+    local.resize(kept);
+  }
+}
+
 }  // namespace
 
 FitInput fit_input(const PointIndex& index, std::span<const Eigen::Vector3d> normals,
@@ -203,6 +320,13 @@ FitInput fit_input(const PointIndex& index, std::span<const Eigen::Vector3d> nor
     }
   }
   keep_centre_sheet(scratch.heights, options.sheet_gap * r, input.members);
+  if (options.sheet_split > 0.0) {
+    // Walls nearer than the gap rule's own step stay one sheet: scans merged with a small
+    // registration offset are one surface (the merged bunny: 24,906 fits with this bound,
+    // 37,204 without it, 21,155 with no split).
+    split_centre_sheet(points, input.frame, r, options.sheet_split, options.sheet_gap * r,
+                       input.members);
+  }
   return input;
 }
 

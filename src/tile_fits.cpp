@@ -139,7 +139,7 @@ Schedule sweep_core(const PointIndex& index, const TilePoints& tile,
 /// The grid schedule's options of a run: every tile and ring schedules with these.
 GridScheduleOptions grid_options(const GlobalFrame& frame, const EstimateOptions& options) {
   GridScheduleOptions grid;
-  grid.input = {options.k, options.sheet_gap, kLadderShare};
+  grid.input = {options.k, options.sheet_gap, kLadderShare, options.diff.sheet_split};
   grid.cell = frame.cell;
   return grid;
 }

@@ -236,6 +236,7 @@ TEST(CliEstimateUsage, BadCommandLinesExitTwo) {
   EXPECT_EQ(run_cli({"estimate", in, "-o", out, "--k", "many"}).exit_code, 2);
   EXPECT_EQ(run_cli({"estimate", in, "-o", out, "--diff-weight-radius", "0"}).exit_code, 2);
   EXPECT_EQ(run_cli({"estimate", in, "-o", out, "--diff-merge-radius", "0.5"}).exit_code, 2);
+  EXPECT_EQ(run_cli({"estimate", in, "-o", out, "--diff-sheet-split", "1"}).exit_code, 2);
   EXPECT_EQ(run_cli({"estimate", in, "-o", (dir / "o.txt").string()}).exit_code, 2);
   EXPECT_FALSE(std::filesystem::exists(out));
 }

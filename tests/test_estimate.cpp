@@ -302,9 +302,11 @@ TEST_P(Estimate, TwoParallelPlanesEachReportTheirOwnNoise) {
   EXPECT_NEAR(low / low_count / kNoiseLow, 1.0, 0.1);
   EXPECT_NEAR(high / high_count / kNoiseHigh, 1.0, 0.1);
 
-  // Without the sheet rule the sheets mix: the check above is not vacuous.
+  // Without the sheet rule the sheets mix: the check above is not vacuous. (diff's split of a
+  // sheet's heights in two groups would part them on its own.)
   EstimateOptions prism;
   prism.sheet_gap = INFINITY;
+  prism.diff.sheet_split = 0.0;
   const NoiseEstimate mixed = run(points, {}, prism);
   EXPECT_GT(mean(mixed.sigma), 3.0 * kNoiseHigh);
 }
@@ -432,6 +434,34 @@ TEST(EstimateDiff, ProfileLinesReadTheNoiseInTheirPlane) {
   EXPECT_NEAR(read, 1.0, 0.1);
 }
 
+// Two concentric spheres 0.4 r apart, each with its own noise, the outer one's 6.7 times
+// smaller than the gap: the noise fills the gap between the walls' heights, so the gap rule
+// joins them, and a fit would read the gap as noise. Their heights about the sheet's quadric
+// fall in two groups, and the split keeps the centre's.
+TEST(EstimateDiff, TheWallsOfANoisyThinShellReadTheirOwnNoise) {
+  constexpr double kGap = 0.05, kNoiseOuter = kGap / 6.7, kNoiseInner = 0.005;
+  const Points points = test::two_walled_sphere(12000, kGap, kNoiseOuter, kNoiseInner, 31);
+  const NoiseEstimate split = estimate_with(NoiseMethod::diff, points);
+  std::vector<bool> outer(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) outer[i] = i % 2 == 0;
+  std::vector<bool> inner(outer.size());
+  for (std::size_t i = 0; i < inner.size(); ++i) inner[i] = !outer[i];
+  double mean_radius = 0.0;
+  for (const FitRecord& fit : split.fits) mean_radius += fit.radius / split.fits.size();
+  ASSERT_NEAR(kGap / mean_radius, 0.4, 0.1) << "the set-up must put the walls 0.4 r apart";
+  const double outer_read = median_where(split.sigma, outer) / kNoiseOuter;
+  const double inner_read = median_where(split.sigma, inner) / kNoiseInner;
+  EstimateOptions joined;
+  joined.diff.sheet_split = 0.0;
+  const NoiseEstimate mixed = estimate_with(NoiseMethod::diff, points, {}, joined);
+  const double outer_mixed = median_where(mixed.sigma, outer) / kNoiseOuter;
+  std::printf("median sigma / truth: outer %.3f, inner %.3f; without the split, outer %.3f\n",
+              outer_read, inner_read, outer_mixed);
+  EXPECT_NEAR(outer_read, 1.0, 0.1);
+  EXPECT_NEAR(inner_read, 1.0, 0.1);
+  EXPECT_GT(outer_mixed, 1.5);  // the gap rule alone joins the walls: the test is not vacuous
+}
+
 // The merge bell of support 1.5 r gives every member of a fit's square a weight (the corners lie
 // at sqrt(2) r): the estimates average more fits, which follows a smooth ramp more closely.
 TEST(EstimateDiff, TheWiderMergeBellFollowsTheRampMoreClosely) {
@@ -480,6 +510,8 @@ TEST(EstimateInput, BadInputThrowsInvalidArgument) {
   diff_refused([](DiffOptions& d) { d.merge_radius = 0.5; });  // a leaf could get no weight
   diff_refused([](DiffOptions& d) { d.merge_radius = std::nan(""); });
   diff_refused([](DiffOptions& d) { d.weight_radius = 0.0; });
+  diff_refused([](DiffOptions& d) { d.sheet_split = 1.0; });  // would part any sheet
+  diff_refused([](DiffOptions& d) { d.sheet_split = -0.1; });
   diff_refused([](DiffOptions& d) { d.degree = 3; });
   diff_refused([](DiffOptions& d) { d.neighbours = 2; });  // a plane has three terms
   diff_refused([](DiffOptions& d) {

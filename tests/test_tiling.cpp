@@ -10,6 +10,7 @@
 #include <random>
 #include <vector>
 
+#include "test_support.hpp"
 #include "vbnoise/estimate.hpp"
 #include "vbnoise/tile_fits.hpp"
 #include "vbnoise/tiling.hpp"
@@ -123,6 +124,25 @@ TEST(Tiling, OutliersInTheBoxEqualTheUntiledRunBitForBit) {
     const NoiseEstimate tiled = estimate_noise_tiled(points, {}, options, tiles);
     EXPECT_TRUE(same_bits(tiled.sigma, whole.sigma)) << "tile " << size;
     EXPECT_TRUE(same_bits(tiled.coverage, whole.coverage)) << "tile " << size;
+    EXPECT_TRUE(same_records(tiled.fits, whole.fits)) << "tile " << size;
+  }
+}
+
+// A thin shell whose walls the split parts (diff's sheet_split): the split reads only the
+// fit's own members, so it is the same in every tile.
+TEST(Tiling, AThinShellsSplitWallsEqualTheUntiledRunBitForBit) {
+  const Points points = test::two_walled_sphere(3000, 0.1, 0.014, 0.01, 41);
+  EstimateOptions options;  // diff
+  const NoiseEstimate whole = estimate_noise(points, {}, options);
+  EstimateOptions joined = options;
+  joined.diff.sheet_split = 0.0;
+  EXPECT_FALSE(same_bits(estimate_noise(points, {}, joined).sigma, whole.sigma))
+      << "no fit was split: the test would not see the split";
+  for (double size : {0.5, 0.37}) {
+    TileOptions tiles;
+    tiles.tile_size = size;
+    const NoiseEstimate tiled = estimate_noise_tiled(points, {}, options, tiles);
+    EXPECT_TRUE(same_bits(tiled.sigma, whole.sigma)) << "tile " << size;
     EXPECT_TRUE(same_records(tiled.fits, whole.fits)) << "tile " << size;
   }
 }

@@ -24,6 +24,10 @@ struct DiffOptions {
                                // point (0: never)
   double merge_radius = 1.5;   // support of the bell that merges a fit into its members, units
                                // of r: 1.5 reaches the square's corners (sqrt 2 r); vb's is 1
+  double sheet_split = 0.25;   // a fit keeps only the centre's group of its sheet when the
+                               // heights about their quadric split in two groups leaving less
+                               // than this share of their sum of squares within the groups:
+                               // the walls of a thin shell (FitInputOptions; 0: never)
 };
 
 /// Result of fit_differences. sigma is NaN exactly when status is not ok.

@@ -20,6 +20,10 @@ struct FitInputOptions {
   double ladder_share = 0.0;  // when at least this share of the k neighbours lies off the
                               // centre's sheet on each side, the "sheets" are lines of points:
                               // the frame is the plain PCA of the k neighbours (0: never)
+  double sheet_split = 0.0;   // when the sheet's heights about their quadric fall in two groups
+                              // whose within-group sum of squares is below this share of the
+                              // total, only the centre's group is kept: two walls of a thin
+                              // shell too close, or too noisy, for the gap rule (0: never)
 };
 
 /// The points one fit sees, and the frame they are seen in.
@@ -49,7 +53,13 @@ struct FitInputScratch {
 ///   height is reachable from the centre's (z = 0) through the sorted heights of the square's
 ///   points in steps no larger than sheet_gap * r. A second sheet of the surface (the far
 ///   side of a thin part) is separated from the centre's by a gap and is left out; the
-///   paper's prism, cut at |z| <= r, is sheet_gap = infinity.
+///   paper's prism, cut at |z| <= r, is sheet_gap = infinity;
+/// - with sheet_split > 0, the sheet's heights about its least-squares quadric are cut where
+///   the two groups' within-group sum of squares is least (each at least a tenth of the
+///   members, and 10); below sheet_split of the total sum of squares, and with the groups'
+///   mean heights at least sheet_gap * r apart, only the centre's group stays, twice at most. One
+///   Gaussian sheet leaves about 1 - 2 / pi = 0.36; two equal walls t apart with noise sigma leave
+///   sigma^2 / (sigma^2 + t^2 / 4), below 0.25 once t > 3.5 sigma.
 /// Requires index.points().size() > k.
 FitInput fit_input(const PointIndex& index, std::span<const Eigen::Vector3d> normals,
                    std::uint32_t centre, const FitInputOptions& options, FitInputScratch& scratch);

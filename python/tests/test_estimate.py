@@ -82,9 +82,10 @@ def test_bad_input_raises_value_error_with_the_cli_message(sphere):
 def test_diff_options_are_the_clis(tmp_path, cli, sphere):
     vbnoise.write(tmp_path / "in.ply", {"positions": sphere})
     cli("estimate", tmp_path / "in.ply", "-o", tmp_path / "out.las", "--quiet", "--k", "60",
-        "--diff-neighbours", "12", "--diff-weight-radius", "3", "--diff-merge-radius", "2")
+        "--diff-neighbours", "12", "--diff-weight-radius", "3", "--diff-merge-radius", "2",
+        "--diff-sheet-split", "0.3")
     result = vbnoise.estimate(sphere, k=60, diff_neighbours=12, diff_weight_radius=3,
-                              diff_merge_radius=2)
+                              diff_merge_radius=2, diff_sheet_split=0.3)
     assert np.array_equal(result.sigma, vbnoise.read(tmp_path / "out.las")["sigma"],
                           equal_nan=True)
     assert not np.array_equal(result.sigma, vbnoise.estimate(sphere, k=60).sigma)
@@ -92,6 +93,8 @@ def test_diff_options_are_the_clis(tmp_path, cli, sphere):
         vbnoise.estimate(sphere, diff_degree=2, diff_neighbours=4)
     with pytest.raises(ValueError, match="merge_radius must be >= 1"):
         vbnoise.estimate(sphere, diff_merge_radius=0.5)
+    with pytest.raises(ValueError, match=r"sheet_split must be in \[0, 1\)"):
+        vbnoise.estimate(sphere, diff_sheet_split=1.0)
 
 
 def test_given_normals(sphere):

@@ -47,6 +47,11 @@ void add_estimate_options(CLI::App& cmd, EstimateArgs& args) {
                  "diff: support of the bell that merges a fit into its points, units of r "
                  "(default 1.5; vb's is 1)")
       ->check(CLI::Range(1.0, 1e6));
+  cmd.add_option("--diff-sheet-split", args.diff_sheet_split,
+                 "diff: keep only the centre's wall of a thin shell when the heights about "
+                 "their quadric split in two groups leaving less than this share of their sum "
+                 "of squares within them (default 0.25; 0 never splits)")
+      ->check(CLI::Range(0.0, 0.999));
   cmd.add_option("--fits", args.fits_csv, "Write one CSV row per local fit");
   cmd.add_option("--json", args.json, "Write the summary as JSON");
   cmd.add_option("--classes", args.classes,
@@ -76,6 +81,7 @@ std::string parse_estimate_args(const EstimateArgs& args, EstimateOptions& optio
   options.diff.degree = args.diff_degree;
   options.diff.weight_radius = args.diff_weight_radius;
   options.diff.merge_radius = args.diff_merge_radius;
+  options.diff.sheet_split = args.diff_sheet_split;
   if (!parse_normal_source(args.normals, options.normals)) {
     return "unknown --normals '" + args.normals + "'";
   }

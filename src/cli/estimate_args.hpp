@@ -23,6 +23,7 @@ struct EstimateArgs {
   int diff_degree = DiffOptions{}.degree;          // diff: 1 plane, 2 quadric
   double diff_weight_radius = DiffOptions{}.weight_radius;  // diff: pooling bell, units of r
   double diff_merge_radius = DiffOptions{}.merge_radius;    // diff: merge bell, units of r
+  double diff_sheet_split = DiffOptions{}.sheet_split;      // diff: two walls' share, 0 = never
   std::string fits_csv;                                     // optional per-fit table
   std::string json;                                         // optional machine-readable summary
   std::string classes;                                      // "2,6": estimate on these classes only

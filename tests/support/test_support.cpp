@@ -77,4 +77,20 @@ std::filesystem::path shared_data_dir() {
   return {};
 }
 
+std::vector<Eigen::Vector3d> two_walled_sphere(int per_wall, double gap, double outer_noise,
+                                               double inner_noise, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  std::vector<Eigen::Vector3d> points;
+  for (int i = 0; i < 2 * per_wall; ++i) {
+    const bool outer = i % 2 == 0;
+    Eigen::Vector3d direction(gauss(rng), gauss(rng), gauss(rng));
+    direction.normalize();
+    const double radius =
+        outer ? 1.0 + outer_noise * gauss(rng) : 1.0 - gap + inner_noise * gauss(rng);
+    points.push_back(radius * direction);
+  }
+  return points;
+}
+
 }  // namespace vbnoise::test

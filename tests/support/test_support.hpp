@@ -46,4 +46,10 @@ std::string cli_path();
 /// ../shared/data, or empty when absent (tests then GTEST_SKIP with a message).
 std::filesystem::path shared_data_dir();
 
+/// A thin shell: two concentric spheres of radii 1 and 1 - gap, `per_wall` points each, uniform
+/// over them and interleaved (outer wall at even indices), each with Gaussian noise along its
+/// normal (outer_noise and inner_noise, input units).
+std::vector<Eigen::Vector3d> two_walled_sphere(int per_wall, double gap, double outer_noise,
+                                               double inner_noise, std::uint64_t seed);
+
 }  // namespace vbnoise::test
