@@ -178,6 +178,10 @@ LocalFrame sheet_frame(std::span<const Eigen::Vector3d> points, const Eigen::Vec
 constexpr std::size_t kMinSplitMembers = 30;
 constexpr std::size_t kMinSplitGroup = 10;
 constexpr double kMinSplitShare = 0.1;
+/// Sheets of more members are left whole, as diff thins them to 2048 points: a block of
+/// duplicates makes one (sorting the heights of 10^6 of them cost seconds), and so does a fit
+/// centred on an outlier, whose square spans many spacings of the surface.
+constexpr std::size_t kMaxSplitMembers = 2048;
 /// Rounds of splitting: the second can part a third sheet from the centre's.
 constexpr int kSplitRounds = 2;
 
@@ -265,6 +269,7 @@ HeightCut best_cut(std::span<const double> sorted) {
 /// in the frame) is kept.
 void split_centre_sheet(std::span<const Eigen::Vector3d> points, const LocalFrame& frame, double r,
                         double share, double min_apart, std::vector<std::uint32_t>& members) {
+  if (members.size() > kMaxSplitMembers) return;
   thread_local std::vector<Eigen::Vector3d> local;
   thread_local std::vector<double> heights, sorted;
   local.clear();
