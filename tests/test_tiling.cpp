@@ -91,6 +91,20 @@ INSTANTIATE_TEST_SUITE_P(Local, TiledMethod,
                                            NoiseMethod::plane),
                          [](const auto& info) { return std::string(to_string(info.param)); });
 
+/// Tiles of 0.5 and 0.37 give `whole` (the untiled run of `points` with `options`) bit for bit:
+/// sigma, coverage and the fit records.
+void expect_tilings_equal(const Points& points, const EstimateOptions& options,
+                          const NoiseEstimate& whole) {
+  for (double size : {0.5, 0.37}) {
+    TileOptions tiles;
+    tiles.tile_size = size;
+    const NoiseEstimate tiled = estimate_noise_tiled(points, {}, options, tiles);
+    EXPECT_TRUE(same_bits(tiled.sigma, whole.sigma)) << "tile " << size;
+    EXPECT_TRUE(same_bits(tiled.coverage, whole.coverage)) << "tile " << size;
+    EXPECT_TRUE(same_records(tiled.fits, whole.fits)) << "tile " << size;
+  }
+}
+
 /// `points` with every 1/share-th point replaced by an outlier uniform in the sphere's box, as
 /// `perturb --outliers` makes them.
 Points with_outliers(Points points, double share, std::uint64_t seed) {
@@ -118,14 +132,7 @@ TEST(Tiling, OutliersInTheBoxEqualTheUntiledRunBitForBit) {
       std::count_if(radii.begin(), radii.end(), [&](double r) { return r > 2.5 * median; });
   std::printf("%zu fits, median r %.4f, %td wider than 2.5 times it\n", radii.size(), median, wide);
   EXPECT_GT(wide, 10) << "no fit wide enough for wide_fit_factor to scale it";
-  for (double size : {0.5, 0.37}) {
-    TileOptions tiles;
-    tiles.tile_size = size;
-    const NoiseEstimate tiled = estimate_noise_tiled(points, {}, options, tiles);
-    EXPECT_TRUE(same_bits(tiled.sigma, whole.sigma)) << "tile " << size;
-    EXPECT_TRUE(same_bits(tiled.coverage, whole.coverage)) << "tile " << size;
-    EXPECT_TRUE(same_records(tiled.fits, whole.fits)) << "tile " << size;
-  }
+  expect_tilings_equal(points, options, whole);
 }
 
 // A thin shell whose walls the split parts (diff's sheet_split): the split reads only the
@@ -138,13 +145,7 @@ TEST(Tiling, AThinShellsSplitWallsEqualTheUntiledRunBitForBit) {
   joined.diff.sheet_split = 0.0;
   EXPECT_FALSE(same_bits(estimate_noise(points, {}, joined).sigma, whole.sigma))
       << "no fit was split: the test would not see the split";
-  for (double size : {0.5, 0.37}) {
-    TileOptions tiles;
-    tiles.tile_size = size;
-    const NoiseEstimate tiled = estimate_noise_tiled(points, {}, options, tiles);
-    EXPECT_TRUE(same_bits(tiled.sigma, whole.sigma)) << "tile " << size;
-    EXPECT_TRUE(same_records(tiled.fits, whole.fits)) << "tile " << size;
-  }
+  expect_tilings_equal(points, options, whole);
 }
 
 TEST(Tiling, WideFitFactorScalesByTheSquareOfTheReachBeyondTwiceTheHomeFit) {
