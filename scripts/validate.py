@@ -444,7 +444,7 @@ def document(results, bunny, cmp, checks, have_data, data, seconds, reuse):
     w("")
     w("Methods, all over the same k = 100 neighbourhoods: **`diff`** (the default: leave-one-out "
       "local plane differences, fits on a grid of centres, merged into their points by a bell "
-      "of 1.5 r; "
+      "of 2.83 r; "
       "`docs/method-notes.md`), `vb` (the paper's method, as published), and the simple peers "
       "users have today: `plane` (residual deviation to a least-squares plane, CloudCompare's "
       "Roughness), `jet2` and `jet4` (to degree-2 and degree-4 polynomial height fields in the "

@@ -341,7 +341,7 @@ TEST_P(Estimate, DuplicatedPointsStillGetAnEstimate) {
 }
 
 // r = 0 at the block, so it has no fit of its own. vb's bells of support r reach it from no
-// other fit: NaN. diff's of 1.5 r reach it from the surface fits whose squares hold it.
+// other fit: NaN. diff's of 2.83 r reach it from the surface fits whose squares hold it.
 TEST_P(Estimate, ABlockOfMoreThanKCoincidentPointsHasNoFitOfItsOwn) {
   NoisySphere sphere = noisy_sphere(3000, 1.0, 1.0, 16);
   const std::size_t clean = sphere.positions.size();
@@ -462,8 +462,9 @@ TEST(EstimateDiff, TheWallsOfANoisyThinShellReadTheirOwnNoise) {
   EXPECT_GT(outer_mixed, 1.5);  // the gap rule alone joins the walls: the test is not vacuous
 }
 
-// The merge bell of support 1.5 r gives every member of a fit's square a weight (the corners lie
-// at sqrt(2) r): the estimates average more fits, which follows a smooth ramp more closely.
+// The merge bell of support 2.83 r gives every member of a fit's square a weight (at least a
+// quarter at the corners, sqrt(2) r): the estimates average more fits, which follows a smooth ramp
+// more closely.
 TEST(EstimateDiff, TheWiderMergeBellFollowsTheRampMoreClosely) {
   const NoisySphere sphere = noisy_sphere(20000, 0.25, 2.5, 7);
   EstimateOptions narrow;
@@ -472,7 +473,7 @@ TEST(EstimateDiff, TheWiderMergeBellFollowsTheRampMoreClosely) {
   const NoiseEstimate wide = estimate_with(NoiseMethod::diff, sphere.positions);
   const double narrow_pearson = pearson(paper_bell.sigma, sphere.true_sigma);
   const double wide_pearson = pearson(wide.sigma, sphere.true_sigma);
-  std::printf("ramp Pearson: merge bell of r %.4f, of 1.5 r %.4f\n", narrow_pearson, wide_pearson);
+  std::printf("ramp Pearson: merge bell of r %.4f, of 2.83 r %.4f\n", narrow_pearson, wide_pearson);
   EXPECT_GT(wide_pearson, narrow_pearson + 0.001);
   EXPECT_NEAR(mean(wide.sigma) / mean(paper_bell.sigma), 1.0, 0.01);
 }

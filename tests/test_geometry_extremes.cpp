@@ -84,7 +84,7 @@ TEST(GeometryExtremes, DensitiesDifferingBy1000xEachGetTheirNoise) {
   EXPECT_NEAR(median_sigma(e, 3000, 6000) / (0.18 / std::sqrt(1000.0)), 1.0, 0.3);
 }
 
-// The block has no fit of its own (r = 0); diff's merge bell of 1.5 r gives it the sigma of the
+// The block has no fit of its own (r = 0); diff's merge bell of 2.83 r gives it the sigma of the
 // surface fits whose squares hold it, where there are some.
 TEST(GeometryExtremes, ManyDuplicatesOfOnePointGetTheSurfacesEstimateOrNaN) {
   // 10^4 copies of one point on a noisy square (10^6 take about 13 s with 2 threads; see

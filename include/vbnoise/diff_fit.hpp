@@ -22,8 +22,9 @@ struct DiffOptions {
   double exclude = 4.0;        // points whose own pseudo-residual is above exclude^2 sigma0^2
                                // (sigma0^2: the median over the fit / 0.4549) predict no other
                                // point (0: never)
-  double merge_radius = 1.5;   // support of the bell that merges a fit into its members, units
-                               // of r: 1.5 reaches the square's corners (sqrt 2 r); vb's is 1
+  double merge_radius = 2.83;  // support of the bell that merges a fit into its members, units
+                               // of r: about 2 sqrt 2, so that the bell is still 1/4 at the
+                               // square's corners (sqrt 2 r); vb's is 1
   double sheet_split = 0.25;   // a fit keeps only the centre's group of its sheet when the
                                // heights about their quadric split in two groups leaving less
                                // than this share of their sum of squares within the groups:

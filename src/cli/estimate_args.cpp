@@ -45,7 +45,7 @@ void add_estimate_options(CLI::App& cmd, EstimateArgs& args) {
       ->check(CLI::Range(0.5, 1e6));
   cmd.add_option("--diff-merge-radius", args.diff_merge_radius,
                  "diff: support of the bell that merges a fit into its points, units of r "
-                 "(default 1.5; vb's is 1)")
+                 "(default 2.83; vb's is 1)")
       ->check(CLI::Range(1.0, 1e6));
   cmd.add_option("--diff-sheet-split", args.diff_sheet_split,
                  "diff: keep only the centre's wall of a thin shell when the heights about "
