@@ -266,8 +266,8 @@ classes, classification: estimate on the points whose classification is in class
 (the others get NaN), as --classes. point_source_id: per point, for the summary's
 sigma_by_point_source. diff_neighbours, diff_degree, diff_weight_radius, diff_merge_radius,
 diff_sheet_split: diff's options, as the CLI's --diff-neighbours, --diff-degree,
---diff-weight-radius, --diff-merge-radius and --diff-sheet-split. The GIL is released while it computes; Ctrl-C cancels.
-Bad input raises ValueError with the CLI's message.)";
+--diff-weight-radius, --diff-merge-radius and --diff-sheet-split. The GIL is released while
+it computes; Ctrl-C cancels. Bad input raises ValueError with the CLI's message.)";
 
 }  // namespace
 }  // namespace vbnoise::python
