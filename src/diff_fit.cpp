@@ -29,6 +29,9 @@ constexpr int kMaxDoublings = 3;
 /// Real neighbourhoods hold a few hundred (476 at most on the merged bunny); thousands come only
 /// from a block of duplicates, whose one grid cell every search would visit whole.
 constexpr std::size_t kMaxMembers = 2048;
+/// A detrended prediction whose trend took more than 1 - this of its noise variance (a trend
+/// of nearly as many terms as points) measures too little: its raw one stands in.
+constexpr double kMinNoiseLeft = 0.1;
 /// Fixed-point updates of the trimmed mean at most; it settles in a handful.
 constexpr int kMaxTrimIterations = 50;
 
@@ -286,17 +289,40 @@ struct PseudoResiduals {
   double detrended = std::numeric_limits<double>::quiet_NaN();
 };
 
+/// The share of the detrended prediction error's noise variance that the trend took: the error
+/// is sum_j c_j z_j - z_q over the candidates j, with c_j = w^T t_j (t_j: candidate j's terms
+/// at `scale`, w the first column of (X^T X)^-1).
+template <int Terms>
+double trend_share(const SurfaceTrend& trend, std::span<const Eigen::Vector3d> points, int self,
+                   std::span<const Candidate> candidates, double scale,
+                   const Eigen::Matrix<double, Terms, 1>& w) {
+  std::vector<int> index;
+  std::vector<double> coefficient;
+  index.reserve(candidates.size() + 1);
+  coefficient.reserve(candidates.size() + 1);
+  const Eigen::Vector3d& q = points[self];
+  for (const Candidate& c : candidates) {
+    const Eigen::Vector3d& p = points[c.second];
+    index.push_back(c.second);
+    coefficient.push_back(w.dot(terms<Terms>((p.x() - q.x()) * scale, (p.y() - q.y()) * scale)));
+  }
+  index.push_back(self);
+  coefficient.push_back(-1.0);
+  return absorbed_variance(trend, points, index, coefficient);
+}
+
 /// The pseudo-residuals of point `self` predicted from `candidates`: (z_q - a)^2 / (1 + h) /
 /// (1 + |grad|^2), where a is the polynomial's value at q, h its leverage there and grad the
 /// slope of the surface at q. Noise along the normal of a surface tilted by theta in the frame
 /// reads 1 / cos theta larger in z; dividing by 1 + |grad|^2 = 1 / cos^2 theta measures it
-/// along the normal again. NaN when the candidates' footprint cannot carry the polynomial.
-/// `trend` holds the fit's trend height and `slope_squared` its quadric's |grad|^2 at every
-/// point (surface_trend; the slope of a few noisy neighbours would be mostly noise), or both
-/// are empty.
+/// along the normal again. Detrended, z_q - a is a combination of z - T, with T = P z the
+/// trend: its noise variance is sigma^2 (1 + h - the share that T took, absorbed_variance),
+/// which the denominator then uses (NaN where less than kMinNoiseLeft of it is left). NaN when
+/// the candidates' footprint cannot carry the polynomial. `trend` holds the fit's trend
+/// (surface_trend), or null for no detrending, and `slope_squared` its quadric's |grad|^2 at every
+/// point (the slope of a few noisy neighbours would be mostly noise), or is empty.
 template <int Terms>
-PseudoResiduals pseudo_residuals(std::span<const Eigen::Vector3d> points,
-                                 std::span<const double> trend,
+PseudoResiduals pseudo_residuals(std::span<const Eigen::Vector3d> points, const SurfaceTrend* trend,
                                  std::span<const double> slope_squared, int self,
                                  std::span<const Candidate> candidates) {
   PseudoResiduals result;
@@ -316,7 +342,9 @@ PseudoResiduals pseudo_residuals(std::span<const Eigen::Vector3d> points,
     const Vector t = terms<Terms>((p.x() - q.x()) * scale, (p.y() - q.y()) * scale);
     add_outer_product<Terms>(normal, t);
     rhs += t * (p.z() - q.z());  // heights relative to z_q: the prediction is then the error
-    if (!trend.empty()) rhs_detrended += t * (p.z() - trend[c.second] - q.z() + trend[self]);
+    if (trend) {
+      rhs_detrended += t * (p.z() - trend->height[c.second] - q.z() + trend->height[self]);
+    }
   }
   // Only the first row of (X^T X)^-1 is needed: w = (X^T X)^-1 e_0 gives the leverage w_0
   // and the prediction w^T X^T z.
@@ -340,9 +368,12 @@ PseudoResiduals pseudo_residuals(std::span<const Eigen::Vector3d> points,
   const double denominator = (1.0 + w(0)) * (1.0 + tilt);
   const double error = w.dot(rhs);
   result.raw = error * error / denominator;
-  if (!trend.empty()) {
+  if (trend) {
     const double detrended_error = w.dot(rhs_detrended);
-    result.detrended = detrended_error * detrended_error / denominator;
+    const double left = 1.0 + w(0) - trend_share(*trend, points, self, candidates, scale, w);
+    if (left > kMinNoiseLeft * (1.0 + w(0))) {
+      result.detrended = detrended_error * detrended_error / (left * (1.0 + tilt));
+    }
   }
   return result;
 }
@@ -434,7 +465,7 @@ double pooled_variance(std::span<const Weighted> residuals, double trim) {
 struct Predictions {
   std::span<const Eigen::Vector3d> points;  // local coordinates
   Grid grid;                                // the points by cell, for the neighbour search
-  std::span<const double> trend;            // quadric trend per point, or empty (no detrending)
+  const SurfaceTrend* trend;                // the fit's trend, or null (no detrending)
   std::span<const double> slope_squared;    // the trend's |grad|^2 per point
   int neighbours;                           // s
   int terms;                                // 3 (plane) or 6 (quadric)
@@ -522,14 +553,13 @@ void predict_members(std::span<const Eigen::Vector3d> points, double r, const Di
     }
   }
   const SurfaceTrend trend = surface_trend(points, r);
-  const Predictions context{
-      points,
-      bucket(points),
-      options.detrend ? std::span<const double>(trend.height) : std::span<const double>{},
-      trend.slope_squared,
-      neighbours,
-      terms,
-      options.weight_radius * r};
+  const Predictions context{points,
+                            bucket(points),
+                            options.detrend && trend.degree > 0 ? &trend : nullptr,
+                            trend.slope_squared,
+                            neighbours,
+                            terms,
+                            options.weight_radius * r};
   const Grid& g = context.grid;
   // By grid cell, so that the selected members of a cell share one gathered 3 x 3 block (the
   // predictions are independent: their order does not matter).

@@ -1,7 +1,5 @@
 #include "vbnoise/surface_trend.hpp"
 
-#include <Eigen/Cholesky>
-
 #include <array>
 #include <optional>
 
@@ -10,13 +8,19 @@ namespace vbnoise {
 namespace {
 
 constexpr double kMinPivot = 1e-9;
-constexpr int kDegree = 4;                                 // of the height trend
-constexpr int kTerms = (kDegree + 1) * (kDegree + 2) / 2;  // 15
+/// The sextic's pivots at least this fraction of the largest (at 1e-7 the blade's vertices
+/// read set D's Pearson 0.71 instead of 0.77; 1e-6 and 1e-4 read the same as 1e-5).
+constexpr double kMinSexticPivot = 1e-5;
+constexpr int kDegree = 6;                                 // of the highest trend
+constexpr int kTerms = (kDegree + 1) * (kDegree + 2) / 2;  // 28
+static_assert(kTerms == kMaxTrendTerms);
+constexpr int kQuarticTerms = 15;
 constexpr int kQuadricTerms = 6;
-constexpr int kMoments = (2 * kDegree + 1) * (2 * kDegree + 2) / 2;  // u^a v^b, a + b <= 8
+constexpr int kMoments = (2 * kDegree + 1) * (2 * kDegree + 2) / 2;  // u^a v^b, a + b <= 12
 
 /// Index of u^a v^b among the monomials ordered by degree, then by falling power of u:
-/// 1, u, v, u^2, u v, v^2, u^3, ...
+/// 1, u, v, u^2, u v, v^2, u^3, ... The first 6, 15 and 28 are the quadric's, the quartic's and
+/// the sextic's terms.
 constexpr int monomial(int a, int b) {
   const int n = a + b;
   return n * (n + 1) / 2 + b;
@@ -31,9 +35,19 @@ constexpr std::array<std::array<int, 2>, kTerms> kExponents = [] {
   return exponents;
 }();
 
-/// Sums over the points of u^a v^b (a + b <= 8) and z u^a v^b (a + b <= 4): every entry of the
-/// quartic's and the quadric's normal equations, from 45 + 15 sums a point instead of the 120
-/// + 15 products of the quartic's outer product.
+/// u^k and v^k for k = 0 .. `Powers` - 1.
+template <int Powers>
+void powers(double u, double v, std::array<double, Powers>& up, std::array<double, Powers>& vp) {
+  up[0] = vp[0] = 1.0;
+  for (int k = 1; k < Powers; ++k) {
+    up[k] = up[k - 1] * u;
+    vp[k] = vp[k - 1] * v;
+  }
+}
+
+/// Sums over the points of u^a v^b (a + b <= 12) and z u^a v^b (a + b <= 6): every entry of the
+/// three trends' normal equations, from 91 + 28 sums a point instead of the 406 + 28 products
+/// of the sextic's outer product.
 struct Moments {
   std::array<double, kMoments> power{};
   std::array<double, kTerms> height{};
@@ -43,11 +57,7 @@ Moments moments(std::span<const Eigen::Vector3d> points, double r) {
   Moments m;
   for (const Eigen::Vector3d& p : points) {
     std::array<double, 2 * kDegree + 1> up, vp;
-    up[0] = vp[0] = 1.0;
-    for (int k = 1; k <= 2 * kDegree; ++k) {
-      up[k] = up[k - 1] * (p.x() / r);
-      vp[k] = vp[k - 1] * (p.y() / r);
-    }
+    powers<2 * kDegree + 1>(p.x() / r, p.y() / r, up, vp);
     for (int n = 0; n <= 2 * kDegree; ++n) {
       for (int b = 0; b <= n; ++b) m.power[monomial(n - b, b)] += up[n - b] * vp[b];
     }
@@ -58,61 +68,85 @@ Moments moments(std::span<const Eigen::Vector3d> points, double r) {
   return m;
 }
 
-/// The least-squares coefficients of the first `Terms` terms, or none when ill-posed.
-template <int Terms>
-std::optional<Eigen::Matrix<double, Terms, 1>> solve(const Moments& m) {
-  Eigen::Matrix<double, Terms, Terms> normal;
-  Eigen::Matrix<double, Terms, 1> rhs;
-  for (int i = 0; i < Terms; ++i) {
-    for (int j = 0; j < Terms; ++j) {
+/// The normal equations of the first `terms` terms.
+SurfaceTrend::Normal normal_matrix(const Moments& m, int terms) {
+  SurfaceTrend::Normal normal(terms, terms);
+  for (int i = 0; i < terms; ++i) {
+    for (int j = 0; j < terms; ++j) {
       normal(i, j) = m.power[monomial(kExponents[i][0] + kExponents[j][0],
                                       kExponents[i][1] + kExponents[j][1])];
     }
-    rhs(i) = m.height[i];
   }
-  const Eigen::LDLT<Eigen::Matrix<double, Terms, Terms>> solver(normal);
-  const auto pivots = solver.vectorD().cwiseAbs();
-  if (solver.info() != Eigen::Success || !(pivots.minCoeff() > kMinPivot * pivots.maxCoeff())) {
-    return std::nullopt;
-  }
-  return solver.solve(rhs);
+  return normal;
 }
 
-/// sum_i c_i u^a_i v^b_i over the first `Terms` terms.
-template <int Terms>
-double evaluate(const Eigen::Matrix<double, Terms, 1>& c, double u, double v) {
-  std::array<double, kDegree + 1> up, vp;
-  up[0] = vp[0] = 1.0;
-  for (int k = 1; k <= kDegree; ++k) {
-    up[k] = up[k - 1] * u;
-    vp[k] = vp[k - 1] * v;
+using Coefficients = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kTerms, 1>;
+
+/// A trend of the first `terms` terms: its factored normal equations and coefficients.
+struct Fit {
+  Eigen::LDLT<SurfaceTrend::Normal> normal;
+  Coefficients c;
+};
+
+/// The least-squares fit of the first `terms` terms, or none when a pivot falls below
+/// `min_pivot` of the largest.
+std::optional<Fit> solve(const Moments& m, int terms, double min_pivot) {
+  Fit fit{Eigen::LDLT<SurfaceTrend::Normal>(normal_matrix(m, terms)), {}};
+  const auto pivots = fit.normal.vectorD().cwiseAbs();
+  if (fit.normal.info() != Eigen::Success || !(pivots.minCoeff() > min_pivot * pivots.maxCoeff())) {
+    return std::nullopt;
   }
-  double value = 0.0;
-  for (int i = 0; i < Terms; ++i) value += c(i) * up[kExponents[i][0]] * vp[kExponents[i][1]];
-  return value;
+  fit.c = fit.normal.solve(Eigen::Map<const Coefficients>(m.height.data(), terms));
+  return fit;
+}
+
+/// The first `terms` terms at (u, v).
+Coefficients terms_at(double u, double v, int terms) {
+  std::array<double, kDegree + 1> up, vp;
+  powers<kDegree + 1>(u, v, up, vp);
+  Coefficients b(terms);
+  for (int i = 0; i < terms; ++i) b(i) = up[kExponents[i][0]] * vp[kExponents[i][1]];
+  return b;
 }
 
 }  // namespace
 
 SurfaceTrend surface_trend(std::span<const Eigen::Vector3d> points, double r) {
   const Moments m = moments(points, r);
-  const auto quadric = solve<kQuadricTerms>(m);
+  const auto quadric = solve(m, kQuadricTerms, kMinPivot);
   if (!quadric) return {};
-  const auto quartic = solve<kTerms>(m);
+  auto height = solve(m, kTerms, kMinSexticPivot);
+  if (!height) height = solve(m, kQuarticTerms, kMinPivot);
+  if (!height) height = quadric;
   // Q = q0 + q1 u + q2 v + q3 u^2 + q4 u v + q5 v^2.
-  const Eigen::Matrix<double, kQuadricTerms, 1>& q = *quadric;
+  const Coefficients& q = quadric->c;
   SurfaceTrend trend;
+  trend.degree = height->c.size() == kTerms ? 6 : height->c.size() == kQuarticTerms ? 4 : 2;
+  trend.r = r;
+  trend.normal = height->normal;
   trend.height.reserve(points.size());
   trend.slope_squared.reserve(points.size());
   for (const Eigen::Vector3d& p : points) {
     const double u = p.x() / r, v = p.y() / r;
-    trend.height.push_back(quartic ? evaluate<kTerms>(*quartic, u, v)
-                                   : evaluate<kQuadricTerms>(q, u, v));
+    trend.height.push_back(terms_at(u, v, static_cast<int>(height->c.size())).dot(height->c));
     const double du = (q(1) + 2.0 * q(3) * u + q(4) * v) / r;
     const double dv = (q(2) + q(4) * u + 2.0 * q(5) * v) / r;
     trend.slope_squared.push_back(du * du + dv * dv);
   }
   return trend;
+}
+
+double absorbed_variance(const SurfaceTrend& trend, std::span<const Eigen::Vector3d> points,
+                         std::span<const int> index, std::span<const double> coefficient) {
+  if (trend.degree == 0) return 0.0;
+  const int terms = static_cast<int>(trend.normal.rows());
+  Coefficients g = Coefficients::Zero(terms);
+  for (std::size_t j = 0; j < index.size(); ++j) {
+    const Eigen::Vector3d& p = points[index[j]];
+    g += coefficient[j] * terms_at(p.x() / trend.r, p.y() / trend.r, terms);
+  }
+  const Coefficients solved = trend.normal.solve(g);
+  return g.dot(solved);
 }
 
 }  // namespace vbnoise

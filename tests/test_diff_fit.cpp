@@ -53,6 +53,34 @@ TEST(DiffFit, WithoutTrimmingOrTrendTheMeanIsStillUnbiased) {
   EXPECT_NEAR(mean_sigma(0.01, 40, flat, plain) / 0.01, 1.0, 0.03);
 }
 
+TEST(DiffFit, DetrendedPseudoResidualsCarryTheirWholeNoise) {
+  // The trend is fitted to the noisy heights, so it takes a share of each prediction error's
+  // noise, largest near the square's edges; the detrended pseudo-residuals divide by what is
+  // left of it. Over 4000 noise draws on one layout, the edge members' mean detrended
+  // pseudo-residual matches their raw one (both carry the same tilt factor); without the
+  // share it read 18% lower (0.82; 2% with the quartic trend of before).
+  const Points layout = height_field(130, 0.0, 7, [](double, double) { return 0.0; });
+  std::vector<int> edge;
+  for (int i = 0; i < static_cast<int>(layout.size()); ++i) {
+    if (layout[i].head<2>().cwiseAbs().maxCoeff() > 0.9) edge.push_back(i);
+  }
+  ASSERT_GT(edge.size(), 20u);
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> gauss(0.0, 0.05);
+  double raw = 0.0, detrended = 0.0;
+  std::vector<MemberResiduals> out(edge.size());
+  for (int draw = 0; draw < 4000; ++draw) {
+    Points noisy = layout;
+    for (Eigen::Vector3d& p : noisy) p.z() = gauss(rng);
+    predict_members(noisy, 1.0, DiffOptions{}, edge, {}, out);
+    for (const MemberResiduals& e : out) {
+      raw += e.raw;
+      detrended += e.detrended;
+    }
+  }
+  EXPECT_NEAR(detrended / raw, 1.0, 0.01);
+}
+
 TEST(DiffFit, CurvatureAtTheScaleOfTheRadiusIsNotReadAsNoise) {
   // The paper's wavy surface: the shape a plane or a quadric over r reads as noise.
   const auto wavy = [](double x, double y) { return 0.3 * std::sin(3.0 * x) * std::cos(2.0 * y); };

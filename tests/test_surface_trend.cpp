@@ -38,6 +38,78 @@ TEST(SurfaceTrend, FollowsAQuarticExactly) {
   }
 }
 
+TEST(SurfaceTrend, FollowsASexticExactly) {
+  const double r = 0.5;
+  const auto sextic = [](double x, double y) {
+    return 0.1 - 0.4 * x + 1.2 * x * y + 2.0 * y * y * y - 3.0 * x * x * x * x * y +
+           7.0 * x * x * x * x * x * x - 4.0 * x * x * y * y * y * y + 6.0 * y * y * y * y * y * y;
+  };
+  const auto points = square(200, r, sextic);
+  const SurfaceTrend trend = surface_trend(points, r);
+  EXPECT_EQ(trend.degree, 6);
+  ASSERT_EQ(trend.height.size(), points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    EXPECT_NEAR(trend.height[i], points[i].z(), 1e-11) << i;
+  }
+}
+
+/// The design matrix of the monomials u^a v^b, a + b <= degree, in monomial order (1, u, v,
+/// u^2, u v, v^2, ...), u = x / r, v = y / r.
+Eigen::MatrixXd design(const std::vector<Eigen::Vector3d>& points, double r, int degree) {
+  Eigen::MatrixXd b(points.size(), (degree + 1) * (degree + 2) / 2);
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    int column = 0;
+    for (int n = 0; n <= degree; ++n) {
+      for (int k = 0; k <= n; ++k) {
+        b(i, column++) = std::pow(points[i].x() / r, n - k) * std::pow(points[i].y() / r, k);
+      }
+    }
+  }
+  return b;
+}
+
+TEST(SurfaceTrend, FallsBackToTheQuarticWhereASexticIsIllPosed) {
+  // Five lines x = -1 .. 1 carry a quartic but not a sextic (x^5 and x^6 repeat lower powers
+  // there): the heights are the least-squares quartic's, by a QR of its design matrix.
+  std::vector<Eigen::Vector3d> points;
+  for (double x : {-1.0, -0.5, 0.0, 0.5, 1.0}) {
+    for (int k = 0; k < 20; ++k) {
+      const double y = -1.0 + k / 9.5;
+      points.emplace_back(x, y, std::cos(2.0 * x) + std::sin(3.0 * y) * x);
+    }
+  }
+  const SurfaceTrend trend = surface_trend(points, 1.0);
+  EXPECT_EQ(trend.degree, 4);
+  ASSERT_EQ(trend.height.size(), points.size());
+  const Eigen::MatrixXd b = design(points, 1.0, 4);
+  Eigen::VectorXd z(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) z(i) = points[i].z();
+  const Eigen::VectorXd fitted = b * b.colPivHouseholderQr().solve(z);
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    EXPECT_NEAR(trend.height[i], fitted(i), 1e-10) << i;
+  }
+}
+
+TEST(SurfaceTrend, AbsorbedVarianceIsTheProjectionsShareOfACombination) {
+  // a^T P a, P = B (B^T B)^-1 B^T the projection onto the sextic's terms, taken by a QR: the
+  // noise variance that the trend takes from sum_j a_j z_j.
+  const double r = 2.0;
+  const auto saddle = [](double x, double y) { return x * y; };
+  const auto points = square(150, r, saddle, 3);
+  const SurfaceTrend trend = surface_trend(points, r);
+  ASSERT_EQ(trend.degree, 6);
+  const std::vector<int> index = {4, 17, 18, 60, 99, 149};
+  const std::vector<double> coefficient = {0.3, -0.2, 0.25, 0.4, 0.25, -1.0};
+  Eigen::VectorXd a = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(points.size()));
+  for (std::size_t j = 0; j < index.size(); ++j) a(index[j]) = coefficient[j];
+  const Eigen::HouseholderQR<Eigen::MatrixXd> qr(design(points, r, 6));
+  const Eigen::MatrixXd q = qr.householderQ() * Eigen::MatrixXd::Identity(points.size(), 28);
+  const double expected = (q.transpose() * a).squaredNorm();
+  EXPECT_GT(expected, 0.01);
+  EXPECT_NEAR(absorbed_variance(trend, points, index, coefficient), expected,
+              1e-10 * a.squaredNorm());
+}
+
 /// The least-squares quadric's coefficients in u = x / r, v = y / r (1, u, v, u^2, u v, v^2),
 /// by a QR of the design matrix: independent of surface_trend's normal equations.
 Eigen::VectorXd least_squares_quadric(const std::vector<Eigen::Vector3d>& points, double r) {
@@ -83,6 +155,7 @@ TEST(SurfaceTrend, FallsBackToTheQuadricWhereAQuarticIsIllPosed) {
     }
   }
   const SurfaceTrend trend = surface_trend(points, 1.0);
+  EXPECT_EQ(trend.degree, 2);
   ASSERT_EQ(trend.height.size(), points.size());
   const Eigen::VectorXd c = least_squares_quadric(points, 1.0);
   for (std::size_t i = 0; i < points.size(); ++i) {
@@ -96,6 +169,10 @@ TEST(SurfaceTrend, NothingOnALine) {
   const SurfaceTrend trend = surface_trend(points, 1.0);
   EXPECT_TRUE(trend.height.empty());
   EXPECT_TRUE(trend.slope_squared.empty());
+  EXPECT_EQ(trend.degree, 0);
+  const std::vector<int> index = {0, 1};
+  const std::vector<double> coefficient = {1.0, -1.0};
+  EXPECT_EQ(absorbed_variance(trend, points, index, coefficient), 0.0);
 }
 
 }  // namespace

@@ -18,7 +18,7 @@ struct DiffOptions {
   int degree = 1;              // polynomial of the prediction: 1 plane (3 terms), 2 quadric (6)
   double weight_radius = 4.0;  // support of the bell that weighs members, units of r
   double trim = 3.0;           // pseudo-residuals above trim^2 sigma^2 are left out (0: none)
-  bool detrend = true;         // also try the heights minus the fit's quartic; keep the lower
+  bool detrend = true;         // also try the heights minus the fit's sextic; keep the lower
   double exclude = 4.0;        // points whose own pseudo-residual is above exclude^2 sigma0^2
                                // (sigma0^2: the median over the fit / 0.4549) predict no other
                                // point (0: never)

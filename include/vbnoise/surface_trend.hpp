@@ -1,6 +1,7 @@
 // The smooth part of a neighbourhood's heights, which diff takes away before its predictions.
 #pragma once
 
+#include <Eigen/Cholesky>
 #include <Eigen/Core>
 
 #include <span>
@@ -8,22 +9,42 @@
 
 namespace vbnoise {
 
-/// A neighbourhood's trend, one value per point, both empty when the footprint cannot carry
-/// even a quadric.
+/// Terms of the highest trend, the sextic: (6 + 1) (6 + 2) / 2.
+constexpr int kMaxTrendTerms = 28;
+
+/// A neighbourhood's trend, one value per point; height and slope_squared are both empty when
+/// the footprint cannot carry even a quadric.
 struct SurfaceTrend {
-  std::vector<double> height;         // T(x, y): the quartic's value (the quadric's where the
-                                      // footprint cannot carry a quartic), input units
+  using Normal =
+      Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxTrendTerms, kMaxTrendTerms>;
+  std::vector<double> height;         // T(x, y): the sextic's value (the quartic's or the
+                                      // quadric's where the footprint cannot carry it), input
+                                      // units
   std::vector<double> slope_squared;  // |grad Q(x, y)|^2 of the quadric Q, dimensionless
+  int degree = 0;                     // of T: 6, 4 or 2 (0: no trend)
+  double r = 1.0;                     // T's terms are monomials of u = x / r, v = y / r
+  Eigen::LDLT<Normal> normal;         // of T's normal equations, sum over the points of b b^T
+                                      // with b the terms at the point
 };
 
 /// The least-squares polynomial height fields over all `points` (local frame: z along the
 /// normal; input units), in u = x / r, v = y / r with r the fit's radius:
-/// - height: the quartic T (15 terms), which follows the curvature's change across the
-///   neighbourhood (a torus read 0.003 d with no noise after a quadric, 0.0002 d after a
-///   quartic);
+/// - height: the sextic T (28 terms), which follows the curvature's change across the
+///   neighbourhood (with no noise, a sphere read 0.0000016 d after a quartic and 0.00000001 d
+///   after the sextic). The sextic is kept only when the smallest pivot of its LDLT is at least
+///   1e-5 of the largest: on a coarse mesh's slivers a sextic that is barely posed bends between
+///   the rows of vertices. Else the quartic (15 terms), else the quadric, each refused below
+///   1e-9;
 /// - slope_squared: the quadric Q's squared slope. A quartic's slope is noisier: used for the
 ///   tilt factor 1 + |grad|^2 it read the vertex meshes 3-4 points lower at 2 d of noise.
-/// A fit is refused when a pivot of its LDLT falls below 1e-9 of the largest.
 SurfaceTrend surface_trend(std::span<const Eigen::Vector3d> points, double r);
+
+/// The share of the noise of sum_j c_j z_j (over `index`, with c_j = `coefficient`) that the
+/// trend takes with it: the combination of the detrended heights z - T has noise variance
+/// sigma^2 (sum_j c_j^2 - absorbed_variance) for independent noise of variance sigma^2, because
+/// T = P z with P the projection onto the trend's terms. absorbed_variance = g^T (B^T B)^-1 g,
+/// g = sum_j c_j b(points[index_j]). 0 without a trend.
+double absorbed_variance(const SurfaceTrend& trend, std::span<const Eigen::Vector3d> points,
+                         std::span<const int> index, std::span<const double> coefficient);
 
 }  // namespace vbnoise
