@@ -2,6 +2,7 @@
 
 #include <array>
 #include <optional>
+#include <utility>
 
 namespace vbnoise {
 
@@ -100,13 +101,12 @@ std::optional<Fit> solve(const Moments& m, int terms, double min_pivot) {
   return fit;
 }
 
-/// The first `terms` terms at (u, v).
-Coefficients terms_at(double u, double v, int terms) {
+/// The first `terms` terms at (u, v), in b[0 .. terms). Plain arrays: this runs for every
+/// candidate of every prediction, where Eigen's dynamic sizes cost more than the arithmetic.
+void terms_at(double u, double v, int terms, std::array<double, kTerms>& b) {
   std::array<double, kDegree + 1> up, vp;
   powers<kDegree + 1>(u, v, up, vp);
-  Coefficients b(terms);
-  for (int i = 0; i < terms; ++i) b(i) = up[kExponents[i][0]] * vp[kExponents[i][1]];
-  return b;
+  for (int i = 0; i < terms; ++i) b[i] = up[kExponents[i][0]] * vp[kExponents[i][1]];
 }
 
 }  // namespace
@@ -126,9 +126,14 @@ SurfaceTrend surface_trend(std::span<const Eigen::Vector3d> points, double r) {
   trend.normal = height->normal;
   trend.height.reserve(points.size());
   trend.slope_squared.reserve(points.size());
+  const int terms = static_cast<int>(height->c.size());
+  std::array<double, kTerms> b;
   for (const Eigen::Vector3d& p : points) {
     const double u = p.x() / r, v = p.y() / r;
-    trend.height.push_back(terms_at(u, v, static_cast<int>(height->c.size())).dot(height->c));
+    terms_at(u, v, terms, b);
+    double value = 0.0;
+    for (int i = 0; i < terms; ++i) value += b[i] * height->c(i);
+    trend.height.push_back(value);
     const double du = (q(1) + 2.0 * q(3) * u + q(4) * v) / r;
     const double dv = (q(2) + q(4) * u + 2.0 * q(5) * v) / r;
     trend.slope_squared.push_back(du * du + dv * dv);
@@ -140,13 +145,23 @@ double absorbed_variance(const SurfaceTrend& trend, std::span<const Eigen::Vecto
                          std::span<const int> index, std::span<const double> coefficient) {
   if (trend.degree == 0) return 0.0;
   const int terms = static_cast<int>(trend.normal.rows());
-  Coefficients g = Coefficients::Zero(terms);
+  std::array<double, kTerms> g{}, b;
   for (std::size_t j = 0; j < index.size(); ++j) {
     const Eigen::Vector3d& p = points[index[j]];
-    g += coefficient[j] * terms_at(p.x() / trend.r, p.y() / trend.r, terms);
+    terms_at(p.x() / trend.r, p.y() / trend.r, terms, b);
+    for (int i = 0; i < terms; ++i) g[i] += coefficient[j] * b[i];
   }
-  const Coefficients solved = trend.normal.solve(g);
-  return g.dot(solved);
+  // g^T (P^T L D L^T P)^-1 g = |D^-1/2 L^-1 P g|^2: one triangular solve, not the two of solve().
+  const auto& transpositions = trend.normal.transpositionsP();
+  for (int i = 0; i < terms; ++i) std::swap(g[i], g[transpositions.indices()(i)]);
+  const auto& factor = trend.normal.matrixLDLT();  // L below the diagonal, unit diagonal
+  const auto& d = trend.normal.vectorD();
+  double share = 0.0;
+  for (int i = 0; i < terms; ++i) {
+    for (int j = 0; j < i; ++j) g[i] -= factor(i, j) * g[j];
+    share += g[i] * g[i] / d(i);
+  }
+  return share;
 }
 
 }  // namespace vbnoise
