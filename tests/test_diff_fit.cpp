@@ -81,6 +81,22 @@ TEST(DiffFit, DetrendedPseudoResidualsCarryTheirWholeNoise) {
   EXPECT_NEAR(detrended / raw, 1.0, 0.01);
 }
 
+TEST(DiffFit, SmallNeighbourhoodsOfACurvedPatchAreNotReadLow) {
+  // With 30 or 40 points the trend has nearly as many terms as there are points and takes much
+  // of their noise: the detrended pseudo-residuals divide by what it leaves. Without that
+  // (a quartic trend, no share) this read 0.75 and 0.85 of the noise; now 0.96 and 1.07.
+  const auto bowl = [](double x, double) { return 0.3 * x * x; };
+  for (int count : {30, 40}) {
+    double sum = 0.0;
+    for (int seed = 0; seed < 200; ++seed) {
+      const DiffFit fit = fit_differences(height_field(count, 0.01, 500 + seed, bowl), 1.0);
+      ASSERT_EQ(fit.status, FitStatus::ok);
+      sum += fit.sigma;
+    }
+    EXPECT_NEAR(sum / 200 / 0.01, 1.0, 0.1) << count << " points";
+  }
+}
+
 TEST(DiffFit, CurvatureAtTheScaleOfTheRadiusIsNotReadAsNoise) {
   // The paper's wavy surface: the shape a plane or a quadric over r reads as noise.
   const auto wavy = [](double x, double y) { return 0.3 * std::sin(3.0 * x) * std::cos(2.0 * y); };
