@@ -70,8 +70,9 @@ FitStatus neighbourhood_status(std::span<const Eigen::Vector3d> points, double r
 
 /// The two pseudo-residuals of one point predicted in one neighbourhood: of its heights as
 /// they are, and of its heights minus the neighbourhood's trend (surface_trend; the raw one
-/// where the neighbourhood carries no quadric, or detrending is off). NaN when the point's
-/// prediction is not well posed.
+/// where the neighbourhood carries no quadric, where the trend took more than nine tenths of
+/// that prediction's noise, or when detrending is off). NaN when the point's prediction is not
+/// well posed.
 struct MemberResiduals {
   double raw = std::numeric_limits<double>::quiet_NaN();
   double detrended = std::numeric_limits<double>::quiet_NaN();
