@@ -35,9 +35,10 @@ int count_prefixed(const std::filesystem::path& dir, const std::string& prefix) 
   return count;
 }
 
-/// Empty when the files hold the same bytes, else where they first differ.
+/// Empty when the files hold the same bytes (a LAS file's creation date aside), else where they
+/// first differ.
 std::string difference(const std::filesystem::path& a, const std::filesystem::path& b) {
-  const std::string x = read_file(a), y = read_file(b);
+  const std::string x = read_file_undated(a), y = read_file_undated(b);
   if (x == y) return {};
   std::size_t at = 0;
   while (at < x.size() && at < y.size() && x[at] == y[at]) ++at;

@@ -144,14 +144,14 @@ void expect_identical(const TempDir& dir, const std::string& input, const std::s
   args.insert(args.end(), options.begin(), options.end());
   const CliResult single = run_cli(args);
   ASSERT_EQ(single.exit_code, 0) << single.err;
-  const std::string expected = read_file(ref);
+  const std::string expected = read_file_undated(ref);
   ASSERT_FALSE(expected.empty());
   for (int p : ranks) {
     const std::string out = (dir / ("out" + std::to_string(p) + extension)).string();
     args[3] = out;
     const CliResult mpi = run_mpi(p, args);
     ASSERT_EQ(mpi.exit_code, 0) << "P = " << p << "\n" << mpi.err;
-    EXPECT_TRUE(read_file(out) == expected)
+    EXPECT_TRUE(read_file_undated(out) == expected)
         << "P = " << p << ": " << out << " differs from " << ref;
   }
 }

@@ -380,11 +380,8 @@ TEST(PointStream, RangesPastTheEndAreRefused) {
 
 /// Equal bytes; a LAS file's creation day and year (bytes 90-93, today's date in both) may
 /// differ when midnight UTC falls between the two writes.
-void expect_same_file(const std::string& streamed, const std::string& expected) {
-  std::string actual = streamed;
-  if (actual.starts_with("LASF") && actual.size() >= 94 && expected.size() >= 94) {
-    actual.replace(90, 4, expected.substr(90, 4));
-  }
+void expect_same_file(const std::string& streamed, const std::string& written) {
+  const std::string actual = without_las_date(streamed), expected = without_las_date(written);
   ASSERT_EQ(actual.size(), expected.size());
   std::size_t first = 0;
   while (first < actual.size() && actual[first] == expected[first]) ++first;
@@ -461,7 +458,7 @@ io::StreamOutputLayout layout_of_ranges(const PointStream& stream, const std::fi
 }
 
 void expect_same_layout(const io::StreamOutputLayout& a, const io::StreamOutputLayout& b) {
-  EXPECT_EQ(a.header, b.header);
+  EXPECT_EQ(without_las_date(a.header), without_las_date(b.header));
   EXPECT_EQ(a.trailer, b.trailer);
   EXPECT_EQ(a.record_size, b.record_size);
   EXPECT_EQ(a.count, b.count);

@@ -2,7 +2,9 @@
 // documented offsets (read here independently of the library), records kept byte for byte,
 // extra bytes of the input kept, and clouds that were not read from LAS.
 #include <cmath>
+#include <ctime>
 #include <map>
+#include <utility>
 
 #include "io_test_util.hpp"
 
@@ -35,6 +37,15 @@ PointCloud plain_cloud() {
   return cloud;
 }
 
+/// The UTC day of the year (1-366) and the year, `offset` seconds from now.
+std::pair<std::uint16_t, std::uint16_t> utc_date(std::time_t offset) {
+  const std::time_t when = std::time(nullptr) + offset;
+  std::tm utc{};
+  gmtime_r(&when, &utc);
+  return {static_cast<std::uint16_t>(utc.tm_yday + 1),
+          static_cast<std::uint16_t>(utc.tm_year + 1900)};
+}
+
 /// Checks the R15 public header block (Table 3) of a file with `count` points of `format`.
 void expect_header_14(const std::string& file, std::uint64_t count, int format,
                       std::size_t record_length) {
@@ -42,13 +53,15 @@ void expect_header_14(const std::string& file, std::uint64_t count, int format,
   EXPECT_EQ(at<std::uint8_t>(file, 24), 1);                  // Version Major
   EXPECT_EQ(at<std::uint8_t>(file, 25), 4);                  // Version Minor
   EXPECT_EQ(text_at(file, 58, 32).substr(0, 7), "vbnoise");  // Generating Software
-  EXPECT_GE(at<std::uint16_t>(file, 92), 2024);              // File Creation Year
-  EXPECT_EQ(at<std::uint16_t>(file, 94), 375);               // Header Size
-  EXPECT_EQ(at<std::uint8_t>(file, 104), format);            // Point Data Record Format
-  EXPECT_EQ(at<std::uint16_t>(file, 105), record_length);    // Point Data Record Length
-  const std::uint32_t legacy = format <= 5 ? count : 0;      // R15: 0 for formats 6-10
-  EXPECT_EQ(at<std::uint32_t>(file, 107), legacy);           // Legacy Number of Points
-  EXPECT_EQ(at<std::uint64_t>(file, 247), count);            // Number of Point Records
+  const auto created = std::pair{at<std::uint16_t>(file, 90), at<std::uint16_t>(file, 92)};
+  EXPECT_TRUE(created == utc_date(0) || created == utc_date(-60))  // written under a minute ago
+      << "File Creation Day of Year " << created.first << ", Year " << created.second;
+  EXPECT_EQ(at<std::uint16_t>(file, 94), 375);             // Header Size
+  EXPECT_EQ(at<std::uint8_t>(file, 104), format);          // Point Data Record Format
+  EXPECT_EQ(at<std::uint16_t>(file, 105), record_length);  // Point Data Record Length
+  const std::uint32_t legacy = format <= 5 ? count : 0;    // R15: 0 for formats 6-10
+  EXPECT_EQ(at<std::uint32_t>(file, 107), legacy);         // Legacy Number of Points
+  EXPECT_EQ(at<std::uint64_t>(file, 247), count);          // Number of Point Records
   std::uint64_t by_return = 0, legacy_by_return = 0;
   for (int r = 0; r < 15; ++r) by_return += at<std::uint64_t>(file, 255 + 8 * r);
   for (int r = 0; r < 5; ++r) legacy_by_return += at<std::uint32_t>(file, 111 + 4 * r);

@@ -54,6 +54,15 @@ std::string read_file(const std::filesystem::path& path) {
   return buffer.str();
 }
 
+std::string without_las_date(std::string bytes) {
+  if (bytes.size() >= 94 && bytes.compare(0, 4, "LASF") == 0) bytes.replace(90, 4, 4, '\0');
+  return bytes;
+}
+
+std::string read_file_undated(const std::filesystem::path& path) {
+  return without_las_date(read_file(path));
+}
+
 std::string cli_path() {
   const char* configured = std::getenv("VBNOISE_CLI");
   return configured != nullptr ? configured : VBNOISE_CLI_PATH;

@@ -26,6 +26,13 @@ class TempDir {
 /// The bytes of `path` (empty when it cannot be read).
 std::string read_file(const std::filesystem::path& path);
 
+/// `bytes` with a LAS file's creation day and year (header bytes 90-93) zeroed, other bytes as
+/// they are: two runs either side of midnight (UTC) write the same points under two dates.
+std::string without_las_date(std::string bytes);
+
+/// without_las_date(read_file(path)): for comparing two runs' outputs byte for byte.
+std::string read_file_undated(const std::filesystem::path& path);
+
 /// Writes `text` to `path` verbatim.
 void write_text(const std::filesystem::path& path, const std::string& text);
 
