@@ -1,17 +1,20 @@
 #!/usr/bin/python3
-"""How far apart a thin part's two walls are, against what each method reads there.
+"""Where on a mesh each method reads the noise wrong: its vertices binned by a local size.
 
-    /usr/bin/python3 scripts/wall_thickness.py [OUT_DIR] [--mesh blade] [--set C]
+    /usr/bin/python3 scripts/binned_bias.py [OUT_DIR] [--mesh blade] [--set C] [--by thickness]
 
 Reads a closed mesh of ../shared/data/meshes (VBNOISE_DATA overrides the folder) and the
 estimates that scripts/validate.py left in OUT_DIR (default out/validation) for its vertices
-(MESH_v_SET_METHOD.ply, in the mesh's vertex order). Each vertex's wall thickness t is the
-distance from it along its inward normal (area-weighted, the mesh wound outward) to the first
-triangle hit. Prints a Markdown table by bins of t / d (d: the vertices' mean nearest-neighbour
-distance): the vertices in the bin, each method's median reading with no noise (set 0, units of
-d) and its median per-point estimate / truth - 1 at the chosen set, beside what one sheet made
-of both walls would read, sqrt(1 + (t / 2 sigma)^2) - 1 with sigma the set's noise, where
-t < 3.5 sigma: thinner than that, diff's split (sheet_split) cannot part the walls.
+(MESH_v_SET_METHOD.ply, in the mesh's vertex order), and bins the vertices by one of:
+- thickness: the distance t from the vertex along its inward normal (area-weighted, the mesh
+  wound outward) to the first triangle hit, the far wall of a thin part, in units of d (the
+  vertices' mean nearest-neighbour distance). A last column gives what one sheet made of both
+  walls would read, sqrt(1 + (t / 2 sigma)^2) - 1 with sigma the set's noise, where
+  t < 3.5 sigma: thinner than that, diff's split (sheet_split) cannot part the walls;
+- radius: r / sigma, with r the distance from the clean vertex to its k-th nearest (k = 100,
+  as validate.py's estimates) and sigma the set's noise.
+Prints a Markdown table: the vertices in each bin, each method's median reading with no noise
+(set 0, units of d) and its median per-point estimate / truth - 1 at the chosen set.
 """
 
 import argparse
@@ -22,11 +25,11 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from validate import METHODS, read_ply_field  # noqa: E402
+from validate import K, METHODS, read_ply_field  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 NOISE_D = {"A": 0.5, "B": 1.0, "C": 2.0}  # the sets' noise, units of d (validate.py)
-BINS = [0, 1, 2, 3, 4, 6, 10, np.inf]
+BINS = {"thickness": [0, 1, 2, 3, 4, 6, 10, np.inf], "radius": [0, 2, 3, 4, 6, 8, 12, np.inf]}
 
 
 def read_off(path):
@@ -42,14 +45,15 @@ def read_off(path):
     return vertices, faces[:, 1:]
 
 
-def mean_spacing(vertices, chunk=512):
-    """Mean distance from each vertex to its nearest other vertex."""
-    nearest = []
+def kth_distances(vertices, ks, chunk=256):
+    """Distance from each vertex to its k-th nearest other vertex, one column per k in ks."""
+    out = []
     for s in range(0, len(vertices), chunk):
         d2 = ((vertices[s:s + chunk, None, :] - vertices[None]) ** 2).sum(-1)
         d2[np.arange(len(d2)), np.arange(s, s + len(d2))] = np.inf
-        nearest.append(np.sqrt(d2.min(1)))
-    return float(np.concatenate(nearest).mean())
+        part = np.partition(d2, [k - 1 for k in ks], axis=1)
+        out.append(np.sqrt(part[:, [k - 1 for k in ks]]))
+    return np.concatenate(out)
 
 
 def thickness(vertices, faces, chunk=256):
@@ -83,6 +87,7 @@ def main():
     parser.add_argument("out_dir", nargs="?", default=str(ROOT / "out" / "validation"))
     parser.add_argument("--mesh", default="blade")
     parser.add_argument("--set", default="C", choices=sorted(NOISE_D))
+    parser.add_argument("--by", default="thickness", choices=sorted(BINS))
     args = parser.parse_args()
     data = Path(os.environ.get("VBNOISE_DATA", ROOT.parent / "shared" / "data"))
     mesh = data / "meshes" / f"{args.mesh}.off"
@@ -93,32 +98,46 @@ def main():
     if not (out / f"{args.mesh}_v_{args.set}_diff.ply").exists():
         sys.exit(f"{out} holds no {args.mesh}_v_{args.set} estimates: run scripts/validate.sh")
     vertices, faces = read_off(mesh)
-    d = mean_spacing(vertices)
-    t = thickness(vertices, faces) / d
+    distances = kth_distances(vertices, [1, K])
+    d = float(distances[:, 0].mean())
     sigma = NOISE_D[args.set]
-    print(f"{args.mesh}: {len(vertices)} vertices, d = {d:.4g}, median thickness"
-          f" {np.median(t):.2f} d, {np.mean(t < 2 * sigma):.1%} of the vertices under"
-          f" 2 sigma = {2 * sigma:g} d of set {args.set}\n")
+    if args.by == "thickness":
+        t = thickness(vertices, faces) / d
+        print(f"{args.mesh}: {len(vertices)} vertices, d = {d:.4g}, median thickness"
+              f" {np.median(t):.2f} d, {np.mean(t < 2 * sigma):.1%} of the vertices under"
+              f" 2 sigma = {2 * sigma:g} d of set {args.set}\n")
+    else:
+        t = distances[:, 1] / (sigma * d)
+        spread = " / ".join(f"{q:.2f}" for q in np.percentile(t * sigma, [10, 50, 90]))
+        print(f"{args.mesh}: {len(vertices)} vertices, d = {d:.4g}, r / d at the 10th / 50th /"
+              f" 90th percentile {spread}, {np.mean(t < 2):.1%} of the vertices with"
+              f" r < 2 sigma at set {args.set}\n")
     zero = {m: read_ply_field(out / f"{args.mesh}_v_0_{m}.ply", "scalar_sigma") / d
             for m in METHODS}
     ratio = {}
     for m in METHODS:
         path = out / f"{args.mesh}_v_{args.set}_{m}.ply"
         ratio[m] = read_ply_field(path, "scalar_sigma") / read_ply_field(path, "scalar_true_sigma")
-    print("| t / d | vertices | " + " | ".join(f"{m} set 0 (d)" for m in METHODS) + " | "
-          + " | ".join(f"{m} set {args.set}" for m in METHODS) + " | one sheet |")
-    print("|---|" + "---:|" * (2 + 2 * len(METHODS)))
+    sheet_column = args.by == "thickness"
+    print(f"| {'t / d' if sheet_column else 'r / sigma'} | vertices | "
+          + " | ".join(f"{m} set 0 (d)" for m in METHODS) + " | "
+          + " | ".join(f"{m} set {args.set}" for m in METHODS)
+          + (" | one sheet |" if sheet_column else " |"))
+    print("|---|" + "---:|" * (1 + 2 * len(METHODS) + sheet_column))
     hit = np.isfinite(t)
+    bins = BINS[args.by]
     rows = [(f"[{lo:g}, {hi:g})", hit & (t >= lo) & (t < hi), hi <= 3.5 * sigma)
-            for lo, hi in zip(BINS[:-1], BINS[1:])]
-    rows.append(("no wall hit", ~hit, False))
+            for lo, hi in zip(bins[:-1], bins[1:])]
+    if not hit.all():
+        rows.append(("no wall hit", ~hit, False))
     for label, inside, one_sheet in rows:
         if not inside.any():
             continue
         cells = [f"{np.nanmedian(zero[m][inside]):.2f}" for m in METHODS]
         cells += [f"{np.nanmedian(ratio[m][inside]) - 1:+.0%}" for m in METHODS]
-        sheet = np.median(np.sqrt(1 + (t[inside] / (2 * sigma)) ** 2)) - 1
-        cells.append(f"{sheet:+.0%}" if one_sheet else "")
+        if sheet_column:
+            sheet = np.median(np.sqrt(1 + (t[inside] / (2 * sigma)) ** 2)) - 1
+            cells.append(f"{sheet:+.0%}" if one_sheet else "")
         print(f"| {label} | {inside.sum()} | " + " | ".join(cells) + " |")
 
 
