@@ -296,19 +296,16 @@ template <int Terms>
 double trend_share(const SurfaceTrend& trend, std::span<const Eigen::Vector3d> points, int self,
                    std::span<const Candidate> candidates, double scale,
                    const Eigen::Matrix<double, Terms, 1>& w) {
-  std::vector<int> index;
-  std::vector<double> coefficient;
-  index.reserve(candidates.size() + 1);
-  coefficient.reserve(candidates.size() + 1);
+  TrendTerms g{};
   const Eigen::Vector3d& q = points[self];
   for (const Candidate& c : candidates) {
     const Eigen::Vector3d& p = points[c.second];
-    index.push_back(c.second);
-    coefficient.push_back(w.dot(terms<Terms>((p.x() - q.x()) * scale, (p.y() - q.y()) * scale)));
+    const double coefficient =
+        w.dot(terms<Terms>((p.x() - q.x()) * scale, (p.y() - q.y()) * scale));
+    add_trend_terms(trend, p, coefficient, g);
   }
-  index.push_back(self);
-  coefficient.push_back(-1.0);
-  return absorbed_variance(trend, points, index, coefficient);
+  add_trend_terms(trend, q, -1.0, g);
+  return absorbed_variance(trend, g);
 }
 
 /// The pseudo-residuals of point `self` predicted from `candidates`: (z_q - a)^2 / (1 + h) /

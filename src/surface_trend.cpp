@@ -141,16 +141,18 @@ SurfaceTrend surface_trend(std::span<const Eigen::Vector3d> points, double r) {
   return trend;
 }
 
-double absorbed_variance(const SurfaceTrend& trend, std::span<const Eigen::Vector3d> points,
-                         std::span<const int> index, std::span<const double> coefficient) {
+void add_trend_terms(const SurfaceTrend& trend, const Eigen::Vector3d& point, double c,
+                     TrendTerms& g) {
+  if (trend.degree == 0) return;
+  const int terms = static_cast<int>(trend.normal.rows());
+  std::array<double, kTerms> b;
+  terms_at(point.x() / trend.r, point.y() / trend.r, terms, b);
+  for (int i = 0; i < terms; ++i) g[i] += c * b[i];
+}
+
+double absorbed_variance(const SurfaceTrend& trend, TrendTerms g) {
   if (trend.degree == 0) return 0.0;
   const int terms = static_cast<int>(trend.normal.rows());
-  std::array<double, kTerms> g{}, b;
-  for (std::size_t j = 0; j < index.size(); ++j) {
-    const Eigen::Vector3d& p = points[index[j]];
-    terms_at(p.x() / trend.r, p.y() / trend.r, terms, b);
-    for (int i = 0; i < terms; ++i) g[i] += coefficient[j] * b[i];
-  }
   // g^T (P^T L D L^T P)^-1 g = |D^-1/2 L^-1 P g|^2: one triangular solve, not the two of solve().
   const auto& transpositions = trend.normal.transpositionsP();
   for (int i = 0; i < terms; ++i) std::swap(g[i], g[transpositions.indices()(i)]);

@@ -106,8 +106,11 @@ TEST(SurfaceTrend, AbsorbedVarianceIsTheProjectionsShareOfACombination) {
   const Eigen::MatrixXd q = qr.householderQ() * Eigen::MatrixXd::Identity(points.size(), 28);
   const double expected = (q.transpose() * a).squaredNorm();
   EXPECT_GT(expected, 0.01);
-  EXPECT_NEAR(absorbed_variance(trend, points, index, coefficient), expected,
-              1e-10 * a.squaredNorm());
+  TrendTerms g{};
+  for (std::size_t j = 0; j < index.size(); ++j) {
+    add_trend_terms(trend, points[index[j]], coefficient[j], g);
+  }
+  EXPECT_NEAR(absorbed_variance(trend, g), expected, 1e-10 * a.squaredNorm());
 }
 
 /// The least-squares quadric's coefficients in u = x / r, v = y / r (1, u, v, u^2, u v, v^2),
@@ -170,9 +173,11 @@ TEST(SurfaceTrend, NothingOnALine) {
   EXPECT_TRUE(trend.height.empty());
   EXPECT_TRUE(trend.slope_squared.empty());
   EXPECT_EQ(trend.degree, 0);
-  const std::vector<int> index = {0, 1};
-  const std::vector<double> coefficient = {1.0, -1.0};
-  EXPECT_EQ(absorbed_variance(trend, points, index, coefficient), 0.0);
+  TrendTerms g{};
+  add_trend_terms(trend, points[0], 1.0, g);
+  add_trend_terms(trend, points[1], -1.0, g);
+  EXPECT_EQ(g, TrendTerms{});
+  EXPECT_EQ(absorbed_variance(trend, g), 0.0);
 }
 
 }  // namespace

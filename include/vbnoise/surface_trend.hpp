@@ -4,6 +4,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 
+#include <array>
 #include <span>
 #include <vector>
 
@@ -39,12 +40,20 @@ struct SurfaceTrend {
 ///   tilt factor 1 + |grad|^2 it read the vertex meshes 3-4 points lower at 2 d of noise.
 SurfaceTrend surface_trend(std::span<const Eigen::Vector3d> points, double r);
 
-/// The share of the noise of sum_j c_j z_j (over `index`, with c_j = `coefficient`) that the
-/// trend takes with it: the combination of the detrended heights z - T has noise variance
+/// A combination of the trend's terms, g = sum_j c_j b(p_j), b(p) the terms at point p (the
+/// first trend.normal.rows() entries are used).
+using TrendTerms = std::array<double, kMaxTrendTerms>;
+
+/// Adds c b(`point`) to `g` (`point` in the frame of surface_trend's points; nothing without a
+/// trend): absorbed_variance's g, built one point at a time with no buffer of points.
+void add_trend_terms(const SurfaceTrend& trend, const Eigen::Vector3d& point, double c,
+                     TrendTerms& g);
+
+/// The share of the noise of sum_j c_j z_j that the trend takes with it, for g = sum_j c_j
+/// b(p_j) (add_trend_terms): the combination of the detrended heights z - T has noise variance
 /// sigma^2 (sum_j c_j^2 - absorbed_variance) for independent noise of variance sigma^2, because
-/// T = P z with P the projection onto the trend's terms. absorbed_variance = g^T (B^T B)^-1 g,
-/// g = sum_j c_j b(points[index_j]). 0 without a trend.
-double absorbed_variance(const SurfaceTrend& trend, std::span<const Eigen::Vector3d> points,
-                         std::span<const int> index, std::span<const double> coefficient);
+/// T = P z with P the projection onto the trend's terms. absorbed_variance = g^T (B^T B)^-1 g.
+/// 0 without a trend.
+double absorbed_variance(const SurfaceTrend& trend, TrendTerms g);
 
 }  // namespace vbnoise
