@@ -137,6 +137,9 @@ def row(model, set_name, method, estimate, comparison, clean_d):
          "mean": points["mean"] * ratio, "var": points["variance"] * ratio ** 2,
          "normals": estimate["normals"], "fits": estimate["fits"],
          "without": estimate["points_without_estimate"]}
+    large, ok = estimate.get("fits_with_large_noise"), estimate["fit_status"].get("ok", 0)
+    if large is not None and ok > 0:  # the scheduled methods; not in an older run's JSON
+        r["large"] = large["count"] / ok
     if comparison is not None:
         rms = comparison["displacement_rms"]
         r.update(rms=rms / clean_d if rms is not None else None, bias=comparison["bias"],
@@ -326,6 +329,29 @@ def targets(results):
                     "<= 0.03", o["label"], o["medrel"] - b["medrel"] <= 0.03,
                     f"{o['medrel'] - b['medrel']:+.3f}"))
     return out
+
+
+def warning_table(results, warn_share=0.1):
+    """Sets A-C, each model: the share of the default's fits with sigma above 0.25 r (the
+    summary warns from warn_share on) beside every method's bias. Returns the table and the
+    figures for the text: (rows warned, rows, largest |bias| of the default without a warning)."""
+    rows, warned, quiet = [], 0, []
+    for set_name in ("A", "B", "C"):
+        for model in model_order(results, [set_name]):
+            rs = {r["method"]: r for r in pick(results, model=model, set=set_name)}
+            share = rs[DEFAULT].get("large")
+            if share is None:
+                continue
+            if share >= warn_share:
+                warned += 1
+            else:
+                quiet.append(abs(rs[DEFAULT]["bias"]))
+            cell = f"{100 * share:.0f}%"
+            rows.append([rs[DEFAULT]["label"], set_name,
+                         f"**{cell}**" if share >= warn_share else cell]
+                        + [pct(rs[m]["bias"]) for m in METHODS])
+    header = ["model", "set", f"{DEFAULT}'s fits above 0.25 r"] + [f"bias {m}" for m in METHODS]
+    return table(header, rows), warned, len(rows), max(quiet, default=None)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -533,6 +559,20 @@ def document(results, bunny, cmp, checks, have_data, data, seconds, reuse):
     for c in lost:
         w(f"- {c[4]}")
     w("")
+    warnings, warned, rows, quiet_worst = warning_table(results)
+    if rows:
+        w("## 8. Where the summary warns: noise large against r\n")
+        w("`estimate` warns when at least a tenth of the ok fits have sigma above 0.25 r (their "
+          "neighbourhood spans less than 4 sigma of surface): noise that large against r reads "
+          "low, and shape that large reads as noise; a larger `--k` widens r "
+          "(`docs/method-notes.md`, *Limits*). The share of the default's fits above 0.25 r, "
+          "in bold where it warns, beside each method's bias:\n")
+        w(warnings)
+        w("")
+        w(f"It warns on {warned} of these {rows} rows."
+          + (f" Where it does not, {DEFAULT}'s |bias| is at most {100 * quiet_worst:.1f}%."
+             if quiet_worst is not None else ""))
+        w("")
     return "\n".join(out)
 
 

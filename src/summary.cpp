@@ -107,10 +107,12 @@ std::vector<long> tally_points(const SummaryPart& part, double d, SummaryFigures
   return ids;
 }
 
-/// The first pass over the fits: counts by status and lattice, and the sum of sigma / d.
+/// The first pass over the fits: counts by status and lattice, the ok fits with large noise,
+/// and the sum of sigma / d.
 void tally_fits(const SummaryPart& part, double d, SummaryFigures& f, ExactSum& sum) {
   constexpr int kStatuses = static_cast<int>(FitStatus::not_converged) + 1;
-  std::vector<std::int64_t> totals(1 + kStatuses, 0);
+  constexpr int kLarge = 1 + kStatuses;  // where totals counts the fits with large noise
+  std::vector<std::int64_t> totals(kLarge + 1, 0);
   std::map<int, std::int64_t> lattices;
   part.fits([&](std::span<const FitRecord> fits) {
     for (const FitRecord& fit : fits) {
@@ -119,6 +121,7 @@ void tally_fits(const SummaryPart& part, double d, SummaryFigures& f, ExactSum& 
       if (status >= 0 && status < kStatuses) ++totals[1 + status];
       if (fit.status != FitStatus::ok) continue;
       sum.add(fit.sigma / d);
+      if (fit.sigma > kLargeNoiseOverRadius * fit.radius) ++totals[kLarge];
       if (fit.m > 0) ++lattices[fit.m];  // vb only: diff fits have no lattice
     }
   });
@@ -135,7 +138,8 @@ void tally_fits(const SummaryPart& part, double d, SummaryFigures& f, ExactSum& 
           static_cast<std::size_t>(totals[1 + s]);
     }
   }
-  const std::int64_t* in = totals.data() + 1 + kStatuses;
+  f.large_noise_fits = static_cast<std::size_t>(totals[kLarge]);
+  const std::int64_t* in = totals.data() + kLarge + 1;
   for (long m : sides) f.lattice_counts[static_cast<int>(m)] = static_cast<std::size_t>(*in++);
   sum = take_sum(in);
   f.ok_fits = f.status_counts.count("ok") ? f.status_counts["ok"] : 0;
@@ -242,6 +246,11 @@ void source_quantiles(const SummaryPart& part, const std::vector<long>& ids, Sum
   }
 }
 
+/// Whether enough of the ok fits have noise large against their radius to warn of it.
+bool large_noise_warning(const SummaryFigures& f) {
+  return f.ok_fits > 0 && double(f.large_noise_fits) >= kLargeNoiseWarningShare * double(f.ok_fits);
+}
+
 /// The run's total time, as both forms of the summary report it.
 double total_seconds(const NoiseEstimate& e, const SummaryContext& c) {
   const StageTimes& t = e.times;
@@ -305,6 +314,8 @@ std::string summary_json(const NoiseEstimate& e, const SummaryFigures& f, const 
       {"mean_spacing_d", e.mean_spacing},
       {"fits", f.fits},
       {"fit_status", f.status_counts},
+      {"fits_with_large_noise",
+       {{"sigma_over_r_above", kLargeNoiseOverRadius}, {"count", f.large_noise_fits}}},
       {"points_without_estimate", e.without_estimate},
       {"sigma_over_d",
        {{"points", {{"mean", f.per_point.mean}, {"variance", f.per_point.variance}}},
@@ -360,6 +371,14 @@ std::string summary_text(const NoiseEstimate& e, const SummaryFigures& f, const 
       "time (s):           read {:.3f}  index {:.3f}  spacing {:.3f}  schedule {:.3f}  "
       "fits {:.3f}  merge {:.3f}  write {:.3f}  total {:.3f}\n",
       c.read_s, t.index, t.spacing, t.schedule, t.fits, t.merge, c.write_s, total_seconds(e, c));
+  if (large_noise_warning(f)) {
+    s += fmt::format(
+        "warning:            sigma is above {} r in {:.1f}% of the ok fits ({} of {}): noise this\n"
+        "                    large against the fit radius r reads low; a larger --k widens r\n"
+        "                    (docs/method-notes.md, Limits)\n",
+        kLargeNoiseOverRadius, 100.0 * double(f.large_noise_fits) / double(f.ok_fits),
+        f.large_noise_fits, f.ok_fits);
+  }
   if (e.without_estimate > 0) {
     s += fmt::format("warning:            {} points have no estimate (NaN)\n", e.without_estimate);
   }

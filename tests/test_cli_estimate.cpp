@@ -106,6 +106,47 @@ TEST(CliEstimate, WritesSigmaAndASummary) {
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), report["fits"].get<int>() + 1);
 }
 
+/// Mean sigma of `estimate` over the displacement RMS of `truth` (the CLI's outputs).
+double mean_over_rms(const std::filesystem::path& estimate, const std::filesystem::path& truth) {
+  const PointCloud cloud = io::read_point_cloud(estimate), clean = io::read_point_cloud(truth);
+  const std::vector<double>& sigma = cloud.find_scalar("scalar_sigma")->values;
+  const std::vector<double>& shift = clean.find_scalar("scalar_displacement")->values;
+  double mean = 0.0, squares = 0.0;
+  for (std::size_t i = 0; i < sigma.size(); ++i) {
+    mean += sigma[i] / double(sigma.size());
+    squares += shift[i] * shift[i] / double(shift.size());
+  }
+  return mean / std::sqrt(squares);
+}
+
+TEST(CliEstimate, WarnsOfNoiseLargeAgainstRAndALargerKReadsIt) {
+  // Noise of 4 d on an even sphere, where r is about 11.5 d at k = 100: the neighbourhoods span
+  // less than 4 sigma, the estimate reads low, and the summary says so. With k = 300 (r about
+  // 20 d) it reads the noise, with no warning.
+  TempDir dir;
+  const auto input = dir / "sphere.ply";
+  ASSERT_EQ(run_cli({"generate", "sphere", "-o", input.string(), "--points", "8000", "--sigma", "4",
+                     "--cancel", "0", "--seed", "3"})
+                .exit_code,
+            0);
+  const auto narrow = dir / "k100.ply", wide = dir / "k300.ply";
+  CliResult result = run_cli(
+      {"estimate", input.string(), "-o", narrow.string(), "--json", (dir / "k100.json").string()});
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  EXPECT_THAT(result.out, HasSubstr("warning:            sigma is above 0.25 r in"));
+  EXPECT_THAT(result.out, HasSubstr("a larger --k widens r"));
+  const auto report = nlohmann::json::parse(read_file(dir / "k100.json"));
+  const double large = report["fits_with_large_noise"]["count"].get<double>();
+  EXPECT_GE(large, 0.1 * report["fit_status"]["ok"].get<double>());
+  EXPECT_EQ(report["fits_with_large_noise"]["sigma_over_r_above"].get<double>(), 0.25);
+  EXPECT_LT(mean_over_rms(narrow, input), 0.93);
+
+  result = run_cli({"estimate", input.string(), "-o", wide.string(), "--k", "300"});
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  EXPECT_THAT(result.out, Not(HasSubstr("0.25 r")));
+  EXPECT_NEAR(mean_over_rms(wide, input), 1.0, 0.03);
+}
+
 TEST(CliEstimate, OutputBytesIdenticalForOneTwoAndEightThreads) {
   TempDir dir;
   const auto input = generated_sphere(dir, 3000);

@@ -245,6 +245,8 @@ SummaryInputs summary_inputs() {
   for (int f = 0; f < 3000; ++f) {
     FitRecord fit;
     fit.sigma = spread(rng);
+    fit.radius = fit.sigma * (f % 5 == 0 ? 3.0 : 4.0);  // every fifth with large noise; the
+                                                        // others exactly at the limit, 0.25 r
     fit.m = 4 + f % 3;
     fit.status = f % 11 == 0 ? FitStatus::not_converged : FitStatus::ok;
     if (fit.status != FitStatus::ok) fit.sigma = std::numeric_limits<double>::quiet_NaN();
@@ -264,6 +266,7 @@ void expect_same_bits(const SummaryFigures& a, const SummaryFigures& b) {
   EXPECT_EQ(bits(a.per_fit.variance), bits(b.per_fit.variance));
   EXPECT_EQ(a.status_counts, b.status_counts);
   EXPECT_EQ(a.lattice_counts, b.lattice_counts);
+  EXPECT_EQ(a.large_noise_fits, b.large_noise_fits);
   ASSERT_EQ(a.sources.size(), b.sources.size());
   for (std::size_t s = 0; s < a.sources.size(); ++s) {
     EXPECT_EQ(a.sources[s].id, b.sources[s].id);
@@ -299,6 +302,9 @@ TEST(SummaryFigures, InMemoryFiguresAreTheSortedAndSummedValues) {
   EXPECT_EQ(f.ok_fits, 3000u - 273u);
   EXPECT_EQ(f.status_counts.at("not_converged"), 273u);
   EXPECT_EQ(f.lattice_counts.size(), 3u);
+  // Every fifth fit but the not-converged ones (every 55th): 600 - 55. A fit exactly at
+  // 0.25 r is not above it.
+  EXPECT_EQ(f.large_noise_fits, 545u);
   ASSERT_EQ(f.sources.size(), 3u);
   for (const SourceSigma& s : f.sources) {
     std::vector<double> mine;
@@ -332,6 +338,35 @@ TEST(SummaryFigures, InMemoryFiguresAreTheSortedAndSummedValues) {
   EXPECT_TRUE(none.sources.empty());
   EXPECT_EQ(none.per_point.mean, f.per_point.mean);
   EXPECT_FALSE(summary_figures(e, {}).by_source);
+}
+
+TEST(SummaryText, WarnsWhenATenthOfTheFitsHaveNoiseLargeAgainstTheirRadius) {
+  const SummaryInputs in = summary_inputs();
+  NoiseEstimate e = estimate_of(in);
+  SummaryContext context;
+  context.method = "diff";
+  // 545 of the 2727 ok fits (20.0%) are above 0.25 r.
+  std::string text = summary_text(e, context);
+  EXPECT_NE(text.find("warning:            sigma is above 0.25 r in 20.0% of the ok fits "
+                      "(545 of 2727)"),
+            std::string::npos)
+      << text;
+  const auto json = summary_json(e, context);
+  EXPECT_NE(json.find("\"fits_with_large_noise\": {\n    \"sigma_over_r_above\": 0.25,\n"
+                      "    \"count\": 545\n  }"),
+            std::string::npos)
+      << json;
+  // 273 of 2727 (just over a tenth): warned of.
+  for (std::size_t f = 0; f < e.fits.size(); f += 10) e.fits[f].radius = 4.0 * e.fits[f].sigma;
+  text = summary_text(e, context);
+  EXPECT_NE(text.find("sigma is above 0.25 r in 10.0% of the ok fits (273 of 2727)"),
+            std::string::npos)
+      << text;
+  // 272 (just under): counted, not warned of.
+  e.fits[5].radius = 4.0 * e.fits[5].sigma;
+  EXPECT_EQ(summary_figures(e, {}).large_noise_fits, 272u);
+  text = summary_text(e, context);
+  EXPECT_EQ(text.find("0.25 r"), std::string::npos) << text;
 }
 
 TEST(SummaryFigures, SplitIntoPartsGiveTheWholeRunsBits) {

@@ -47,6 +47,14 @@ struct Moments {
   std::size_t count = 0;  // finite values
 };
 
+/// A fit whose sigma is above this share of its radius r spans less than 4 sigma of surface.
+/// Noise that large against the neighbourhood reads low: on a sphere at k = 100 with 68% of the
+/// fits above it, diff read 12% low, and with k = 300, none above it and 1% low
+/// (docs/method-notes.md, Limits).
+inline constexpr double kLargeNoiseOverRadius = 0.25;
+/// The summary warns when at least this share of the ok fits is above kLargeNoiseOverRadius.
+inline constexpr double kLargeNoiseWarningShare = 0.1;
+
 /// What the summary computes from sigma per point and from the fit records. Every sum is exact
 /// and every median an exact order statistic, so the figures have the same bits however the
 /// run was split into tiles or ranks.
@@ -57,6 +65,8 @@ struct SummaryFigures {
   Moments per_fit;                                   // sigma / d over the ok fits
   std::map<std::string, std::size_t> status_counts;  // fits by status name (to_string)
   std::map<int, std::size_t> lattice_counts;         // ok fits by lattice side m (vb only)
+  std::size_t large_noise_fits = 0;                  // ok fits with sigma above
+                                                     // kLargeNoiseOverRadius of their r
   bool by_source = false;                            // whether the run has point source IDs
   std::vector<SourceSigma> sources;                  // by increasing ID; empty without IDs
 };

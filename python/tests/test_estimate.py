@@ -45,6 +45,10 @@ def test_result_arrays(sphere):
     assert set(fits.dtype.names) >= {"centre", "radius", "point_count", "sigma", "m", "c_kl", "status"}
     assert len(fits) == result.summary()["fits"]
     assert (fits["status"] == b"ok").sum() > 0
+    ok = fits["status"] == b"ok"
+    large = result.summary()["fits_with_large_noise"]
+    assert large["sigma_over_r_above"] == 0.25
+    assert large["count"] == (fits["sigma"][ok] > 0.25 * fits["radius"][ok]).sum()
     assert set(result.times) == {"index", "spacing", "schedule", "fits", "merge"}
 
 
