@@ -39,9 +39,11 @@ GlobalFrame global_frame(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, s
   if (!(radius > 0.0)) radius = 1.0;  // every point coincides: one cell
   frame.radius = radius;
   frame.cell = radius;
-  // Distances are at most sqrt(3) largest < 2^(e + 1); 2^62 units per 2^e leave room for 2^40
-  // points in 128 bits.
-  frame.unit = largest > 0.0 ? std::ldexp(1.0, std::ilogb(largest) - 62) : 1.0;
+  // With 2^e <= largest < 2^(e + 1), a distance within the box is at most sqrt(3) largest <
+  // 2^(e + 2): below 2^62 units of 2^(e - 60), so llround's 63 bits hold it (a far point's
+  // nearest-neighbour distance, a fit's r and sigma), and 2^40 of them fit in 128 bits. Units of
+  // 2^(e - 62) overflowed there and made d negative.
+  frame.unit = largest > 0.0 ? std::ldexp(1.0, std::ilogb(largest) - 60) : 1.0;
   return frame;
 }
 

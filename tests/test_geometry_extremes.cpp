@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -56,6 +57,31 @@ TEST(GeometryExtremes, TwoFarClustersEachKeepTheirOwnNoise) {
   EXPECT_EQ(e.without_estimate, 0u);
   EXPECT_NEAR(median_sigma(e, 0, 3000) / 0.002, 1.0, 0.25);
   EXPECT_NEAR(median_sigma(e, 3000, 6000) / 0.006, 1.0, 0.25);
+}
+
+TEST(GeometryExtremes, ALoneFarPointKeepsTheSpacingAndTheSurfacesNoise) {
+  // One point 1,000 units from a unit square: its nearest-neighbour distance is about the
+  // box's diagonal, which once overflowed the exact sum of distances and made d negative.
+  std::mt19937 random(5);
+  std::vector<Eigen::Vector3d> points;
+  add_noisy_square(points, 3000, 0.0, 1.0, 0.002, random);
+  points.emplace_back(1000.0, 1000.0, 1000.0);
+  double brute = 0.0;  // the mean nearest-neighbour distance, point by point
+  for (const Eigen::Vector3d& p : points) {
+    double nearest = std::numeric_limits<double>::infinity();
+    for (const Eigen::Vector3d& q : points) {
+      if (&p != &q) nearest = std::min(nearest, (p - q).squaredNorm());
+    }
+    brute += std::sqrt(nearest) / double(points.size());
+  }
+  for (NoiseMethod method : {NoiseMethod::diff, NoiseMethod::vb, NoiseMethod::plane}) {
+    EstimateOptions options;
+    options.method = method;
+    const NoiseEstimate e = estimate_noise(points, {}, options);
+    expect_sane(e, points.size());
+    EXPECT_NEAR(e.mean_spacing / brute, 1.0, 1e-12) << to_string(method);
+    EXPECT_NEAR(median_sigma(e, 0, 3000) / 0.002, 1.0, 0.25) << to_string(method);
+  }
 }
 
 TEST(GeometryExtremes, ASingleDenseBlobIsNoiseAtTheNeighbourhoodScale) {
