@@ -8,6 +8,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <stdexcept>
 
 #include "vbnoise/point_index.hpp"
@@ -40,22 +41,39 @@ void check_diff_options(const DiffOptions& diff) {
         fmt::format("diff's degree {} needs at least {} neighbours (its terms), not {}",
                     diff.degree, terms, diff.neighbours));
   }
-  if (!(diff.weight_radius > 0.0 && std::isfinite(diff.weight_radius))) {
-    throw std::invalid_argument("diff's weight_radius must be positive and finite (units of r)");
+  if (diff.neighbours > kMaxDiffNeighbours) {
+    throw std::invalid_argument(fmt::format("diff's neighbours must be at most {}, not {}",
+                                            kMaxDiffNeighbours, diff.neighbours));
+  }
+  if (!(diff.weight_radius >= kMinWeightRadius && diff.weight_radius <= kMaxBellRadius)) {
+    throw std::invalid_argument(
+        fmt::format("diff's weight_radius must be in [{}, {:g}] (units "
+                    "of r), not {}",
+                    kMinWeightRadius, kMaxBellRadius, diff.weight_radius));
   }
   // Below about 0.9 the points of a leaf cell could get no weight from their own fit.
-  if (!(diff.merge_radius >= 1.0 && std::isfinite(diff.merge_radius))) {
-    throw std::invalid_argument("diff's merge_radius must be >= 1 and finite (units of r)");
+  if (!(diff.merge_radius >= 1.0 && diff.merge_radius <= kMaxBellRadius)) {
+    throw std::invalid_argument(
+        fmt::format("diff's merge_radius must be in [1, {:g}] (units of r), not {}", kMaxBellRadius,
+                    diff.merge_radius));
   }
-  if (!(diff.sheet_split >= 0.0 && diff.sheet_split < 1.0)) {
-    throw std::invalid_argument("diff's sheet_split must be in [0, 1) (0: never split)");
+  if (!(diff.sheet_split >= 0.0 && diff.sheet_split <= kMaxSheetSplit)) {
+    throw std::invalid_argument(
+        fmt::format("diff's sheet_split must be in [0, {}] (0: never split), not {}",
+                    kMaxSheetSplit, diff.sheet_split));
   }
 }
 
 }  // namespace
 
 void check_estimate_options(const EstimateOptions& options) {
-  if (options.k < 1) throw std::invalid_argument(fmt::format("k must be >= 1, not {}", options.k));
+  if (options.k < 1 || options.k > kMaxK) {
+    throw std::invalid_argument(fmt::format("k must be in [1, {}], not {}", kMaxK, options.k));
+  }
+  if (options.threads < 0 || options.threads > kMaxThreads) {
+    throw std::invalid_argument(fmt::format("threads must be in [0, {}] (0: all cores), not {}",
+                                            kMaxThreads, options.threads));
+  }
   if (options.method == NoiseMethod::jet2 && options.k < 6) {
     throw std::invalid_argument("jet2 needs k >= 6 (six coefficients per neighbourhood)");
   }
@@ -76,8 +94,8 @@ void check_estimate_input(std::span<const Eigen::Vector3d> positions,
                           const EstimateOptions& options) {
   check_estimate_options(options);
   if (positions.size() < static_cast<std::size_t>(options.k) + 1) {
-    throw std::invalid_argument(
-        fmt::format("{} points: at least k + 1 = {} are needed", positions.size(), options.k + 1));
+    throw std::invalid_argument(fmt::format("{} points: at least k + 1 = {} are needed",
+                                            positions.size(), std::int64_t{options.k} + 1));
   }
   if (!normals.empty() && normals.size() != positions.size()) {
     throw std::invalid_argument("normals and positions differ in size");
@@ -87,6 +105,24 @@ void check_estimate_input(std::span<const Eigen::Vector3d> positions,
   }
   for (const Eigen::Vector3d& p : positions) {
     if (!p.allFinite()) throw std::invalid_argument("a coordinate is NaN or infinite");
+  }
+  if (!positions.empty()) {
+    Eigen::Vector3d lo = positions.front(), hi = lo;
+    for (const Eigen::Vector3d& p : positions) {
+      lo = lo.cwiseMin(p);
+      hi = hi.cwiseMax(p);
+    }
+    check_extent(lo, hi);
+  }
+}
+
+void check_extent(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+  const double extent = (hi - lo).maxCoeff();  // inf when hi - lo overflows
+  if (!(extent <= kMaxExtent)) {
+    throw std::invalid_argument(fmt::format(
+        "the points span {:.3g} units, more than the {:.0e} whose squared distances fit in a "
+        "double",
+        extent, kMaxExtent));
   }
 }
 

@@ -307,12 +307,13 @@ OutOfCoreRun estimate_out_of_core(const io::PointStream& input, const std::files
   auto start = Clock::now();
   const StreamBox box = stream_box(input, chunk);
   if (box.count < static_cast<std::uint64_t>(options.k) + 1) {
-    throw std::invalid_argument(
-        fmt::format("{} points: at least k + 1 = {} are needed", box.count, options.k + 1));
+    throw std::invalid_argument(fmt::format("{} points: at least k + 1 = {} are needed", box.count,
+                                            std::int64_t{options.k} + 1));
   }
   if (!box.lo.allFinite() || !box.hi.allFinite()) {
     throw std::invalid_argument("a coordinate is NaN or infinite");
   }
+  check_extent(box.lo, box.hi);
   if (box.lo == box.hi) throw std::invalid_argument("all points coincide");
   const GlobalFrame frame = global_frame(box.lo, box.hi, box.count, options.k);
   const TileGrid grid = tile_grid(frame, tiles, options.k);

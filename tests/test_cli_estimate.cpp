@@ -282,15 +282,22 @@ TEST(CliEstimateUsage, BadCommandLinesExitTwo) {
   EXPECT_FALSE(std::filesystem::exists(out));
 }
 
-// Each option in its range, but a quadric needs six predicting neighbours: the library says so.
+// Each option in its range, but a quadric needs six predicting neighbours and jet4 15: the
+// library says so, before the input is read, as a bad command line.
 TEST(CliEstimateBadInputOptions, AQuadricOfFourNeighbours) {
   TempDir dir;
   write_text(dir / "c.xyz", sphere_text(300));
   const auto out = dir / "o.ply";
-  const CliResult result = run_cli({"estimate", (dir / "c.xyz").string(), "-o", out.string(),
-                                    "--diff-degree", "2", "--diff-neighbours", "4"});
-  EXPECT_EQ(result.exit_code, 1);
-  EXPECT_THAT(result.err, HasSubstr("needs at least 6 neighbours"));
+  CliResult result = run_cli({"estimate", (dir / "c.xyz").string(), "-o", out.string(),
+                              "--diff-degree", "2", "--diff-neighbours", "4"});
+  EXPECT_EQ(result.exit_code, 2);
+  EXPECT_EQ(result.err,
+            "vbnoise estimate: error: diff's degree 2 needs at least 6 neighbours (its terms), "
+            "not 4\n");
+  result = run_cli({"estimate", (dir / "missing.xyz").string(), "-o", out.string(), "--method",
+                    "jet4", "--k", "10"});
+  EXPECT_EQ(result.exit_code, 2);  // not the missing file's exit 1: the input is not read
+  EXPECT_THAT(result.err, HasSubstr("jet4 needs k >= 15"));
   EXPECT_FALSE(std::filesystem::exists(out));
 }
 

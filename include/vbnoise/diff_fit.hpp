@@ -13,6 +13,13 @@
 namespace vbnoise {
 
 /// Options of fit_differences.
+/// The ranges of DiffOptions' fields that check_estimate_options accepts (the CLI's and
+/// Python's as well).
+inline constexpr int kMaxDiffNeighbours = 1000;  // neighbours: 3 (6 for degree 2) to this
+inline constexpr double kMinWeightRadius = 0.5;  // weight_radius: this to kMaxBellRadius
+inline constexpr double kMaxBellRadius = 1e6;    // weight_radius and merge_radius, units of r
+inline constexpr double kMaxSheetSplit = 0.999;  // sheet_split: 0 to this
+
 struct DiffOptions {
   int neighbours = 10;         // s: tangentially nearest members that predict each member
   int degree = 1;              // polynomial of the prediction: 1 plane (3 terms), 2 quadric (6)

@@ -28,6 +28,14 @@ bool parse_normal_source(std::string_view text, NormalSource& source);
 /// `cancelled` set and no per-point output.
 using ProgressCallback = std::function<bool(std::string_view stage, double fraction)>;
 
+/// The ranges check_estimate_options accepts (the CLI's and Python's as well).
+inline constexpr int kMaxK = 100000;      // k: 1 (3, 6 or 15 for the peers) to this
+inline constexpr int kMaxThreads = 1024;  // threads: 0 (all cores) to this
+/// Points spanning more than this (input units) are refused: their squared distances would
+/// overflow (1e150^2 = 1e300 of the double range's 1.8e308), and the k-d tree and the fits
+/// would see infinities.
+inline constexpr double kMaxExtent = 1e150;
+
 /// Options of estimate_noise. The defaults are the paper's, except the method (diff, see
 /// docs/method-notes.md; NoiseMethod::vb is the paper's).
 struct EstimateOptions {
@@ -71,9 +79,12 @@ struct NoiseEstimate {
   StageTimes times;
 };
 
-/// The checks of the options alone (k for the method, lmax_step, diff's options); throws
-/// std::invalid_argument with the reason.
+/// The checks of the options alone (k for the method, threads, lmax_step, diff's options, in
+/// the ranges above); throws std::invalid_argument with the reason.
 void check_estimate_options(const EstimateOptions& options);
+
+/// Throws std::invalid_argument when the box [lo, hi] spans more than kMaxExtent (or NaN).
+void check_extent(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi);
 
 /// The checks of estimate_noise's input, the options' included; throws std::invalid_argument
 /// as described there.
@@ -84,8 +95,8 @@ void check_estimate_input(std::span<const Eigen::Vector3d> positions,
 /// `normals` is empty or one vector per point. Computation happens on a copy recentred on the
 /// bounding-box centre, so georeferenced coordinates keep their precision.
 /// Throws std::invalid_argument when the set has fewer than k + 1 points, all points
-/// coincide, k < 1 (or too small for a peer's terms), normals are required but absent, sizes
-/// disagree, or an option is out of range (check_estimate_options).
+/// coincide, a coordinate is not finite, the points span more than kMaxExtent, normals are
+/// required but absent, sizes disagree, or an option is out of range (check_estimate_options).
 NoiseEstimate estimate_noise(std::span<const Eigen::Vector3d> positions,
                              std::span<const Eigen::Vector3d> normals,
                              const EstimateOptions& options = {});

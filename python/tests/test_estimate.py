@@ -95,10 +95,26 @@ def test_diff_options_are_the_clis(tmp_path, cli, sphere):
     assert not np.array_equal(result.sigma, vbnoise.estimate(sphere, k=60).sigma)
     with pytest.raises(ValueError, match="needs at least 6 neighbours"):
         vbnoise.estimate(sphere, diff_degree=2, diff_neighbours=4)
-    with pytest.raises(ValueError, match="merge_radius must be >= 1"):
-        vbnoise.estimate(sphere, diff_merge_radius=0.5)
-    with pytest.raises(ValueError, match=r"sheet_split must be in \[0, 1\)"):
-        vbnoise.estimate(sphere, diff_sheet_split=1.0)
+    # The CLI's ranges, checked by the library.
+    for options, message in [({"diff_merge_radius": 0.5}, r"merge_radius must be in \[1, 1e\+06\]"),
+                             ({"diff_sheet_split": 1.0}, r"sheet_split must be in \[0, 0.999\]"),
+                             ({"diff_weight_radius": 0.1}, r"weight_radius must be in \[0.5, "),
+                             ({"diff_neighbours": 1001}, "neighbours must be at most 1000"),
+                             ({"k": 2**31 - 1}, r"k must be in \[1, 100000\]"),
+                             ({"threads": 65537}, r"threads must be in \[0, 1024\]"),
+                             ({"threads": -1}, r"threads must be in \[0, 1024\]")]:
+        with pytest.raises(ValueError, match=message):
+            vbnoise.estimate(sphere, **options)
+
+
+def test_points_whose_squared_distances_overflow_are_refused(sphere):
+    # The CLI's message: 1e300 apart, squared distances are infinite.
+    with pytest.raises(ValueError, match=r"the points span .* more than the 1e\+150"):
+        vbnoise.estimate(sphere * 1e300)
+    far = sphere.copy()
+    far[0] = 1e151
+    with pytest.raises(ValueError, match="more than the 1e\\+150"):
+        vbnoise.estimate(far)
 
 
 def test_given_normals(sphere):

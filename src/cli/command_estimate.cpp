@@ -41,25 +41,6 @@ std::string fits_csv(const PointCloud& cloud, const NoiseEstimate& e) {
   return csv;
 }
 
-/// Distances between points farther apart than this overflow when squared (1e150^2 = 1e300 of
-/// the double range's 1.8e308), and the k-d tree and the fits would see infinities.
-constexpr double kMaxExtent = 1e150;
-
-void check_extent(const std::string& input, const PointCloud& cloud) {
-  Eigen::Vector3d lo = cloud.positions.front(), hi = lo;
-  for (const Eigen::Vector3d& p : cloud.positions) {
-    lo = lo.cwiseMin(p);
-    hi = hi.cwiseMax(p);
-  }
-  const double extent = (hi - lo).maxCoeff();  // inf when hi - lo overflows
-  if (!(extent <= kMaxExtent)) {
-    throw io::IoError(
-        fmt::format("{}: the points span {:.3g} units, more than the {:.0e} whose "
-                    "squared distances fit in a double",
-                    input, extent, kMaxExtent));
-  }
-}
-
 bool is_las(const std::string& path) {
   std::string extension = std::filesystem::path(path).extension().string();
   for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
@@ -158,7 +139,6 @@ int run_estimate(const EstimateArgs& args) {
   const PointCloud cloud = read_arena.execute([&] { return io::read_point_cloud(args.input); });
   const double read_s = seconds_since(start);
   throw_if_interrupted();
-  check_extent(args.input, cloud);
   const std::vector<bool> keep = class_selection(args, cloud);
   NoiseEstimate estimate;
   try {

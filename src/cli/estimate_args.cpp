@@ -2,6 +2,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <stdexcept>
 
 namespace vbnoise::cli {
 
@@ -24,11 +25,11 @@ void add_estimate_options(CLI::App& cmd, EstimateArgs& args) {
                  "fitting), over the same k neighbours")
       ->check(CLI::IsMember({"diff", "vb", "plane", "jet2", "jet4"}));
   cmd.add_option("--k", args.k, "Neighbours that set each fit's radius (default 100)")
-      ->check(CLI::Range(1, 100000));
+      ->check(CLI::Range(1, kMaxK));
   cmd.add_option("--threads", args.threads,
                  "Worker threads, 0 = all cores (default 0); "
                  "the output does not depend on it")
-      ->check(CLI::Range(0, 1024));
+      ->check(CLI::Range(0, kMaxThreads));
   cmd.add_option("--normals", args.normals, "Tangent planes: auto | given | pca (default auto)")
       ->check(CLI::IsMember({"auto", "given", "pca"}));
   cmd.add_option("--selection", args.selection,
@@ -36,22 +37,22 @@ void add_estimate_options(CLI::App& cmd, EstimateArgs& args) {
       ->check(CLI::IsMember({"first-increase", "exhaustive"}));
   cmd.add_option("--diff-neighbours", args.diff_neighbours,
                  "diff: tangentially nearest neighbours that predict each point (default 10)")
-      ->check(CLI::Range(3, 1000));
+      ->check(CLI::Range(3, kMaxDiffNeighbours));
   cmd.add_option("--diff-degree", args.diff_degree,
                  "diff: degree of the predicting polynomial, 1 plane | 2 quadric (default 1)")
       ->check(CLI::Range(1, 2));
   cmd.add_option("--diff-weight-radius", args.diff_weight_radius,
                  "diff: support of the bell that weighs a fit's points, units of r (default 4)")
-      ->check(CLI::Range(0.5, 1e6));
+      ->check(CLI::Range(kMinWeightRadius, kMaxBellRadius));
   cmd.add_option("--diff-merge-radius", args.diff_merge_radius,
                  "diff: support of the bell that merges a fit into its points, units of r "
                  "(default 2.83; vb's is 1)")
-      ->check(CLI::Range(1.0, 1e6));
+      ->check(CLI::Range(1.0, kMaxBellRadius));
   cmd.add_option("--diff-sheet-split", args.diff_sheet_split,
                  "diff: keep only the centre's wall of a thin shell when the heights about "
                  "their quadric split in two groups leaving less than this share of their sum "
                  "of squares within them (default 0.25; 0 never splits)")
-      ->check(CLI::Range(0.0, 0.999));
+      ->check(CLI::Range(0.0, kMaxSheetSplit));
   cmd.add_option("--fits", args.fits_csv, "Write one CSV row per local fit");
   cmd.add_option("--json", args.json, "Write the summary as JSON");
   cmd.add_option("--classes", args.classes,
@@ -99,6 +100,13 @@ std::string parse_estimate_args(const EstimateArgs& args, EstimateOptions& optio
       return "--tile-size takes a positive length, auto or none, not '" + args.tile_size + "'";
     }
     tiles.tile_size = size;
+  }
+  // The library's own checks (a peer's least k, a quadric's least neighbours), before the
+  // input is read: a bad command line, exit 2.
+  try {
+    check_estimate_options(options);
+  } catch (const std::invalid_argument& error) {
+    return error.what();
   }
   return {};
 }

@@ -31,9 +31,6 @@ double seconds_since(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
 }
 
-/// Distances between points farther apart than this overflow when squared: the limit of
-/// `vbnoise estimate`.
-constexpr double kMaxExtent = 1e150;
 constexpr std::size_t kChunk = 1 << 16;  // points read at a time
 
 std::string lower_extension(const std::string& path) {
@@ -83,12 +80,10 @@ void check_input(const std::string& input, const io::PointStream& stream,
                  const Eigen::Vector3d& hi) {
   const std::uint64_t count = stream.size();
   if (count > 0) {
-    const double extent = (hi - lo).maxCoeff();
-    if (!(extent <= kMaxExtent)) {
-      throw io::IoError(
-          fmt::format("{}: the points span {:.3g} units, more than the {:.0e} whose "
-                      "squared distances fit in a double",
-                      input, extent, kMaxExtent));
+    try {
+      check_extent(lo, hi);
+    } catch (const std::invalid_argument& error) {
+      throw io::IoError(input + ": " + error.what());
     }
   }
   std::vector<Eigen::Vector3d> positions, normals;
