@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <fcntl.h>
+#include <fmt/core.h>
 #include <algorithm>
 #include <chrono>
 #include <memory>
@@ -145,8 +146,9 @@ TEST(CliFaults, DiskFullKeepsTheEarlierFileAndLeavesNoTemporary) {
 // ---------------------------------------------------------------- signals
 
 #if VBNOISE_TEST_ASAN
-// The fits report progress once per batch of 4096 fits (src/estimate.cpp), about every 3.5 s
-// under ASan on 2 cores: there the bound only checks that the signal is honoured at all.
+// The fits report progress once per batch (2048 home fits for diff, src/diff_pooling.cpp),
+// which took up to 3.7 s under ASan on 2 cores when the batch was 4096 fits: there the bound
+// only checks that the signal is honoured at all.
 constexpr double kStopWithinSeconds = 10.0;
 #else
 constexpr double kStopWithinSeconds = 1.0;  // the bound, in the Release pass
@@ -182,6 +184,32 @@ TEST(CliFaults, SigintDuringTheFitsStopsWithin1sExit130) {
 
 TEST(CliFaults, SigtermDuringTheFitsStopsWithin1sExit143) {
   expect_stops_on(SIGTERM, 143);
+}
+
+TEST(CliFaults, ASecondSignalOfEitherKindStopsAtOnce) {
+  // A text file of 400,000 points: its reading reports no progress, so SIGINT waits for it to
+  // end; SIGTERM 50 ms later kills the process at once (its default action: no message).
+  TempDir dir;
+  const auto input = dir / "in.xyz";
+  {
+    std::string text;
+    for (int i = 0; i < 400000; ++i) text += fmt::format("{} {} {}\n", i % 1000, i / 1000, i % 7);
+    write_text(input, text);
+  }
+  const auto output = dir / "out.ply";
+  Background run({"estimate", input.string(), "-o", output.string(), "--method", "plane"},
+                 dir.path(), "run");
+  std::this_thread::sleep_for(std::chrono::milliseconds(150));
+  kill(run.pid(), SIGINT);
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  const auto sent = Clock::now();
+  kill(run.pid(), SIGTERM);
+  const int code = run.wait();
+  const double seconds = std::chrono::duration<double>(Clock::now() - sent).count();
+  EXPECT_EQ(code, 128 + SIGTERM) << run.err();
+  EXPECT_EQ(run.err(), "") << "killed, not stopped at the end of the read";
+  EXPECT_LT(seconds, 0.5);
+  EXPECT_EQ(entries(dir.path()), (std::vector<std::string>{"in.xyz", "run.err", "run.out"}));
 }
 
 // ---------------------------------------------------------------- concurrent writers
