@@ -237,6 +237,12 @@ LasPlan make_las_plan(const std::filesystem::path& path, const LasSource* source
                       std::uint64_t count, bool normals, const std::vector<FieldInfo>& scalars,
                       const PositionBounds& bounds);
 
+/// Throws the writer's "cannot write: ..." error when a value of point `point` (one per
+/// plan.inputs) does not fit the format's field it fills once rounded (NaN, a return number of
+/// 16, a classification of 300): records made from fields only.
+void check_las_values(const std::filesystem::path& path, const LasPlan& plan, const double* values,
+                      std::uint64_t point);
+
 /// Writes one record (plan.record_length bytes) at `out`: `base` is the input record (from a
 /// source), `values` holds one value per plan.inputs.
 void encode_las_record(const LasPlan& plan, std::string_view base, const Eigen::Vector3d& position,

@@ -47,6 +47,32 @@ std::size_t size_of(std::uint8_t data_type) {
   return extra_bytes_size(ExtraBytesDescriptor{data_type, 0, {}, 1.0, 0.0, {}});
 }
 
+/// The range [lo, hi] of an integer extra-bytes `data_type`; false for float and double.
+bool field_range(std::uint8_t data_type, double& lo, double& hi) {
+  const auto range = [&](auto zero) {
+    using T = decltype(zero);
+    lo = static_cast<double>(std::numeric_limits<T>::lowest());
+    hi = static_cast<double>(std::numeric_limits<T>::max());
+    return true;
+  };
+  switch (data_type) {
+    case kUChar:
+      return range(std::uint8_t{});
+    case kChar:
+      return range(std::int8_t{});
+    case kUShort:
+      return range(std::uint16_t{});
+    case kShort:
+      return range(std::int16_t{});
+    case kULong:
+      return range(std::uint32_t{});
+    case kLong:
+      return range(std::int32_t{});
+    default:
+      return false;
+  }
+}
+
 /// Writes `value` as `data_type` at `out`; integers are rounded and clamped, NaN becomes 0.
 void encode(char* out, std::uint8_t data_type, double value) {
   auto integer = [&](auto zero) {
@@ -207,8 +233,14 @@ void plan_extra_bytes(const std::filesystem::path& path, bool normals,
   std::vector<FieldInfo> fields = scalars;
   if (normals) {
     for (int axis = 0; axis < 3; ++axis) {
-      fields.push_back({std::string("n") + "xyz"[axis], ScalarType::float32,
-                        std::string("normal ") + "xyz"[axis]});
+      const std::string name = std::string("n") + "xyz"[axis];
+      if (find_field(scalars, name) >= 0 && !field_names.count(name)) {
+        // Two descriptors of one name: a reader would see only one of them.
+        fail(path, fmt::format("cannot write: scalar field {} is the name of the normals' extra "
+                               "bytes",
+                               name));
+      }
+      fields.push_back({name, ScalarType::float32, std::string("normal ") + "xyz"[axis]});
     }
   }
   std::size_t added = 0;
@@ -357,6 +389,27 @@ LasPlan make_las_plan(const std::filesystem::path& path, const LasSource* source
   return plan;
 }
 
+void check_las_values(const std::filesystem::path& path, const LasPlan& plan, const double* values,
+                      std::uint64_t point) {
+  for (const LasPlan::CoreFill& fill : plan.core) {
+    if (fill.input < 0) continue;
+    const double value = values[fill.input];
+    const FieldSpec& spec = fill.spec;
+    double lo = 0.0, hi = 0.0;
+    if (spec.mask != 0) {
+      hi = spec.mask;
+    } else if (!field_range(spec.data_type, lo, hi)) {
+      continue;  // a float or double field takes any value
+    }
+    const double rounded = std::round(value);
+    if (!(rounded >= lo && rounded <= hi)) {
+      fail(path, fmt::format("cannot write: {} {} at point {} is outside the LAS field's range "
+                             "[{}, {}]",
+                             spec.name, value, point, lo, hi));
+    }
+  }
+}
+
 void encode_las_record(const LasPlan& plan, std::string_view base, const Eigen::Vector3d& position,
                        const double* values, char* out) {
   if (plan.from_source) {
@@ -375,7 +428,9 @@ void encode_las_record(const LasPlan& plan, std::string_view base, const Eigen::
       encode(at, fill.spec.data_type, value);
       continue;
     }
-    const auto bits = static_cast<unsigned>(std::isnan(value) ? 0.0 : value) & fill.spec.mask;
+    // check_las_values keeps the value in [0, mask]; a NaN or a wider value is masked.
+    const auto bits =
+        static_cast<unsigned>(std::isnan(value) ? 0.0 : std::round(value)) & fill.spec.mask;
     *at = static_cast<char>(static_cast<unsigned char>(*at) | (bits << fill.spec.shift));
   }
   char* at = out + plan.base_length;
@@ -465,6 +520,7 @@ void write_las_file(const std::filesystem::path& path, const PointCloud& cloud) 
     const std::string_view base =
         from_source ? std::string_view(cloud.las->records).substr(i * source_length, source_length)
                     : std::string_view();
+    check_las_values(path, plan, values.data(), i);
     encode_las_record(plan, base, cloud.positions[i], values.data(),
                       records.data() + i * plan.record_length);
   }

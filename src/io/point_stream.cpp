@@ -700,6 +700,7 @@ void encode_records(const StreamOutputLayout& layout, std::uint64_t begin,
       const std::size_t input = encoder.plan.inputs[v];  // a field, or a normal coordinate
       values[v] = input < fields.size() ? value(input) : normal[input - fields.size()];
     }
+    detail::las::check_las_values(encoder.output, encoder.plan, values.data(), begin + i);
     detail::las::encode_las_record(encoder.plan, std::string_view(record, source.record_size),
                                    position, values.data(), at);
   }

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <ctime>
 #include <map>
+#include <tuple>
 #include <utility>
 
 #include "io_test_util.hpp"
@@ -158,6 +159,50 @@ TEST(LasWriter, RefusesWhatCannotBeWritten) {
   EXPECT_FALSE(std::filesystem::exists(dir / "x.las"));
   expect_io_message(io_error_of([&] { io::write_point_cloud(dir / "x.xyz", plain_cloud()); }),
                     dir / "x.xyz", "supported: .ply .las");
+}
+
+TEST(LasWriter, RefusesValuesThatDoNotFitTheirFieldAndNamesThatHideTheNormals) {
+  TempDir dir;
+  const auto out = dir / "x.las";
+  // A format 6 field filled from a scalar: a value beyond its bits or bytes, or NaN, is an
+  // error naming the field, the value and the point, not a silent wrap or clamp.
+  const std::vector<std::tuple<std::string, double, std::string>> cases = {
+      {"classification", 300.0,
+       "classification 300 at point 7 is outside the LAS field's range "
+       "[0, 255]"},
+      {"classification", -1.0, "classification -1 at point 7"},
+      {"return_number", 16.0,
+       "return_number 16 at point 7 is outside the LAS field's range "
+       "[0, 15]"},
+      {"synthetic", 16.0, "synthetic 16 at point 7 is outside the LAS field's range [0, 1]"},
+      {"scanner_channel", 7.0,
+       "scanner_channel 7 at point 7 is outside the LAS field's range "
+       "[0, 3]"},
+      {"intensity", 1e6,
+       "intensity 1000000 at point 7 is outside the LAS field's range "
+       "[0, 65535]"},
+      {"user_data", NAN, "user_data nan at point 7"}};
+  for (const auto& [name, value, message] : cases) {
+    PointCloud cloud = plain_cloud();
+    cloud.scalars.erase(cloud.scalars.begin());  // its own classification
+    ScalarField field{name, std::vector<double>(50, 1.0), ScalarType::float64};
+    field.values[7] = value;
+    cloud.scalars.push_back(field);
+    expect_io_message(io_error_of([&] { io::write_las(out, cloud); }), out, message);
+    EXPECT_FALSE(std::filesystem::exists(out)) << name;
+  }
+  // A fraction is rounded, as the reader's integers were: 2.7 is class 3.
+  PointCloud cloud = plain_cloud();
+  cloud.scalars[0].values[4] = 2.7;
+  io::write_las(out, cloud);
+  EXPECT_EQ(io::read_point_cloud(out).find_scalar("classification")->values[4], 3.0);
+  // Normals become the extra bytes nx, ny, nz: a scalar of one of those names would hide.
+  cloud = plain_cloud();
+  cloud.normals.assign(50, Eigen::Vector3d::UnitZ());
+  cloud.scalars.push_back({"ny", std::vector<double>(50, 2.0), ScalarType::float32});
+  expect_io_message(io_error_of([&] { io::write_las(dir / "n.las", cloud); }), dir / "n.las",
+                    "scalar field ny is the name of the normals' extra bytes");
+  EXPECT_FALSE(std::filesystem::exists(dir / "n.las"));
 }
 
 TEST(LasWriterRealData, UrbanKeepsEveryRecordAndHeaderField) {
