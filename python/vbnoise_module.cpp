@@ -109,6 +109,28 @@ NoiseEstimate run_released(EstimateOptions& options, const py::object& progress,
   return estimate;
 }
 
+/// The class codes of `classes`: the CLI's text ("2,6") or a sequence of integers, each 0-255.
+std::vector<int> class_codes(const py::object& classes) {
+  constexpr const char* kWhat =
+      "classes takes class codes 0-255: a sequence such as [2, 6] or "
+      "the CLI's text '2,6'";
+  std::vector<int> codes;
+  if (py::isinstance<py::str>(classes)) {
+    if (!parse_class_list(classes.cast<std::string>(), codes)) throw py::value_error(kWhat);
+    return codes;
+  }
+  try {
+    codes = classes.cast<std::vector<int>>();
+  } catch (const py::cast_error&) {
+    throw py::type_error(kWhat);
+  }
+  for (int code : codes) {
+    if (code < 0 || code > 255) throw py::value_error(kWhat);
+  }
+  if (codes.empty()) throw py::value_error(kWhat);
+  return codes;
+}
+
 PyEstimate estimate(const DoubleArray& points, const std::optional<DoubleArray>& normals,
                     const std::optional<std::string>& method, int k, int threads,
                     const py::object& progress, const std::optional<std::string>& normal_source,
@@ -138,7 +160,7 @@ PyEstimate estimate(const DoubleArray& points, const std::optional<DoubleArray>&
   if (!classes.is_none()) {
     if (classification.is_none()) throw py::value_error("classes needs classification");
     keep = select_classes(as_vector(classification, positions.size(), "classification"),
-                          classes.cast<std::vector<int>>());
+                          class_codes(classes));
     result.context.selected_points =
         static_cast<std::size_t>(std::count(keep.begin(), keep.end(), true));
   }

@@ -6,6 +6,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <limits>
@@ -132,33 +133,43 @@ double peer_sigma(NoiseMethod method, const std::vector<Eigen::Vector3d>& local)
 std::vector<double> peer_noise_sigma(const PointIndex& index, int k, NoiseMethod method,
                                      int threads) {
   std::size_t escaped = 0;
-  return peer_noise_sigma(index, k, method, threads, {}, Box{}, escaped);
+  bool cancelled = false;
+  return peer_noise_sigma(index, k, method, threads, {}, Box{}, escaped, {}, cancelled);
 }
 
 std::vector<double> peer_noise_sigma(const PointIndex& index, int k, NoiseMethod method,
                                      int threads, std::span<const std::uint8_t> owned,
-                                     const Box& loaded, std::size_t& escaped) {
+                                     const Box& loaded, std::size_t& escaped,
+                                     const PeerProgress& progress, bool& cancelled) {
   const auto points = index.points();
   std::vector<double> sigma(points.size(), std::numeric_limits<double>::quiet_NaN());
   std::atomic<std::size_t> reached{0};
   tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
-  arena.execute([&] {
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, points.size(), 256),
-                      [&](const tbb::blocked_range<std::size_t>& range) {
-                        std::vector<std::uint32_t> neighbours;
-                        std::vector<double> distances;
-                        std::vector<Eigen::Vector3d> local;
-                        for (std::size_t i = range.begin(); i != range.end(); ++i) {
-                          if (!owned.empty() && !owned[i]) continue;
-                          index.k_nearest(points[i], k + 1, neighbours, distances);
-                          if (!loaded.holds_ball(points[i], std::sqrt(distances.back()))) {
-                            ++reached;
+  // Batches between the progress reports: each point is computed alone, so the batching
+  // changes no value.
+  constexpr std::size_t kBatch = 1 << 15;
+  cancelled = false;
+  for (std::size_t begin = 0; begin < points.size() && !cancelled; begin += kBatch) {
+    const std::size_t end = std::min(points.size(), begin + kBatch);
+    arena.execute([&] {
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(begin, end, 256),
+                        [&](const tbb::blocked_range<std::size_t>& range) {
+                          std::vector<std::uint32_t> neighbours;
+                          std::vector<double> distances;
+                          std::vector<Eigen::Vector3d> local;
+                          for (std::size_t i = range.begin(); i != range.end(); ++i) {
+                            if (!owned.empty() && !owned[i]) continue;
+                            index.k_nearest(points[i], k + 1, neighbours, distances);
+                            if (!loaded.holds_ball(points[i], std::sqrt(distances.back()))) {
+                              ++reached;
+                            }
+                            plane_heights(points, neighbours, points[i], local);
+                            sigma[i] = peer_sigma(method, local);
                           }
-                          plane_heights(points, neighbours, points[i], local);
-                          sigma[i] = peer_sigma(method, local);
-                        }
-                      });
-  });
+                        });
+    });
+    cancelled = progress && !progress(double(end) / double(points.size()));
+  }
   escaped = reached;
   return sigma;
 }

@@ -311,8 +311,13 @@ TileFits tile_fits(const TilePoints& tile, const GlobalFrame& frame,
   result.spacing = core_spacing(index, tile, coincident, frame.unit, arena, result.escaped);
   if (!is_scheduled(options.method)) {
     std::size_t escaped = 0;
-    result.peer_sigma = peer_noise_sigma(index, options.k, options.method, options.threads,
-                                         tile.core, tile.loaded, escaped);
+    PeerProgress progress;
+    if (options.progress) {
+      progress = [&](double fraction) { return options.progress("fits", fraction); };
+    }
+    result.peer_sigma =
+        peer_noise_sigma(index, options.k, options.method, options.threads, tile.core, tile.loaded,
+                         escaped, progress, result.cancelled);
     result.escaped += escaped;
     return result;
   }

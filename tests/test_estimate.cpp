@@ -379,6 +379,36 @@ TEST_P(Estimate, NonFiniteOrZeroGivenNormalsFallBackToPca) {
 INSTANTIATE_TEST_SUITE_P(Scheduled, Estimate, ::testing::Values(NoiseMethod::diff, NoiseMethod::vb),
                          method_name);
 
+TEST(EstimatePeers, ReportProgressAndCanCancel) {
+  // 40,000 points: two batches of the peers' reports (32,768 points each), so a cancel at the
+  // first report stops before the end.
+  const NoisySphere sphere = noisy_sphere(40000, 1.0, 1.0, 14);
+  for (NoiseMethod method : {NoiseMethod::plane, NoiseMethod::jet2, NoiseMethod::jet4}) {
+    SCOPED_TRACE(std::string(to_string(method)));
+    EstimateOptions options;
+    options.method = method;
+    options.k = 30;
+    std::vector<double> fractions;
+    options.progress = [&](std::string_view stage, double fraction) {
+      EXPECT_EQ(stage, "fits");
+      fractions.push_back(fraction);
+      return true;
+    };
+    const NoiseEstimate done = estimate_noise(sphere.positions, {}, options);
+    EXPECT_FALSE(done.cancelled);
+    EXPECT_EQ(fractions, (std::vector<double>{32768.0 / 40000.0, 1.0}));
+    options.progress = {};
+    EXPECT_EQ(estimate_noise(sphere.positions, {}, options).sigma, done.sigma);  // no change
+
+    int calls = 0;
+    options.progress = [&](std::string_view, double) { return ++calls > 1; };
+    const NoiseEstimate cancelled = estimate_noise(sphere.positions, {}, options);
+    EXPECT_TRUE(cancelled.cancelled);
+    EXPECT_TRUE(cancelled.sigma.empty());
+    EXPECT_EQ(calls, 1);
+  }
+}
+
 TEST(EstimateDiff, WildPointsNearTheSurfaceDoNotSpoilTheirNeighbours) {
   // A noisy unit square, every 10th point with 6 times the noise (mixed pixels): the wild
   // points stay on the surface's sheet, so they are members of the neighbourhoods, and spoil the

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <span>
 #include <string_view>
 #include <vector>
@@ -34,10 +35,16 @@ std::string_view to_string(NoiseMethod method);
 std::vector<double> peer_noise_sigma(const PointIndex& index, int k, NoiseMethod method,
                                      int threads = 0);
 
+/// Called from the calling thread with the fraction of the points done; false cancels.
+using PeerProgress = std::function<bool(double fraction)>;
+
 /// The same for the points flagged in `owned` only (NaN elsewhere), as a tile computes its
-/// core: `escaped` counts the owned points whose k + 1 nearest reach past `loaded`.
+/// core: `escaped` counts the owned points whose k + 1 nearest reach past `loaded`. `progress`
+/// (optional) is called after each batch of points; when it returns false the run stops there,
+/// `cancelled` is set, and the sigma returned is incomplete.
 std::vector<double> peer_noise_sigma(const PointIndex& index, int k, NoiseMethod method,
                                      int threads, std::span<const std::uint8_t> owned,
-                                     const Box& loaded, std::size_t& escaped);
+                                     const Box& loaded, std::size_t& escaped,
+                                     const PeerProgress& progress, bool& cancelled);
 
 }  // namespace vbnoise

@@ -130,21 +130,23 @@ def test_progress_is_called_with_stages_and_fractions(sphere):
     assert all(0.0 <= f <= 1.0 for _, f in calls)
 
 
-def test_ctrl_c_cancels(sphere):
+@pytest.mark.parametrize("method", ["diff", "vb", "plane", "jet4"])
+def test_ctrl_c_cancels(sphere, method):
     def interrupt(stage, fraction):
         _thread.interrupt_main()  # what Ctrl-C does: a pending SIGINT
 
     with pytest.raises(KeyboardInterrupt):
-        vbnoise.estimate(sphere, progress=interrupt)
+        vbnoise.estimate(sphere, progress=interrupt, method=method)
     assert vbnoise.estimate(sphere, k=40).sigma.shape == (len(sphere),)  # still usable
 
 
-def test_an_exception_in_progress_cancels_and_propagates(sphere):
+@pytest.mark.parametrize("method", ["diff", "vb", "plane", "jet2"])
+def test_an_exception_in_progress_cancels_and_propagates(sphere, method):
     def fail(stage, fraction):
         raise RuntimeError("stop here")
 
     with pytest.raises(RuntimeError, match="stop here"):
-        vbnoise.estimate(sphere, progress=fail)
+        vbnoise.estimate(sphere, progress=fail, method=method)
 
 
 def test_classes_and_point_sources(sphere):
@@ -158,3 +160,12 @@ def test_classes_and_point_sources(sphere):
     assert summary["points_selected"] == int((classification == 2).sum())
     ids = [s["point_source_id"] for s in summary["sigma_by_point_source"]]
     assert ids == [1, 7]
+    # The CLI's text, or a sequence of codes 0-255 (numpy's integers too).
+    for same in ("2", np.array([2]), (2,)):
+        again = vbnoise.estimate(sphere, k=40, classes=same, classification=classification)
+        assert np.array_equal(again.sigma, result.sigma, equal_nan=True)
+    for bad, error in [([2.5], TypeError), ({2}, TypeError), (2, TypeError), ([2**40], TypeError),
+                       ([300], ValueError), ([-1], ValueError), ([], ValueError),
+                       ("2,", ValueError)]:
+        with pytest.raises(error, match="classes takes class codes 0-255"):
+            vbnoise.estimate(sphere, k=40, classes=bad, classification=classification)
