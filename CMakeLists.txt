@@ -96,6 +96,7 @@ add_executable(vbnoise_cli
   src/cli/command_perturb.cpp
   src/cli/command_compare.cpp
   src/cli/command_render.cpp
+  src/cli/distinct_paths.cpp
 )
 set_target_properties(vbnoise_cli PROPERTIES OUTPUT_NAME vbnoise)
 target_link_libraries(vbnoise_cli PRIVATE vbnoise CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json
@@ -117,6 +118,7 @@ if(VBNOISE_BUILD_MPI AND MPI_CXX_FOUND)
     src/mpi/collective_step.cpp
     src/mpi/parallel_write.cpp
     src/cli/estimate_args.cpp
+    src/cli/distinct_paths.cpp
   )
   set_target_properties(vbnoise_mpi PROPERTIES OUTPUT_NAME vbnoise-mpi)
   target_include_directories(vbnoise_mpi PRIVATE src/cli)

@@ -282,6 +282,40 @@ TEST(CliEstimateUsage, BadCommandLinesExitTwo) {
   EXPECT_FALSE(std::filesystem::exists(out));
 }
 
+TEST(CliEstimateUsage, OutputsThatWouldOverwriteTheInputOrEachOtherExitTwo) {
+  TempDir dir;
+  const auto input = dir / "in.ply";
+  ASSERT_EQ(run_cli({"generate", "sphere", "-o", input.string(), "--points", "500"}).exit_code, 0);
+  const std::string before = read_file(input);
+  std::filesystem::create_symlink("in.ply", dir / "link.ply");
+  const std::string in = input.string(), out = (dir / "o.ply").string();
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
+      {{"estimate", in, "-o", in}, "-o and INPUT name the same file"},
+      {{"estimate", in, "-o", (dir / "." / "in.ply").string()}, "-o and INPUT"},
+      {{"estimate", in, "-o", out, "--json", out}, "--json and -o name the same file"},
+      {{"estimate", in, "-o", out, "--fits", (dir / "link.ply").string()}, "--fits and INPUT"},
+      {{"estimate", in, "-o", out, "--fits", (dir / "f.csv").string(), "--json",
+        (dir / "f.csv").string()},
+       "--json and --fits"},
+      {{"perturb", in, "-o", in}, "-o and INPUT"},
+      {{"render", in, "-o", in}, "-o must name a .png"},  // the extension is checked first
+      {{"compare", out, in, "--json", in}, "--json and TRUTH"}};
+  for (const auto& [args, message] : cases) {
+    const CliResult result = run_cli(args);
+    EXPECT_EQ(result.exit_code, 2) << args[0] << " " << result.err;
+    EXPECT_THAT(result.err, HasSubstr(message));
+    EXPECT_EQ(read_file(input), before) << "the input is untouched";
+    EXPECT_FALSE(std::filesystem::exists(out));
+  }
+  // An estimate and its truth may be one file (the estimate keeps the input's true sigma).
+  // (Devices and FIFOs may be named twice: AtomicOutput.AFifoIsWrittenInPlaceNotReplaced shows
+  // they are written in place; no test here writes the machine's /dev/null.)
+  ASSERT_EQ(run_cli({"estimate", in, "-o", out, "--quiet"}).exit_code, 0);
+  const CliResult both = run_cli({"compare", out, out, "--truth-field", "scalar_true_sigma",
+                                  "--json", (dir / "m.json").string()});
+  EXPECT_EQ(both.exit_code, 0) << both.err;
+}
+
 // Each option in its range, but a quadric needs six predicting neighbours and jet4 15: the
 // library says so, before the input is read, as a bad command line.
 TEST(CliEstimateBadInputOptions, AQuadricOfFourNeighbours) {

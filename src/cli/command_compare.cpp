@@ -8,6 +8,7 @@
 #include <string>
 
 #include "commands.hpp"
+#include "distinct_paths.hpp"
 #include "vbnoise/compare.hpp"
 #include "vbnoise/io/point_io.hpp"
 #include "vbnoise/point_index.hpp"
@@ -126,6 +127,13 @@ std::string metrics_text(const CompareArgs& args, const ComparisonMetrics& m) {
 }
 
 int run_compare(const CompareArgs& args) {
+  // ESTIMATE and TRUTH may be one file (an estimate keeps its input's true sigma).
+  for (const NamedPath& input : {NamedPath{"ESTIMATE", args.estimate}, {"TRUTH", args.truth}}) {
+    if (const std::string error = same_file_error({input, {"--json", args.json}}); !error.empty()) {
+      fmt::print(stderr, "vbnoise compare: error: {}\n", error);
+      return kExitUsage;
+    }
+  }
   const PointCloud estimate = io::read_point_cloud(args.estimate);
   const PointCloud truth = io::read_point_cloud(args.truth);
   if (estimate.size() != truth.size()) {

@@ -11,6 +11,7 @@
 #include <string>
 
 #include "commands.hpp"
+#include "distinct_paths.hpp"
 #include "estimate_args.hpp"
 #include "interrupt.hpp"
 #include "progress_bar.hpp"
@@ -114,6 +115,13 @@ int run_estimate(const EstimateArgs& args) {
   const std::string extension = std::filesystem::path(args.output).extension().string();
   if (extension != ".ply" && !is_las(args.output)) {
     return usage_error("-o must name a .ply or .las file, not '" + args.output + "'");
+  }
+  if (const std::string error = same_file_error({{"INPUT", args.input},
+                                                 {"-o", args.output},
+                                                 {"--fits", args.fits_csv},
+                                                 {"--json", args.json}});
+      !error.empty()) {
+    return usage_error(error);
   }
   std::vector<int> classes;
   if (!args.classes.empty() && !parse_class_list(args.classes, classes)) {

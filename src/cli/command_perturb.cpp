@@ -12,6 +12,7 @@
 #include <string>
 
 #include "commands.hpp"
+#include "distinct_paths.hpp"
 #include "noise_levels.hpp"
 #include "vbnoise/io/point_io.hpp"
 #include "vbnoise/mesh_sampling.hpp"
@@ -133,6 +134,11 @@ double clean_spacing(const std::string& path, const SurfaceSamples& clean) {
 int run_perturb(const PerturbArgs& args) {
   if (lower_extension(args.output) != ".ply") {
     fmt::print(stderr, "vbnoise perturb: error: -o must name a .ply file, not '{}'\n", args.output);
+    return kExitUsage;
+  }
+  if (const std::string error = same_file_error({{"INPUT", args.input}, {"-o", args.output}});
+      !error.empty()) {
+    fmt::print(stderr, "vbnoise perturb: error: {}\n", error);
     return kExitUsage;
   }
   const CleanSurface clean = read_clean_surface(args);

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "commands.hpp"
+#include "distinct_paths.hpp"
 #include "vbnoise/io/point_io.hpp"
 #include "vbnoise/render.hpp"
 
@@ -89,6 +90,11 @@ bool has_png_extension(const std::string& path) {
 int run_render(const RenderArgs& args) {
   if (!has_png_extension(args.output)) {
     fmt::print(stderr, "vbnoise render: error: -o must name a .png file, not '{}'\n", args.output);
+    return kExitUsage;
+  }
+  if (const std::string error = same_file_error({{"INPUT", args.input}, {"-o", args.output}});
+      !error.empty()) {
+    fmt::print(stderr, "vbnoise render: error: {}\n", error);
     return kExitUsage;
   }
   const PointCloud cloud = io::read_point_cloud(args.input);

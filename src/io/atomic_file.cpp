@@ -7,6 +7,8 @@
 #include <random>
 #include <system_error>
 
+#include <unistd.h>
+
 #include "formats.hpp"
 #include "vbnoise/io/point_io.hpp"
 
@@ -31,10 +33,38 @@ std::FILE* create_temp_file(const std::filesystem::path& target, std::filesystem
                            std::strerror(errno)));
 }
 
+/// Where an output to `target` goes. A symbolic link is written through: the file it names is
+/// replaced and the link kept. An existing file that is neither regular nor a folder (/dev/null,
+/// a FIFO) is written in place, since renaming over it would replace the device itself.
+struct OutputTarget {
+  std::filesystem::path path;  // the file written or replaced
+  bool in_place = false;       // written directly, without a temporary
+};
+OutputTarget output_target(const std::filesystem::path& target) {
+  OutputTarget out{target, false};
+  std::error_code error;
+  if (std::filesystem::is_symlink(std::filesystem::symlink_status(target, error))) {
+    const std::filesystem::path resolved = std::filesystem::weakly_canonical(target, error);
+    if (!error) out.path = resolved;  // a dangling link stays the path itself
+  }
+  const auto status = std::filesystem::status(out.path, error);
+  out.in_place = std::filesystem::exists(status) && !std::filesystem::is_regular_file(status) &&
+                 !std::filesystem::is_directory(status);
+  return out;
+}
+
 }  // namespace
 
-void check_writable(const std::filesystem::path& target) {
-  if (!target.has_filename()) fail(target, "cannot write: not a file name");
+void check_writable(const std::filesystem::path& path) {
+  if (!path.has_filename()) fail(path, "cannot write: not a file name");
+  const OutputTarget out = output_target(path);
+  if (out.in_place) {
+    if (::access(out.path.c_str(), W_OK) != 0) {
+      fail(path, fmt::format("cannot write: {}", std::strerror(errno)));
+    }
+    return;
+  }
+  const std::filesystem::path& target = out.path;
   const std::filesystem::path folder =
       target.has_parent_path() ? target.parent_path() : std::filesystem::path(".");
   std::error_code error;
@@ -45,7 +75,7 @@ void check_writable(const std::filesystem::path& target) {
   if (!std::filesystem::is_directory(status)) {
     fail(target, fmt::format("the output folder {} is not a folder", folder.string()));
   }
-  if (std::filesystem::is_directory(target, error)) fail(target, "cannot write: is a folder");
+  if (std::filesystem::is_directory(target, error)) fail(path, "cannot write: is a folder");
   // Creating the temporary is the only test that permissions, read-only mounts and root agree on.
   std::filesystem::path temp;
   std::fclose(create_temp_file(target, temp));
@@ -63,12 +93,19 @@ namespace detail {
 
 AtomicFileWriter::AtomicFileWriter(const std::filesystem::path& target) : target_(target) {
   if (!target.has_filename()) fail(target, "cannot write: not a file name");
-  file_ = create_temp_file(target, temp_);
+  const OutputTarget out = output_target(target);
+  replaced_ = out.path;
+  if (out.in_place) {
+    file_ = std::fopen(out.path.c_str(), "wb");
+    if (file_ == nullptr) fail(target, fmt::format("cannot write: {}", std::strerror(errno)));
+    return;  // temp_ stays empty: nothing to rename or remove
+  }
+  file_ = create_temp_file(out.path, temp_);
 }
 
 AtomicFileWriter::~AtomicFileWriter() {
   if (file_ != nullptr) std::fclose(file_);
-  if (!committed_) {
+  if (!committed_ && !temp_.empty()) {
     std::error_code ignored;
     std::filesystem::remove(temp_, ignored);
   }
@@ -92,8 +129,10 @@ void AtomicFileWriter::commit() {
     fail(target_,
          fmt::format("write error: {}", std::strerror(written_ ? close_errno : write_errno_)));
   }
+  committed_ = temp_.empty();  // written in place: done
+  if (committed_) return;
   std::error_code error;
-  std::filesystem::rename(temp_, target_, error);
+  std::filesystem::rename(temp_, replaced_, error);
   if (error) fail(target_, fmt::format("cannot replace the file: {}", error.message()));
   committed_ = true;
 }

@@ -75,7 +75,9 @@ void check_positions(const std::filesystem::path& path, const PointCloud& cloud,
 
 /// A file written part by part to a fresh temporary beside `target` (as write_file_atomically
 /// does) and renamed over `target` by commit(): readers never see half a file, and a writer
-/// destroyed before commit() removes its temporary. Errors: IoError naming `target`.
+/// destroyed before commit() removes its temporary. Errors: IoError naming `target`. A
+/// symbolic link is written through (the file it names is replaced, the link kept); a device
+/// or FIFO (/dev/null, /dev/stdout) is written in place.
 class AtomicFileWriter {
  public:
   explicit AtomicFileWriter(const std::filesystem::path& target);
@@ -88,8 +90,9 @@ class AtomicFileWriter {
   void commit();
 
  private:
-  std::filesystem::path target_;
-  std::filesystem::path temp_;
+  std::filesystem::path target_;    // as the caller named it (in the errors)
+  std::filesystem::path replaced_;  // the file renamed over: a symbolic link's target
+  std::filesystem::path temp_;      // empty when a device or FIFO is written in place
   std::FILE* file_ = nullptr;
   bool written_ = true;  // every write so far succeeded
   int write_errno_ = 0;  // errno of the first failed write

@@ -15,6 +15,7 @@
 #include "bytes.hpp"
 #include "collective_step.hpp"
 #include "commands.hpp"
+#include "distinct_paths.hpp"
 #include "distributed_tiles.hpp"
 #include "exchange.hpp"
 #include "parallel_write.hpp"
@@ -228,6 +229,11 @@ int run_mpi_estimate(const cli::EstimateArgs& args) {
   const std::string extension = lower_extension(args.output);
   if (extension != ".ply" && extension != ".las") {
     return usage_error("-o must name a .ply or .las file, not '" + args.output + "'");
+  }
+  if (const std::string error =
+          cli::same_file_error({{"INPUT", args.input}, {"-o", args.output}, {"--json", args.json}});
+      !error.empty()) {
+    return usage_error(error);
   }
   if (!args.classes.empty()) {
     return usage_error("--classes is not supported across ranks (use vbnoise estimate)");

@@ -1,4 +1,8 @@
 // The dispatcher: extensions, missing / unreadable / empty files, and what read_mesh accepts.
+#include <sys/stat.h>
+
+#include <thread>
+
 #include "io_test_util.hpp"
 
 namespace vbnoise::test {
@@ -62,6 +66,36 @@ TEST(PointIo, LazIsRefusedByName) {
   TempDir dir;
   write_text(dir / "scan.laz", "LASF");
   expect_read_error(dir / "scan.laz", "compressed LAZ is not supported");
+}
+
+TEST(AtomicOutput, ASymbolicLinkIsWrittenThroughAndKept) {
+  TempDir dir;
+  write_text(dir / "real.json", "old\n");
+  std::filesystem::create_symlink("real.json", dir / "link.json");
+  io::check_writable(dir / "link.json");
+  io::write_file_atomically(dir / "link.json", {"new\n"});
+  EXPECT_TRUE(std::filesystem::is_symlink(dir / "link.json"));
+  EXPECT_EQ(read_file(dir / "real.json"), "new\n");
+  // A dangling link is replaced by the file (there is nothing to write through to).
+  std::filesystem::create_symlink("absent.json", dir / "dangling.json");
+  io::write_file_atomically(dir / "dangling.json", {"x"});
+  EXPECT_FALSE(std::filesystem::is_symlink(dir / "dangling.json"));
+  EXPECT_EQ(read_file(dir / "dangling.json"), "x");
+}
+
+TEST(AtomicOutput, AFifoIsWrittenInPlaceNotReplaced) {
+  // A FIFO stands for /dev/null or /dev/stdout: renaming over it would replace the node.
+  TempDir dir;
+  const auto fifo = dir / "out.json";
+  ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
+  io::check_writable(fifo);
+  std::string received;
+  std::thread reader([&] { received = read_file(fifo); });
+  io::write_file_atomically(fifo, {"{\"a\": ", "1}\n"});
+  reader.join();
+  EXPECT_EQ(received, "{\"a\": 1}\n");
+  EXPECT_TRUE(std::filesystem::is_fifo(fifo));
+  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir.path()), {}), 1);  // no temp
 }
 
 }  // namespace

@@ -90,12 +90,15 @@ void write_point_cloud(const std::filesystem::path& path, const PointCloud& clou
 
 /// Writes `parts` one after the other to a fresh temporary file beside `path` (created
 /// exclusively, mode from the umask) and renames it over `path`: readers never see half a file,
-/// and on any failure the temporary is removed and IoError names `path` and the reason.
+/// and on any failure the temporary is removed and IoError names `path` and the reason. A
+/// symbolic link is written through (the file it names is replaced, the link kept); an existing
+/// device or FIFO (/dev/null, /dev/stdout) is written in place, not replaced.
 void write_file_atomically(const std::filesystem::path& path,
                            std::initializer_list<std::string_view> parts);
 
 /// Checks, before a long computation, that write_file_atomically(path, ...) can create its
-/// temporary: the folder exists, is a folder, and takes a new file (one is created and removed).
+/// temporary: the folder exists, is a folder, and takes a new file (one is created and removed);
+/// for a device or FIFO, that it is writable.
 /// Throws IoError naming `path` and the folder otherwise. A full disk is found only when writing.
 void check_writable(const std::filesystem::path& path);
 

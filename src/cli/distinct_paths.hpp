@@ -1,0 +1,20 @@
+// Refusing a command line whose outputs would overwrite its input or one another.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace vbnoise::cli {
+
+/// A file a command reads or writes, and the option that named it ("-o", "--json", "INPUT").
+struct NamedPath {
+  std::string option;
+  std::string path;  // empty: not given, skipped
+};
+
+/// "--json and -o name the same file 'o.ply'" for the first two of `paths` that name one file
+/// (the same path written differently, a link to it, or a hard link), or "" when none do.
+/// Devices and FIFOs (/dev/null) may be named twice: nothing is lost writing them.
+std::string same_file_error(const std::vector<NamedPath>& paths);
+
+}  // namespace vbnoise::cli
