@@ -106,9 +106,9 @@ struct PlyRecordLayout {
 };
 
 /// Throws "cannot write: ..." when the name of scalar `i` is empty, has blanks, is one of
-/// x y z nx ny nz or repeats an earlier scalar's.
+/// x y z (and nx ny nz when `normals` are written) or repeats an earlier scalar's.
 void check_ply_scalar_name(const std::filesystem::path& path, const std::vector<FieldInfo>& scalars,
-                           std::size_t i);
+                           std::size_t i, bool normals);
 
 /// The header of a file of `count` records of `layout`.
 std::string ply_header(const PlyRecordLayout& layout, std::uint64_t count);

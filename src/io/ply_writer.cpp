@@ -20,9 +20,12 @@
 namespace vbnoise::io::detail {
 namespace {
 
-bool is_reserved_name(const std::string& name) {
+/// x, y, z always; nx, ny, nz when the normals are written under those names. Without normals
+/// a scalar nx is written as it is (a LAS file's extra bytes nx, ny, nz: normals written to LAS).
+bool is_reserved_name(const std::string& name, bool normals) {
   static const std::array<std::string_view, 6> kReserved = {"x", "y", "z", "nx", "ny", "nz"};
-  return std::find(kReserved.begin(), kReserved.end(), name) != kReserved.end();
+  const auto end = normals ? kReserved.end() : kReserved.begin() + 3;
+  return std::find(kReserved.begin(), end, name) != end;
 }
 
 /// A PLY property name is one header token: non-empty, printable, no blanks.
@@ -98,7 +101,7 @@ void validate(const std::filesystem::path& path, const PointCloud& cloud,
     fail(path, fmt::format("cannot write: {} normals for {} points", cloud.normals.size(), count));
   }
   for (std::size_t i = 0; i < cloud.scalars.size(); ++i) {
-    check_ply_scalar_name(path, layout.scalars, i);
+    check_ply_scalar_name(path, layout.scalars, i, layout.normals);
     const ScalarField& field = cloud.scalars[i];
     if (field.values.size() != count) {
       fail(path, fmt::format("cannot write: scalar field {} has {} values for {} points",
@@ -128,12 +131,12 @@ std::string make_body(const PointCloud& cloud, const PlyRecordLayout& layout) {
 }  // namespace
 
 void check_ply_scalar_name(const std::filesystem::path& path, const std::vector<FieldInfo>& scalars,
-                           std::size_t i) {
+                           std::size_t i, bool normals) {
   const std::string& name = scalars[i].name;
   if (!is_valid_name(name)) {
     fail(path, fmt::format("cannot write: invalid scalar field name {}", quote_token(name)));
   }
-  if (is_reserved_name(name)) {
+  if (is_reserved_name(name, normals)) {
     fail(path, fmt::format("cannot write: scalar field name {} is reserved", name));
   }
   for (std::size_t j = 0; j < i; ++j) {

@@ -634,7 +634,7 @@ StreamOutputLayout stream_output_layout(const PointStream& input,
     ply.normals = source.normals;
     ply.scalars = detail::infos(encoder->fields);
     for (std::size_t i = 0; i < ply.scalars.size(); ++i) {
-      detail::check_ply_scalar_name(output, ply.scalars, i);
+      detail::check_ply_scalar_name(output, ply.scalars, i, ply.normals);
     }
     layout.header = detail::ply_header(ply, source.count);
     layout.record_size = detail::ply_record_size(ply);

@@ -701,9 +701,9 @@ TEST(PointStreamErrors, NonFiniteCoordinatesNameTheVertex) {
   EXPECT_FALSE(std::filesystem::exists(out));
 }
 
-TEST(PointStreamErrors, OutputsTheWritersRefuse) {
+TEST(PointStream, ALoneNxIsWrittenAsTheInMemoryWriterWritesIt) {
   TempDir dir;
-  // A lone nx is a scalar for the reader, and a reserved name for write_ply.
+  // A lone nx is a scalar for the reader, and, without normals, a scalar for both writers.
   std::string bytes = ply_bytes({"p", false, true, false, false, false, false, 3});
   bytes.replace(bytes.find("end_header"), 0, "property float nx\n");
   std::string body;
@@ -719,11 +719,12 @@ TEST(PointStreamErrors, OutputsTheWritersRefuse) {
   ASSERT_FALSE(cloud.has_normals());
   const auto out = dir / "out.ply";
   const std::vector<double> sigma(3, 0.1);
-  const std::string expected =
-      io_error_of([&] { io::write_ply(out, io::estimate_output(cloud, sigma, {}, out, false)); });
-  expect_io_message(expected, out, "scalar field name nx is reserved");
+  io::write_ply(out, io::estimate_output(cloud, sigma, {}, out, false));
+  const std::string file = read_file(out);
+  EXPECT_NE(file.find("property float nx\n"), std::string::npos);
   const PointStream stream(input);
-  EXPECT_EQ(io_error_of([&] { io::stream_output_layout(stream, out, {}); }), expected);
+  EXPECT_EQ(io::stream_output_layout(stream, out, {}).header,
+            file.substr(0, file.find("end_header\n") + 11));
 }
 
 }  // namespace

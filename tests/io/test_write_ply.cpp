@@ -132,6 +132,20 @@ void expect_refused(PointCloud cloud, const std::string& phrase) {
   EXPECT_EQ(read_bytes(path), "previous");
 }
 
+TEST(WritePly, WithoutNormalsAScalarNxIsWrittenAsItIs) {
+  // Normals written to LAS come back as the extra bytes nx, ny, nz: a cloud without normals
+  // writes them as its properties, and its PLY reads back with them as normals.
+  PointCloud cloud = sample_cloud(false, false);
+  for (const char* name : {"nx", "ny", "nz"}) {
+    cloud.scalars.push_back({name, {0.0, 0.6, 1.0}, ScalarType::float32});
+  }
+  TempDir dir;
+  write_ply(dir / "n.ply", cloud);
+  const PointCloud back = io::read_point_cloud(dir / "n.ply");
+  ASSERT_TRUE(back.has_normals());
+  EXPECT_EQ(back.normals[1], Eigen::Vector3d(0.6f, 0.6f, 0.6f));
+}
+
 TEST(WritePly, ValidatesBeforeWriting) {
   PointCloud normals = sample_cloud(true, false);
   normals.normals.pop_back();
@@ -149,9 +163,12 @@ TEST(WritePly, ValidatesBeforeWriting) {
   empty_name.scalars[0].name = "";
   expect_refused(empty_name, "invalid scalar field name ''");
 
-  PointCloud reserved = sample_cloud(false, true);
+  PointCloud reserved = sample_cloud(true, true);  // nx is the normals' name
   reserved.scalars[0].name = "nx";
   expect_refused(reserved, "scalar field name nx is reserved");
+  PointCloud coordinate = sample_cloud(false, true);
+  coordinate.scalars[0].name = "x";
+  expect_refused(coordinate, "scalar field name x is reserved");
 
   PointCloud duplicate = sample_cloud(false, true);
   duplicate.scalars[1].name = "scalar_sigma";
