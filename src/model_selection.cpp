@@ -108,7 +108,10 @@ HeightFieldFit fit_height_field(std::span<const Eigen::Vector3d> points, double 
       best.m = m;
       best.c_kl = fit.c_kl;
       best.iterations = fit.iterations;
-      best.status = fit.converged ? FitStatus::ok : FitStatus::not_converged;
+      // A fixed point at NaN or infinity (coordinates near the double range's end) is no
+      // estimate: it would reach the merge's sums as garbage.
+      const bool finite = std::isfinite(fit.sigma) && std::isfinite(fit.c_kl);
+      best.status = fit.converged && finite ? FitStatus::ok : FitStatus::not_converged;
     } else if (options.selection == SelectionRule::first_increase) {
       break;  // the paper's rule: C_KL rose, keep the previous lattice
     }

@@ -61,6 +61,46 @@ TEST(CliFit, TooFewPointsIsBadInput) {
   EXPECT_THAT(result.err, HasSubstr("too_few_points"));
 }
 
+TEST(CliFit, CoordinatesNearTheDoubleRangesEndOrATinySquareGiveNoEstimate) {
+  // Both once printed "status: ok" with an infinite sigma or a NaN C_KL.
+  TempDir dir;
+  std::string huge, plain;
+  for (int i = 0; i < 200; ++i) {
+    const double u = (i % 17) / 17.0, v = (i % 13) / 13.0, w = (i % 7) / 7.0;
+    huge += fmt::format("{} {} {}\n", u * 1e300, v * 1e300, w * 1e298);
+    plain += fmt::format("{} {} {}\n", u, v, 0.01 * w);
+  }
+  write_text(dir / "huge.xyz", huge);
+  CliResult result = run_cli({"fit", (dir / "huge.xyz").string()});
+  EXPECT_EQ(result.exit_code, 1);
+  EXPECT_THAT(result.err, HasSubstr("more than the 1e+150"));
+  write_text(dir / "plain.xyz", plain);
+  result = run_cli({"fit", (dir / "plain.xyz").string(), "--r", "1e-300"});
+  EXPECT_EQ(result.exit_code, 1);
+  EXPECT_THAT(result.err, HasSubstr("no estimate"));
+}
+
+TEST(CliGenerate, NoiseBeyondItsRangeOrAnOutputThatIsNotPlyIsAUsageError) {
+  TempDir dir;
+  const std::string out = (dir / "g.ply").string();
+  for (const std::vector<std::string>& extra : {std::vector<std::string>{"--sigma", "1e300"},
+                                                {"--sigma", "nan"},
+                                                {"--sigma", "inf"},
+                                                {"--sigma", "-1"},
+                                                {"--ramp", "0:1e7"},
+                                                {"--ramp", "nan:1"}}) {
+    std::vector<std::string> args = {"generate", "sphere", "-o", out, "--points", "100"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    EXPECT_EQ(run_cli(args).exit_code, 2) << extra[1];
+  }
+  const CliResult las = run_cli({"generate", "torus", "-o", (dir / "g.las").string()});
+  EXPECT_EQ(las.exit_code, 2);
+  EXPECT_THAT(las.err, HasSubstr("-o must name a .ply file"));
+  EXPECT_TRUE(std::filesystem::is_empty(dir.path()));
+  EXPECT_EQ(
+      run_cli({"generate", "sphere", "-o", out, "--points", "100", "--sigma", "1e6"}).exit_code, 0);
+}
+
 TEST(CliFit, MissingFileIsBadInput) {
   const CliResult result = run_cli({"fit", "/no/such/file.xyz"});
   EXPECT_EQ(result.exit_code, 1);

@@ -5,9 +5,11 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
+#include <stdexcept>
 #include <string>
 
 #include "commands.hpp"
+#include "vbnoise/estimate.hpp"
 #include "vbnoise/io/point_io.hpp"
 #include "vbnoise/model_selection.hpp"
 #include "vbnoise/synthetic.hpp"
@@ -64,6 +66,16 @@ int run_fit(const FitArgs& args) {
     return kExitUsage;
   } else {
     points = io::read_point_cloud(args.input).positions;
+    Eigen::Vector3d lo = points.front(), hi = lo;
+    for (const Eigen::Vector3d& p : points) {
+      lo = lo.cwiseMin(p);
+      hi = hi.cwiseMax(p);
+    }
+    try {
+      check_extent(lo, hi);  // estimate's limit: squared distances must stay finite
+    } catch (const std::invalid_argument& error) {
+      throw io::IoError(args.input + ": " + error.what());
+    }
   }
   const double default_radius = args.demo ? 1.0 : footprint_radius(points);  // demo: [-1, 1]^2
   const double radius = args.radius > 0.0 ? args.radius : default_radius;

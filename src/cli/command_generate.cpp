@@ -2,6 +2,8 @@
 // for trying the estimator and for validation (the paper's sets A-D, on analytic shapes).
 #include <fmt/core.h>
 
+#include <cctype>
+#include <filesystem>
 #include <memory>
 #include <string>
 
@@ -22,6 +24,13 @@ struct GenerateArgs {
 };
 
 int run_generate(const GenerateArgs& args) {
+  std::string extension = std::filesystem::path(args.output).extension().string();
+  for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (extension != ".ply") {
+    fmt::print(stderr, "vbnoise generate: error: -o must name a .ply file, not '{}'\n",
+               args.output);
+    return kExitUsage;
+  }
   const std::uint64_t seed = args.noise.seed;
   const SurfaceSamples clean = args.shape == "sphere" ? sphere_samples(args.points, 1.0, seed)
                                                       : torus_samples(args.points, 1.0, 0.4, seed);

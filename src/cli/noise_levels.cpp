@@ -12,19 +12,36 @@
 namespace vbnoise::cli {
 namespace {
 
+/// The largest noise, units of d: far beyond any scan, and its displacements stay finite.
+constexpr double kMaxNoise = 1e6;
+
+bool noise_in_range(double sigma) {
+  return sigma >= 0.0 && sigma <= kMaxNoise;  // false for NaN
+}
+
 bool parse_ramp(const std::string& text, double& lo, double& hi) {
   char trailing = 0;
-  return std::sscanf(text.c_str(), "%lf:%lf%c", &lo, &hi, &trailing) == 2 && lo >= 0.0 &&
-         hi >= 0.0 && std::isfinite(lo) && std::isfinite(hi);
+  return std::sscanf(text.c_str(), "%lf:%lf%c", &lo, &hi, &trailing) == 2 && noise_in_range(lo) &&
+         noise_in_range(hi);
 }
 
 /// CLI11 check of --ramp: an empty string when valid, else the message.
 std::string check_ramp(const std::string& text) {
   double lo = 0.0, hi = 0.0;
   if (parse_ramp(text, lo, hi)) return {};
-  std::string message = "wants LO:HI with LO, HI >= 0 (units of d), not '";
+  std::string message = "wants LO:HI with LO, HI in [0, 1e6] (units of d), not '";
   message.append(text).append("'");
   return message;
+}
+
+/// CLI11 check of --sigma (NaN and infinity included).
+std::string check_sigma(const std::string& text) {
+  char trailing = 0;
+  double sigma = 0.0;
+  if (std::sscanf(text.c_str(), "%lf%c", &sigma, &trailing) == 1 && noise_in_range(sigma)) {
+    return {};
+  }
+  return "wants a noise in [0, 1e6] (units of d), not '" + text + "'";
 }
 
 }  // namespace
@@ -34,7 +51,7 @@ void add_noise_options(CLI::App& command, NoiseOptions& options) {
                            .add_option("--sigma", options.sigma,
                                        "Noise standard deviation in units of d "
                                        "(default 1)")
-                           ->check(CLI::NonNegativeNumber);
+                           ->check(CLI::Validator(check_sigma, "SIGMA"));
   command.add_option("--ramp", options.ramp, "LO:HI noise in units of d, rising along --axis")
       ->check(CLI::Validator(check_ramp, "LO:HI"))
       ->excludes(sigma);
