@@ -315,6 +315,12 @@ TEST(CliValidation, CompareRefusesMismatches) {
   EXPECT_EQ(result.exit_code, 1);
   EXPECT_THAT(result.err, HasSubstr("6000 points"));
   EXPECT_THAT(result.err, HasSubstr("has 500"));
+  // As many points, but other ones: a torus's truth for the sphere's estimate.
+  const auto torus = dir / "torus.ply";
+  ASSERT_EQ(run_cli({"generate", "torus", "-o", torus.string(), "--points", "6000"}).exit_code, 0);
+  result = run_cli({"compare", estimate.string(), torus.string()});
+  EXPECT_EQ(result.exit_code, 1);
+  EXPECT_THAT(result.err, HasSubstr("differ at point 0: compare needs the same points"));
   result = run_cli({"compare", estimate.string(), truth.string(), "--truth-field", "nope"});
   EXPECT_EQ(result.exit_code, 1);
   EXPECT_THAT(result.err, HasSubstr("truth.ply: no scalar field 'nope'"));

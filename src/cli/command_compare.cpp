@@ -126,6 +126,27 @@ std::string metrics_text(const CompareArgs& args, const ComparisonMetrics& m) {
   return text + profile_text(m);
 }
 
+/// Throws unless the two clouds hold the same points in the same order, to 1e-6 of the truth's
+/// bounding-box diagonal: an estimate keeps its input's coordinates exactly in PLY, and to the
+/// scale it chose (below 1e-9 of the box) in LAS.
+void check_same_points(const CompareArgs& args, const PointCloud& estimate,
+                       const PointCloud& truth) {
+  Eigen::Vector3d lo = truth.positions.front(), hi = lo;
+  for (const Eigen::Vector3d& p : truth.positions) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  const double tolerance = 1e-6 * (hi - lo).norm();
+  for (std::size_t i = 0; i < truth.size(); ++i) {
+    if (!((estimate.positions[i] - truth.positions[i]).norm() <= tolerance)) {
+      throw io::IoError(
+          fmt::format("{} and {} differ at point {}: compare needs the same points "
+                      "in the same order",
+                      args.estimate, args.truth, i));
+    }
+  }
+}
+
 int run_compare(const CompareArgs& args) {
   // ESTIMATE and TRUTH may be one file (an estimate keeps its input's true sigma).
   for (const NamedPath& input : {NamedPath{"ESTIMATE", args.estimate}, {"TRUTH", args.truth}}) {
@@ -142,6 +163,7 @@ int run_compare(const CompareArgs& args) {
                     "in the same order",
                     args.estimate, estimate.size(), args.truth, truth.size()));
   }
+  check_same_points(args, estimate, truth);
   const std::vector<double>& estimated = field_values(args.estimate, estimate, args.estimate_field);
   const std::vector<double>& true_sigma = field_values(args.truth, truth, args.truth_field);
   const ScalarField* displacement = truth.find_scalar(kDisplacementField);
