@@ -25,6 +25,14 @@ int run(int argc, char** argv) {
   CLI::App* estimate =
       app.add_subcommand("estimate", "Estimate the noise sigma at every point, across the ranks");
   vbnoise::cli::add_estimate_options(*estimate, args);
+  // The options vbnoise estimate has, as they stand across ranks (refused ones kept, so that
+  // their refusal can say why).
+  estimate->get_option("INPUT")->description(
+      "Point cloud: binary .ply or .las, which every rank reads in ranges");
+  for (const char* refused : {"--classes", "--fits"}) {
+    estimate->get_option(refused)->description(
+        "Not supported across ranks (refused, exit 2; use vbnoise estimate)");
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {
