@@ -65,7 +65,8 @@ void add_estimate_options(CLI::App& cmd, EstimateArgs& args) {
   cmd.add_option("--tile-size", args.tile_size,
                  "Side of a tile's core in input units, auto (about 2 million points per tile) "
                  "or none (the whole cloud at once); default auto. Tiles never change the "
-                 "result of diff and the peers; vb's sweeps run per tile");
+                 "result of diff and the peers; vb's sweeps run per tile. Keep it at 10 r or "
+                 "more: a first halo is 8 r wide, and smaller tiles copy each point many times");
   cmd.add_option("--temp-dir", args.temp_dir,
                  "Folder for the tile files of an out-of-core run (binary PLY or LAS input cut "
                  "into several tiles); default: the output's folder");
