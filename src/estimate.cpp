@@ -124,6 +124,12 @@ void check_extent(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
         "double",
         extent, kMaxExtent));
   }
+  if (extent > 0.0 && extent < kMinExtent) {  // 0: every point coincides, said elsewhere
+    throw std::invalid_argument(fmt::format(
+        "the points span {:.3g} units, less than the {:.0e} whose squared distances stay "
+        "above the double range's smallest numbers",
+        extent, kMinExtent));
+  }
 }
 
 namespace {

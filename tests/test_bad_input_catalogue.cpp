@@ -113,6 +113,12 @@ TEST(BadInputCatalogue, CoordinatesWhoseDistancesOverflowAreRefused) {
     text += fmt::format("{} {} {}\n", 1e300 * (i % 7), i, -1e300 * (i % 3));
   write_text(dir / "huge.xyz", text);
   expect_cli_refuses(dir / "huge.xyz", "the points span");
+  // The mirror image: spanning 1e-300, squared distances underflow (d read 0, sigma NaN or 0).
+  text.clear();
+  for (int i = 0; i < 50; ++i)
+    text += fmt::format("{} {} {}\n", 1e-300 * (i % 7), 1e-300 * (i / 7), 1e-302 * (i % 3));
+  write_text(dir / "tiny.xyz", text);
+  expect_cli_refuses(dir / "tiny.xyz", "less than the 1e-150");
   // Far from the origin but compact (georeferenced data) is fine.
   text.clear();
   for (int i = 0; i < 50; ++i) text += fmt::format("{} {} {}\n", 1e12 + i % 7, i, 0.01 * (i % 3));

@@ -121,6 +121,10 @@ TEST(CliLas, BadClassesAreUsageErrorsAndNeedAClassification) {
                               (dir / "o.ply").string(), "--classes", "2,x"});
   EXPECT_EQ(result.exit_code, 2);
   EXPECT_THAT(result.err, HasSubstr("--classes"));
+  result = run_cli({"estimate", (dir / "grid.xyz").string(), "-o", (dir / "o.ply").string(),
+                    "--classes", ""});  // given but empty: not "every class"
+  EXPECT_EQ(result.exit_code, 2);
+  EXPECT_THAT(result.err, HasSubstr("not an empty list"));
   result = run_cli(
       {"estimate", (dir / "grid.xyz").string(), "-o", (dir / "o.ply").string(), "--classes", "2"});
   EXPECT_EQ(result.exit_code, 1);

@@ -35,6 +35,9 @@ inline constexpr int kMaxThreads = 1024;  // threads: 0 (all cores) to this
 /// overflow (1e150^2 = 1e300 of the double range's 1.8e308), and the k-d tree and the fits
 /// would see infinities.
 inline constexpr double kMaxExtent = 1e150;
+/// Points spanning less than this (but not 0) are refused too: their squared distances would
+/// fall below the smallest normal double (1e-150^2 = 1e-300), and d would read 0.
+inline constexpr double kMinExtent = 1e-150;
 
 /// Options of estimate_noise. The defaults are the paper's, except the method (diff, see
 /// docs/method-notes.md; NoiseMethod::vb is the paper's).
@@ -83,7 +86,8 @@ struct NoiseEstimate {
 /// the ranges above); throws std::invalid_argument with the reason.
 void check_estimate_options(const EstimateOptions& options);
 
-/// Throws std::invalid_argument when the box [lo, hi] spans more than kMaxExtent (or NaN).
+/// Throws std::invalid_argument when the box [lo, hi] spans more than kMaxExtent (or NaN), or
+/// less than kMinExtent but more than 0.
 void check_extent(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi);
 
 /// The checks of estimate_noise's input, the options' included; throws std::invalid_argument

@@ -57,7 +57,16 @@ void add_estimate_options(CLI::App& cmd, EstimateArgs& args) {
   cmd.add_option("--json", args.json, "Write the summary as JSON");
   cmd.add_option("--classes", args.classes,
                  "Estimate on the points of these classification codes only, e.g. 2,6 "
-                 "(LAS input); the others keep their records and get NaN");
+                 "(LAS input); the others keep their records and get NaN")
+      ->check(CLI::Validator(
+          [](const std::string& codes) {
+            // Given but empty is no selection at all, not "every class".
+            return codes.empty() ? std::string(
+                                       "takes class codes 0-255 separated by commas, "
+                                       "not an empty list")
+                                 : std::string();
+          },
+          "CODES"));
   cmd.add_flag("--quality", args.quality,
                "PLY output: sigma also as the vertex property `quality` (MeshLab)");
   cmd.add_flag("--quiet", args.quiet, "No progress bar and no summary");
