@@ -1,4 +1,5 @@
 #include "vbnoise/estimate.hpp"
+#include "vbnoise/box.hpp"
 
 #include <fmt/core.h>
 #include <tbb/blocked_range.h>
@@ -107,12 +108,8 @@ void check_estimate_input(std::span<const Eigen::Vector3d> positions,
     if (!p.allFinite()) throw std::invalid_argument("a coordinate is NaN or infinite");
   }
   if (!positions.empty()) {
-    Eigen::Vector3d lo = positions.front(), hi = lo;
-    for (const Eigen::Vector3d& p : positions) {
-      lo = lo.cwiseMin(p);
-      hi = hi.cwiseMax(p);
-    }
-    check_extent(lo, hi);
+    const Box box = bounding_box(positions);
+    check_extent(box.lo, box.hi);
   }
 }
 

@@ -36,6 +36,19 @@ std::string xyz_text(const std::vector<Eigen::Vector3d>& points) {
   return text;
 }
 
+/// Mean sigma of `estimate` over the displacement RMS of `truth` (the CLI's outputs).
+double mean_over_rms(const std::filesystem::path& estimate, const std::filesystem::path& truth) {
+  const PointCloud cloud = io::read_point_cloud(estimate), clean = io::read_point_cloud(truth);
+  const std::vector<double>& sigma = cloud.find_scalar("scalar_sigma")->values;
+  const std::vector<double>& shift = clean.find_scalar("scalar_displacement")->values;
+  double mean = 0.0, squares = 0.0;
+  for (std::size_t i = 0; i < sigma.size(); ++i) {
+    mean += sigma[i] / double(sigma.size());
+    squares += shift[i] * shift[i] / double(shift.size());
+  }
+  return mean / std::sqrt(squares);
+}
+
 TEST(CliEstimate, VbWritesTheLatticeTooTheDefaultDoesNot) {
   TempDir dir;
   const auto input = generated_sphere(dir);
@@ -87,16 +100,9 @@ TEST(CliEstimate, WritesSigmaAndASummary) {
   const PointCloud truth = io::read_point_cloud(input);
   ASSERT_EQ(cloud.size(), 4000u);
   EXPECT_EQ(cloud.positions, truth.positions);  // input order and exact coordinates
-  const ScalarField* sigma = cloud.find_scalar("scalar_sigma");
-  ASSERT_NE(sigma, nullptr);
-  double mean_sigma = 0.0, truth_squares = 0.0;
-  const ScalarField* displacement = truth.find_scalar("scalar_displacement");
-  ASSERT_NE(displacement, nullptr);
-  for (std::size_t i = 0; i < cloud.size(); ++i) {
-    mean_sigma += sigma->values[i] / cloud.size();
-    truth_squares += displacement->values[i] * displacement->values[i] / cloud.size();
-  }
-  EXPECT_NEAR(mean_sigma / std::sqrt(truth_squares), 1.0, 0.05);
+  ASSERT_NE(cloud.find_scalar("scalar_sigma"), nullptr);
+  ASSERT_NE(truth.find_scalar("scalar_displacement"), nullptr);
+  EXPECT_NEAR(mean_over_rms(output, input), 1.0, 0.05);
 
   const auto report = nlohmann::json::parse(read_file(dir / "report.json"));
   EXPECT_EQ(report["points"], 4000);
@@ -104,19 +110,6 @@ TEST(CliEstimate, WritesSigmaAndASummary) {
   EXPECT_TRUE(report["times_s"].contains("fits"));
   const std::string csv = read_file(dir / "fits.csv");
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), report["fits"].get<int>() + 1);
-}
-
-/// Mean sigma of `estimate` over the displacement RMS of `truth` (the CLI's outputs).
-double mean_over_rms(const std::filesystem::path& estimate, const std::filesystem::path& truth) {
-  const PointCloud cloud = io::read_point_cloud(estimate), clean = io::read_point_cloud(truth);
-  const std::vector<double>& sigma = cloud.find_scalar("scalar_sigma")->values;
-  const std::vector<double>& shift = clean.find_scalar("scalar_displacement")->values;
-  double mean = 0.0, squares = 0.0;
-  for (std::size_t i = 0; i < sigma.size(); ++i) {
-    mean += sigma[i] / double(sigma.size());
-    squares += shift[i] * shift[i] / double(shift.size());
-  }
-  return mean / std::sqrt(squares);
 }
 
 TEST(CliEstimate, WarnsOfNoiseLargeAgainstRAndALargerKReadsIt) {

@@ -3,6 +3,7 @@
 
 #include <Eigen/Core>
 #include <limits>
+#include <span>
 
 namespace vbnoise {
 
@@ -24,5 +25,16 @@ struct Box {
     return (p.array() >= lo.array()).all() && (p.array() <= hi.array()).all();
   }
 };
+
+/// The smallest box holding `points` (the default box, all of space, when there are none).
+inline Box bounding_box(std::span<const Eigen::Vector3d> points) {
+  if (points.empty()) return {};
+  Box box{points.front(), points.front()};
+  for (const Eigen::Vector3d& p : points) {
+    box.lo = box.lo.cwiseMin(p);
+    box.hi = box.hi.cwiseMax(p);
+  }
+  return box;
+}
 
 }  // namespace vbnoise

@@ -9,6 +9,7 @@
 
 #include "commands.hpp"
 #include "distinct_paths.hpp"
+#include "vbnoise/box.hpp"
 #include "vbnoise/compare.hpp"
 #include "vbnoise/io/point_io.hpp"
 #include "vbnoise/point_index.hpp"
@@ -131,12 +132,8 @@ std::string metrics_text(const CompareArgs& args, const ComparisonMetrics& m) {
 /// scale it chose (below 1e-9 of the box) in LAS.
 void check_same_points(const CompareArgs& args, const PointCloud& estimate,
                        const PointCloud& truth) {
-  Eigen::Vector3d lo = truth.positions.front(), hi = lo;
-  for (const Eigen::Vector3d& p : truth.positions) {
-    lo = lo.cwiseMin(p);
-    hi = hi.cwiseMax(p);
-  }
-  const double tolerance = 1e-6 * (hi - lo).norm();
+  const Box box = bounding_box(truth.positions);
+  const double tolerance = 1e-6 * (box.hi - box.lo).norm();
   for (std::size_t i = 0; i < truth.size(); ++i) {
     if (!((estimate.positions[i] - truth.positions[i]).norm() <= tolerance)) {
       throw io::IoError(

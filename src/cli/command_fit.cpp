@@ -9,6 +9,7 @@
 #include <string>
 
 #include "commands.hpp"
+#include "vbnoise/box.hpp"
 #include "vbnoise/estimate.hpp"
 #include "vbnoise/io/point_io.hpp"
 #include "vbnoise/model_selection.hpp"
@@ -66,13 +67,9 @@ int run_fit(const FitArgs& args) {
     return kExitUsage;
   } else {
     points = io::read_point_cloud(args.input).positions;
-    Eigen::Vector3d lo = points.front(), hi = lo;
-    for (const Eigen::Vector3d& p : points) {
-      lo = lo.cwiseMin(p);
-      hi = hi.cwiseMax(p);
-    }
+    const Box box = bounding_box(points);
     try {
-      check_extent(lo, hi);  // estimate's limit: squared distances must stay finite
+      check_extent(box.lo, box.hi);  // estimate's limit: squared distances must stay finite
     } catch (const std::invalid_argument& error) {
       throw io::IoError(args.input + ": " + error.what());
     }

@@ -47,66 +47,50 @@ std::size_t size_of(std::uint8_t data_type) {
   return extra_bytes_size(ExtraBytesDescriptor{data_type, 0, {}, 1.0, 0.0, {}});
 }
 
-/// The range [lo, hi] of an integer extra-bytes `data_type`; false for float and double.
-bool field_range(std::uint8_t data_type, double& lo, double& hi) {
-  const auto range = [&](auto zero) {
-    using T = decltype(zero);
-    lo = static_cast<double>(std::numeric_limits<T>::lowest());
-    hi = static_cast<double>(std::numeric_limits<T>::max());
-    return true;
-  };
+/// Calls f(T{}) with the C++ type T of an integer extra-bytes `data_type`; false (f not
+/// called) for float and double.
+template <typename F>
+bool with_integer_type(std::uint8_t data_type, F&& f) {
   switch (data_type) {
     case kUChar:
-      return range(std::uint8_t{});
+      return f(std::uint8_t{}), true;
     case kChar:
-      return range(std::int8_t{});
+      return f(std::int8_t{}), true;
     case kUShort:
-      return range(std::uint16_t{});
+      return f(std::uint16_t{}), true;
     case kShort:
-      return range(std::int16_t{});
+      return f(std::int16_t{}), true;
     case kULong:
-      return range(std::uint32_t{});
+      return f(std::uint32_t{}), true;
     case kLong:
-      return range(std::int32_t{});
+      return f(std::int32_t{}), true;
     default:
       return false;
   }
 }
 
+/// The range [lo, hi] of an integer extra-bytes `data_type`; false for float and double.
+bool field_range(std::uint8_t data_type, double& lo, double& hi) {
+  return with_integer_type(data_type, [&](auto zero) {
+    using T = decltype(zero);
+    lo = static_cast<double>(std::numeric_limits<T>::lowest());
+    hi = static_cast<double>(std::numeric_limits<T>::max());
+  });
+}
+
 /// Writes `value` as `data_type` at `out`; integers are rounded and clamped, NaN becomes 0.
 void encode(char* out, std::uint8_t data_type, double value) {
-  auto integer = [&](auto zero) {
+  const bool integer = with_integer_type(data_type, [&](auto zero) {
     using T = decltype(zero);
     const double v = std::isnan(value) ? 0.0 : std::round(value);
-    const double lo = static_cast<double>(std::numeric_limits<T>::lowest());
-    const double hi = static_cast<double>(std::numeric_limits<T>::max());
-    store_le<T>(out, static_cast<T>(std::clamp(v, lo, hi)));
-  };
-  switch (data_type) {
-    case kUChar:
-      integer(std::uint8_t{});
-      break;
-    case kChar:
-      integer(std::int8_t{});
-      break;
-    case kUShort:
-      integer(std::uint16_t{});
-      break;
-    case kShort:
-      integer(std::int16_t{});
-      break;
-    case kULong:
-      integer(std::uint32_t{});
-      break;
-    case kLong:
-      integer(std::int32_t{});
-      break;
-    case kFloat:
-      store_le<float>(out, static_cast<float>(value));
-      break;
-    default:
-      store_le<double>(out, value);
-      break;
+    store_le<T>(out, static_cast<T>(std::clamp(v, double(std::numeric_limits<T>::lowest()),
+                                               double(std::numeric_limits<T>::max()))));
+  });
+  if (integer) return;
+  if (data_type == kFloat) {
+    store_le<float>(out, static_cast<float>(value));
+  } else {
+    store_le<double>(out, value);
   }
 }
 
