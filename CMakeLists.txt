@@ -72,6 +72,7 @@ add_library(vbnoise
   src/order_statistics.cpp
   src/point_selection.cpp
   src/huge_pages.cpp
+  src/thread_arena.cpp
 )
 target_include_directories(vbnoise PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

@@ -11,6 +11,7 @@
 
 #include "vbnoise/diff_fit.hpp"
 #include "vbnoise/first_touch.hpp"
+#include "vbnoise/thread_arena.hpp"
 
 namespace vbnoise {
 
@@ -117,7 +118,8 @@ FitRecord pool_fit(std::span<const Eigen::Vector3d> points, const FitInput& inpu
 bool diff_fits(std::span<const Eigen::Vector3d> points, std::span<const FitInput> inputs,
                std::span<const std::uint32_t> home, const DiffFitGroups& groups,
                const EstimateOptions& options, std::vector<FitRecord>& records) {
-  tbb::task_arena arena(options.threads > 0 ? options.threads : tbb::task_arena::automatic);
+  ThreadArena arena_threads(options.threads);
+  tbb::task_arena& arena = arena_threads.arena();
   const bool exclude = options.diff.exclude > 0.0;
   std::vector<MemberResiduals> residuals;
   assign_touched(residuals, points.size(), MemberResiduals{}, arena);

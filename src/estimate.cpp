@@ -13,6 +13,7 @@
 #include <stdexcept>
 
 #include "vbnoise/point_index.hpp"
+#include "vbnoise/thread_arena.hpp"
 #include "vbnoise/tile_fits.hpp"
 
 namespace vbnoise {
@@ -164,7 +165,8 @@ FitRecord run_fit(std::span<const Eigen::Vector3d> points, const FitInput& input
 
 bool run_fits(std::span<const Eigen::Vector3d> points, std::span<const FitInput> inputs,
               const EstimateOptions& options, std::vector<FitRecord>& records) {
-  tbb::task_arena arena(options.threads > 0 ? options.threads : tbb::task_arena::automatic);
+  ThreadArena arena_threads(options.threads);
+  tbb::task_arena& arena = arena_threads.arena();
   // Small enough that a cancel (Ctrl-C) is seen within a fraction of a second, even under
   // the sanitizers; large enough that starting a batch costs nothing next to its fits.
   constexpr std::size_t kBatch = 512;
@@ -194,7 +196,8 @@ NoiseEstimate estimate_as_one_tile(std::span<const Eigen::Vector3d> positions,
                                    const EstimateOptions& options) {
   NoiseEstimate result;
   auto start = Clock::now();
-  tbb::task_arena arena(options.threads > 0 ? options.threads : tbb::task_arena::automatic);
+  ThreadArena arena_threads(options.threads);
+  tbb::task_arena& arena = arena_threads.arena();
   // In parallel, as every pass over the points here: minima and maxima are exact in any order.
   using Bounds = std::pair<Eigen::Vector3d, Eigen::Vector3d>;
   const auto [lo, hi] = arena.execute([&] {
@@ -262,7 +265,6 @@ NoiseEstimate estimate_noise(std::span<const Eigen::Vector3d> positions,
       is_scheduled(options.method) && !normals.empty() && options.normals != NormalSource::pca;
   const std::span<const Eigen::Vector3d> frame_normals =
       result.normals_given ? normals : std::span<const Eigen::Vector3d>{};
-  tbb::task_arena arena(options.threads > 0 ? options.threads : tbb::task_arena::automatic);
 
   auto start = Clock::now();
   const std::vector<Eigen::Vector3d> points = recentred(positions);

@@ -13,6 +13,7 @@
 #include <numbers>
 
 #include "vbnoise/first_touch.hpp"
+#include "vbnoise/thread_arena.hpp"
 
 namespace vbnoise {
 
@@ -172,7 +173,8 @@ Schedule grid_schedule(const PointIndex& index, std::span<const Eigen::Vector3d>
   const auto points = index.points();
   Schedule schedule;
   cancelled = false;
-  tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
+  ThreadArena arena_threads(threads);
+  tbb::task_arena& arena = arena_threads.arena();
   TopCells cells =
       arena.execute([&] { return group_by_top_cell(points, owned, options.cell, arena); });
   const std::size_t count = cells.keys.size();

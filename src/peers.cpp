@@ -13,6 +13,7 @@
 #include <span>
 
 #include "vbnoise/local_frame.hpp"
+#include "vbnoise/thread_arena.hpp"
 
 namespace vbnoise {
 
@@ -144,7 +145,8 @@ std::vector<double> peer_noise_sigma(const PointIndex& index, int k, NoiseMethod
   const auto points = index.points();
   std::vector<double> sigma(points.size(), std::numeric_limits<double>::quiet_NaN());
   std::atomic<std::size_t> reached{0};
-  tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
+  ThreadArena arena_threads(threads);
+  tbb::task_arena& arena = arena_threads.arena();
   // Batches between the progress reports: each point is computed alone, so the batching
   // changes no value.
   constexpr std::size_t kBatch = 1 << 15;

@@ -1,4 +1,5 @@
 #include "vbnoise/point_index.hpp"
+#include "vbnoise/thread_arena.hpp"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_reduce.h>
@@ -103,7 +104,8 @@ void PointIndex::within_radius(const Eigen::Vector3d& query, double radius,
 double mean_nearest_neighbour_distance(const PointIndex& index, int threads) {
   const auto points = index.points();
   if (points.size() < 2) return 0.0;
-  tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
+  ThreadArena arena_threads(threads);
+  tbb::task_arena& arena = arena_threads.arena();
   // Fixed grain and a deterministic reduction tree: the sum does not depend on threads.
   const double total = arena.execute([&] {
     return tbb::parallel_deterministic_reduce(

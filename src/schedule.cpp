@@ -1,4 +1,5 @@
 #include "vbnoise/schedule.hpp"
+#include "vbnoise/thread_arena.hpp"
 
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
@@ -139,7 +140,8 @@ Schedule schedule_fits(const PointIndex& index, std::span<const Eigen::Vector3d>
   Schedule schedule;
   schedule.coverage.assign(count, 0.0);
   cancelled = false;
-  tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
+  ThreadArena arena_threads(threads);
+  tbb::task_arena& arena = arena_threads.arena();
   Sweep sweep(index, normals, options.input, options.candidates, arena, schedule);
   const int levels = static_cast<int>(std::lround(1.0 / options.lmax_step));
   constexpr std::size_t kProgressBlock = 16384;  // points per progress report

@@ -18,6 +18,7 @@
 #include "vbnoise/first_touch.hpp"
 
 #include "vbnoise/point_index.hpp"
+#include "vbnoise/thread_arena.hpp"
 
 namespace vbnoise {
 
@@ -299,7 +300,8 @@ TileFits tile_fits(const TilePoints& tile, const GlobalFrame& frame,
     result.escaped = 1;
     return result;
   }
-  tbb::task_arena arena(options.threads > 0 ? options.threads : tbb::task_arena::automatic);
+  ThreadArena arena_threads(options.threads);
+  tbb::task_arena& arena = arena_threads.arena();
   // nanoflann 1.4.2 builds its k-d tree on one thread: the duplicates' sort runs beside it.
   std::optional<PointIndex> tree;
   std::vector<std::uint8_t> coincident;
@@ -479,7 +481,8 @@ TileResult finish_tile(const TilePoints& tile, const GlobalFrame& frame, const T
   if (vb) result.lattice.resize(core.size());
   // Each point's values are its own: filled in parallel (serial, this was a hundredth of the
   // bunny at 2 threads).
-  tbb::task_arena arena(options.threads > 0 ? options.threads : tbb::task_arena::automatic);
+  ThreadArena arena_threads(options.threads);
+  tbb::task_arena& arena = arena_threads.arena();
   arena.execute([&] {
     tbb::parallel_for(
         tbb::blocked_range<std::size_t>(0, core.size(), 4096),

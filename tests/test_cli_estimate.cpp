@@ -150,6 +150,8 @@ TEST(CliEstimate, OutputBytesIdenticalForOneTwoAndEightThreads) {
         {"estimate", input.string(), "-o", output.string(), "--threads", threads, "--quiet"});
     ASSERT_EQ(result.exit_code, 0) << result.err;
     EXPECT_TRUE(result.out.empty());
+    // Beyond the cores too: oneTBB's warning that it caps the workers must not come through.
+    EXPECT_TRUE(result.err.empty()) << result.err;
     const std::string bytes = read_file(output);
     if (reference.empty()) reference = bytes;
     EXPECT_EQ(bytes, reference) << threads << " threads";

@@ -21,6 +21,7 @@
 #include "vbnoise/out_of_core.hpp"
 #include "vbnoise/point_selection.hpp"
 #include "vbnoise/summary.hpp"
+#include "vbnoise/thread_arena.hpp"
 
 namespace vbnoise::cli {
 namespace {
@@ -143,7 +144,8 @@ int run_estimate(const EstimateArgs& args) {
   auto start = Clock::now();
   // In an arena of --threads: a scan set reads its scans in parallel, and --threads 1 must
   // mean one core throughout.
-  tbb::task_arena read_arena(args.threads > 0 ? args.threads : tbb::task_arena::automatic);
+  ThreadArena read_arena_threads(args.threads);
+  tbb::task_arena& read_arena = read_arena_threads.arena();
   const PointCloud cloud = read_arena.execute([&] { return io::read_point_cloud(args.input); });
   const double read_s = seconds_since(start);
   throw_if_interrupted();

@@ -27,8 +27,8 @@ void add_estimate_options(CLI::App& cmd, EstimateArgs& args) {
   cmd.add_option("--k", args.k, "Neighbours that set each fit's radius (default 100)")
       ->check(CLI::Range(1, kMaxK));
   cmd.add_option("--threads", args.threads,
-                 "Worker threads, 0 = all cores (default 0); "
-                 "the output does not depend on it")
+                 "Worker threads, 0 = all cores (default 0); more than the cores run as "
+                 "many, oversubscribed; the output does not depend on it")
       ->check(CLI::Range(0, kMaxThreads));
   cmd.add_option("--normals", args.normals, "Tangent planes: auto | given | pca (default auto)")
       ->check(CLI::IsMember({"auto", "given", "pca"}));
