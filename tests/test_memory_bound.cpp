@@ -43,7 +43,9 @@ Outcome run_limited(const std::filesystem::path& input, const TempDir& dir) {
     if (!kAddressSanitizer) setrlimit(RLIMIT_AS, &limit);
     if (kAddressSanitizer) {
       const char* options = std::getenv("ASAN_OPTIONS");
-      const std::string asan = std::string(options ? options : "") + ":max_allocation_size_mb=64";
+      // Returning null makes the failed allocation a std::bad_alloc, as under the limit.
+      const std::string asan = std::string(options ? options : "") +
+                               ":max_allocation_size_mb=64:allocator_may_return_null=1";
       setenv("ASAN_OPTIONS", asan.c_str(), 1);
     }
     const int e = open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
@@ -129,6 +131,20 @@ TEST_P(MemoryBound, HugeCountExitsOneWithinTheLimit) {
   if (!kAddressSanitizer) {
     EXPECT_LT(outcome.max_rss_kib, kMaxRssKib);
   }
+  EXPECT_FALSE(std::filesystem::exists(dir / "out.ply"));
+}
+
+// A file that never ends (a link to /dev/zero, a device, a pipe that keeps writing) cannot be
+// held in memory: a one-line error that names it, not a bad_alloc or the OOM killer.
+TEST(MemoryBound, AnEndlessInputExitsOneWithinTheLimit) {
+  TempDir dir;
+  const auto input = dir / "endless.ply";
+  std::filesystem::create_symlink("/dev/zero", input);
+  const Outcome outcome = run_limited(input, dir);
+  EXPECT_EQ(outcome.exit_code, 1) << outcome.err;
+  EXPECT_THAT(outcome.err, HasSubstr(input.string() + ": out of memory after reading "));
+  EXPECT_THAT(outcome.err, HasSubstr("not a regular file"));
+  EXPECT_EQ(std::count(outcome.err.begin(), outcome.err.end(), '\n'), 1) << outcome.err;
   EXPECT_FALSE(std::filesystem::exists(dir / "out.ply"));
 }
 

@@ -3,6 +3,7 @@
 
 #include <csignal>
 #include <exception>
+#include <new>
 #include <vector>
 
 #include "commands.hpp"
@@ -19,6 +20,9 @@ int run_reporting_errors(const vbnoise::cli::Command& command) {
   } catch (const vbnoise::cli::Interrupted& interrupted) {
     fmt::print(stderr, "vbnoise {}: {}\n", command.app->get_name(), interrupted.what());
     return interrupted.exit_code();
+  } catch (const std::bad_alloc&) {
+    fmt::print(stderr, "vbnoise {}: error: out of memory\n", command.app->get_name());
+    return vbnoise::cli::kExitBadInput;
   } catch (const std::exception& error) {
     fmt::print(stderr, "vbnoise {}: error: {}\n", command.app->get_name(), error.what());
     return vbnoise::cli::kExitBadInput;

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <cstring>
 #include <memory>
+#include <new>
 #include <system_error>
 
 #include <sys/stat.h>
@@ -57,12 +58,23 @@ std::string read_file_bytes(const std::filesystem::path& path) {
   // Read in chunks rather than trusting the size: pipes and /proc files report 0.
   std::string bytes;
   const std::uint64_t size = open_file_size(file.get());
-  bytes.reserve(static_cast<std::size_t>(size));
-  char chunk[1 << 16];
-  while (true) {
-    const std::size_t got = std::fread(chunk, 1, sizeof chunk, file.get());
-    bytes.append(chunk, got);
-    if (got < sizeof chunk) break;
+  try {
+    bytes.reserve(static_cast<std::size_t>(size));
+    char chunk[1 << 16];
+    while (true) {
+      const std::size_t got = std::fread(chunk, 1, sizeof chunk, file.get());
+      bytes.append(chunk, got);
+      if (got < sizeof chunk) break;
+    }
+  } catch (const std::bad_alloc&) {
+    // The whole file is held in memory. A file with no size (a pipe, a device) may never end:
+    // /dev/zero behind a link grows the buffer until the allocation fails.
+    const std::size_t read = bytes.size();
+    bytes = std::string();
+    if (size != 0) fail(path, fmt::format("out of memory: the file's {} bytes do not fit", size));
+    fail(path, fmt::format("out of memory after reading {} bytes: it is not a regular file, and "
+                           "it did not end",
+                           read));
   }
   if (std::ferror(file.get())) fail(path, "read error");
   check_unchanged_size(path, file.get(), size, bytes.size());
