@@ -314,9 +314,15 @@ PYBIND11_MODULE(vbnoise, m) {
       .def_property_readonly("fits", [](const PyEstimate& e) { return fits_array(e.estimate); })
       .def_property_readonly("times",
                              [](const PyEstimate& e) { return times_dict(e.estimate.times); })
-      .def("summary", [](const PyEstimate& e) {
-        // The CLI's --json, parsed: the same keys by construction.
-        return py::module_::import("json").attr("loads")(summary_json(e.estimate, e.context));
+      .def("summary",
+           [](const PyEstimate& e) {
+             // The CLI's --json, parsed: the same keys by construction.
+             return py::module_::import("json").attr("loads")(summary_json(e.estimate, e.context));
+           })
+      // Estimate.__new__(Estimate) would make an object whose C++ value was never built, and
+      // reading it read memory never written. vbnoise.estimate() builds its objects without it.
+      .def_static("__new__", [](const py::args&, const py::kwargs&) -> py::object {
+        throw py::type_error("vbnoise.Estimate objects come from vbnoise.estimate()");
       });
 
   const EstimateOptions defaults;

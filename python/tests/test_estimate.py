@@ -52,6 +52,14 @@ def test_result_arrays(sphere):
     assert set(result.times) == {"index", "spacing", "schedule", "fits", "merge"}
 
 
+def test_an_estimate_comes_only_from_estimate():
+    # Estimate.__new__ once made an object with no C++ value behind it: reading it read garbage.
+    with pytest.raises(TypeError, match="come from vbnoise.estimate"):
+        vbnoise.Estimate.__new__(vbnoise.Estimate)
+    with pytest.raises(TypeError):
+        vbnoise.Estimate()
+
+
 def test_any_float_array_gives_the_same_result(sphere):
     reference = vbnoise.estimate(sphere, k=40).sigma
     fortran = np.asfortranarray(sphere)
