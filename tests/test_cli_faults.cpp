@@ -143,6 +143,43 @@ TEST(CliFaults, DiskFullKeepsTheEarlierFileAndLeavesNoTemporary) {
   EXPECT_EQ(entries(dir.path()), (std::vector<std::string>{"in.ply", "out.ply"}));
 }
 
+// The outputs of one run are replaced together: --json failing last (here /dev/full, a device
+// written in place, where every write fails with ENOSPC) leaves the earlier -o and --fits, not a
+// new -o beside an old --json. In memory and out of core (--tile-size), which write -o apart.
+TEST(CliFaults, AFailedJsonLeavesEveryEarlierOutputAsItWas) {
+  if (!std::filesystem::exists("/dev/full")) GTEST_SKIP() << "no /dev/full on this machine";
+  TempDir dir;
+  const auto input = sphere(dir, "in.ply", 4000);
+  const auto output = dir / "out.ply";
+  const auto fits = dir / "fits.csv";
+  for (const bool tiled : {false, true}) {
+    write_text(output, "the earlier output\n");
+    write_text(fits, "the earlier fits\n");
+    std::vector<std::string> args = {"estimate", input.string(), "-o",     output.string(),
+                                     "--json",   "/dev/full",    "--quiet"};
+    if (tiled) {
+      args.insert(args.end(), {"--tile-size", "0.5"});  // out of core: --fits is not allowed
+    } else {
+      args.insert(args.end(), {"--fits", fits.string()});
+    }
+    const CliResult result = run_cli(args);
+    EXPECT_EQ(result.exit_code, 1) << result.err;
+    EXPECT_THAT(result.err, HasSubstr("/dev/full: write error"));
+    // Compared as a truth value: a new output would print its binary bytes.
+    EXPECT_TRUE(read_file(output) == "the earlier output\n") << (tiled ? "tiled" : "in memory");
+    EXPECT_EQ(read_file(fits), "the earlier fits\n");
+    EXPECT_EQ(entries(dir.path()), (std::vector<std::string>{"fits.csv", "in.ply", "out.ply"}));
+
+    // And with a --json that can be written, every output is the new one.
+    args[5] = (dir / "run.json").string();
+    ASSERT_EQ(run_cli(args).exit_code, 0);
+    EXPECT_EQ(read_file(output).substr(0, 4), "ply\n");
+    EXPECT_THAT(read_file(dir / "run.json"), HasSubstr("\"points\""));
+    EXPECT_EQ(read_file(fits) == "the earlier fits\n", tiled);
+    std::filesystem::remove(dir / "run.json");
+  }
+}
+
 // ---------------------------------------------------------------- signals
 
 #if VBNOISE_TEST_ASAN

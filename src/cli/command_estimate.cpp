@@ -16,6 +16,7 @@
 #include "interrupt.hpp"
 #include "progress_bar.hpp"
 #include "vbnoise/estimate.hpp"
+#include "vbnoise/io/output_set.hpp"
 #include "vbnoise/io/point_io.hpp"
 #include "vbnoise/io/point_stream.hpp"
 #include "vbnoise/out_of_core.hpp"
@@ -77,8 +78,11 @@ int run_out_of_core(const EstimateArgs& args, const EstimateOptions& options,
                                          : std::filesystem::path(args.temp_dir);
   files.output.quality = args.quality;
   OutOfCoreRun run;
+  io::OutputSet outputs;  // -o and --json replaced together, as in run_estimate
   try {
-    run = estimate_out_of_core(input, args.output, options, tiles, files);
+    outputs.write(args.output, [&](const std::filesystem::path& path) {
+      run = estimate_out_of_core(input, path, options, tiles, files);
+    });
   } catch (const std::invalid_argument& error) {
     bar.finish();
     throw io::IoError(args.input + ": " + error.what());
@@ -89,8 +93,11 @@ int run_out_of_core(const EstimateArgs& args, const EstimateOptions& options,
   const SummaryContext context{args.input, args.output, args.method, args.k, n,
                                n,          run.read_s,  run.write_s, {}};
   if (!args.json.empty()) {
-    io::write_file_atomically(args.json, {summary_json(run.estimate, run.summary, context), "\n"});
+    outputs.write(args.json, [&](const std::filesystem::path& path) {
+      io::write_file_atomically(path, {summary_json(run.estimate, run.summary, context), "\n"});
+    });
   }
+  outputs.commit();
   if (!args.quiet) {
     fmt::print("{}", summary_text(run.estimate, run.summary, context));
     fmt::print(
@@ -167,12 +174,20 @@ int run_estimate(const EstimateArgs& args) {
   // input's records + the extra bytes sigma (+ lattice). io::write_stream_output writes the same.
   const PointCloud output =
       io::estimate_output(cloud, estimate.sigma, estimate.lattice, args.output, args.quality);
-  if (is_las(args.output)) {
-    io::write_las(args.output, output);
-  } else {
-    io::write_ply(args.output, output);
+  // Replaced together at the end: a failed --json must not leave a new -o beside an old --json.
+  io::OutputSet outputs;
+  outputs.write(args.output, [&](const std::filesystem::path& path) {
+    if (is_las(args.output)) {
+      io::write_las(path, output);
+    } else {
+      io::write_ply(path, output);
+    }
+  });
+  if (!args.fits_csv.empty()) {
+    outputs.write(args.fits_csv, [&](const std::filesystem::path& path) {
+      io::write_file_atomically(path, {fits_csv(cloud, estimate)});
+    });
   }
-  if (!args.fits_csv.empty()) io::write_file_atomically(args.fits_csv, {fits_csv(cloud, estimate)});
   const double write_s = seconds_since(start);
 
   SummaryContext context{args.input,   args.output, args.method, args.k, cloud.size(),
@@ -182,8 +197,11 @@ int run_estimate(const EstimateArgs& args) {
     context.point_source_id = source->values;
   }
   if (!args.json.empty()) {
-    io::write_file_atomically(args.json, {summary_json(estimate, context), "\n"});
+    outputs.write(args.json, [&](const std::filesystem::path& path) {
+      io::write_file_atomically(path, {summary_json(estimate, context), "\n"});
+    });
   }
+  outputs.commit();
   if (!args.quiet) fmt::print("{}", summary_text(estimate, context));
   return kExitOk;
 }

@@ -14,46 +14,10 @@
 
 namespace vbnoise::io {
 
+using detail::create_temp_file;
 using detail::fail;
-
-namespace {
-
-/// Creates a fresh ".NAME.tmp-XXXXXXXX" beside `target`; "x" (exclusive create) makes sure we
-/// never write into someone else's file, and unlike mkstemp the mode follows the umask.
-std::FILE* create_temp_file(const std::filesystem::path& target, std::filesystem::path& temp) {
-  std::random_device entropy;
-  const std::filesystem::path folder =
-      target.has_parent_path() ? target.parent_path() : std::filesystem::path(".");
-  for (int attempt = 0; attempt < 64; ++attempt) {
-    temp = folder / fmt::format(".{}.tmp-{:08x}", target.filename().string(), entropy());
-    if (std::FILE* file = std::fopen(temp.c_str(), "wbx")) return file;
-    if (errno != EEXIST) break;
-  }
-  fail(target, fmt::format("cannot create a temporary file in {}: {}", folder.string(),
-                           std::strerror(errno)));
-}
-
-/// Where an output to `target` goes. A symbolic link is written through: the file it names is
-/// replaced and the link kept. An existing file that is neither regular nor a folder (/dev/null,
-/// a FIFO) is written in place, since renaming over it would replace the device itself.
-struct OutputTarget {
-  std::filesystem::path path;  // the file written or replaced
-  bool in_place = false;       // written directly, without a temporary
-};
-OutputTarget output_target(const std::filesystem::path& target) {
-  OutputTarget out{target, false};
-  std::error_code error;
-  if (std::filesystem::is_symlink(std::filesystem::symlink_status(target, error))) {
-    const std::filesystem::path resolved = std::filesystem::weakly_canonical(target, error);
-    if (!error) out.path = resolved;  // a dangling link stays the path itself
-  }
-  const auto status = std::filesystem::status(out.path, error);
-  out.in_place = std::filesystem::exists(status) && !std::filesystem::is_regular_file(status) &&
-                 !std::filesystem::is_directory(status);
-  return out;
-}
-
-}  // namespace
+using detail::output_target;
+using detail::OutputTarget;
 
 void check_writable(const std::filesystem::path& path) {
   if (!path.has_filename()) fail(path, "cannot write: not a file name");
@@ -90,6 +54,35 @@ void write_file_atomically(const std::filesystem::path& target,
 }
 
 namespace detail {
+
+// "x" (exclusive create) makes sure we never write into someone else's file, and unlike
+// mkstemp the mode follows the umask.
+std::FILE* create_temp_file(const std::filesystem::path& target, std::filesystem::path& temp,
+                            std::string_view suffix) {
+  std::random_device entropy;
+  const std::filesystem::path folder =
+      target.has_parent_path() ? target.parent_path() : std::filesystem::path(".");
+  for (int attempt = 0; attempt < 64; ++attempt) {
+    temp = folder / fmt::format(".{}.tmp-{:08x}{}", target.filename().string(), entropy(), suffix);
+    if (std::FILE* file = std::fopen(temp.c_str(), "wbx")) return file;
+    if (errno != EEXIST) break;
+  }
+  fail(target, fmt::format("cannot create a temporary file in {}: {}", folder.string(),
+                           std::strerror(errno)));
+}
+
+OutputTarget output_target(const std::filesystem::path& target) {
+  OutputTarget out{target, false};
+  std::error_code error;
+  if (std::filesystem::is_symlink(std::filesystem::symlink_status(target, error))) {
+    const std::filesystem::path resolved = std::filesystem::weakly_canonical(target, error);
+    if (!error) out.path = resolved;  // a dangling link stays the path itself
+  }
+  const auto status = std::filesystem::status(out.path, error);
+  out.in_place = std::filesystem::exists(status) && !std::filesystem::is_regular_file(status) &&
+                 !std::filesystem::is_directory(status);
+  return out;
+}
 
 AtomicFileWriter::AtomicFileWriter(const std::filesystem::path& target) : target_(target) {
   if (!target.has_filename()) fail(target, "cannot write: not a file name");

@@ -73,6 +73,20 @@ class LineCursor {
 void check_positions(const std::filesystem::path& path, const PointCloud& cloud,
                      std::string_view point_word);
 
+/// Creates a fresh ".NAME.tmp-XXXXXXXX" + `suffix` beside `target` for writing, and sets `temp`
+/// to it.
+std::FILE* create_temp_file(const std::filesystem::path& target, std::filesystem::path& temp,
+                            std::string_view suffix = {});
+
+/// Where an output to `target` goes. A symbolic link is written through: the file it names is
+/// replaced and the link kept. An existing file that is neither regular nor a folder (/dev/null,
+/// a FIFO) is written in place, since renaming over it would replace the device itself.
+struct OutputTarget {
+  std::filesystem::path path;  // the file written or replaced
+  bool in_place = false;       // written directly, without a temporary
+};
+OutputTarget output_target(const std::filesystem::path& target);
+
 /// A file written part by part to a fresh temporary beside `target` (as write_file_atomically
 /// does) and renamed over `target` by commit(): readers never see half a file, and a writer
 /// destroyed before commit() removes its temporary. Errors: IoError naming `target`. A

@@ -1,0 +1,50 @@
+#include "vbnoise/io/output_set.hpp"
+
+#include <fmt/format.h>
+
+#include <cstdio>
+#include <string>
+#include <system_error>
+
+#include "formats.hpp"
+#include "vbnoise/io/point_io.hpp"
+
+namespace vbnoise::io {
+
+OutputSet::~OutputSet() {
+  for (const Staged& staged : staged_) {
+    std::error_code ignored;
+    std::filesystem::remove(staged.temp, ignored);
+  }
+}
+
+void OutputSet::write(const std::filesystem::path& target,
+                      const std::function<void(const std::filesystem::path&)>& write) {
+  const detail::OutputTarget out = detail::output_target(target);
+  if (out.in_place) return write(target);
+  Staged staged{target, out.path, {}};
+  // The temporary ends in the target's extension: the writers pick the format by it.
+  std::fclose(detail::create_temp_file(out.path, staged.temp, out.path.extension().string()));
+  staged_.push_back(staged);  // removed by the destructor from here on
+  try {
+    write(staged.temp);
+  } catch (const IoError& error) {
+    const std::string message = error.what();
+    const std::string prefix = staged.temp.string() + ": ";
+    if (message.rfind(prefix, 0) != 0) throw;
+    throw IoError(target.string() + ": " + message.substr(prefix.size()));
+  }
+}
+
+void OutputSet::commit() {
+  while (!staged_.empty()) {
+    const Staged staged = staged_.front();
+    std::error_code error;
+    std::filesystem::rename(staged.temp, staged.replaced, error);
+    if (error)
+      detail::fail(staged.target, fmt::format("cannot replace the file: {}", error.message()));
+    staged_.erase(staged_.begin());
+  }
+}
+
+}  // namespace vbnoise::io
