@@ -15,6 +15,7 @@ namespace vbnoise::test {
 namespace {
 
 using ::testing::HasSubstr;
+using ::testing::Not;
 
 template <typename T>
 T at(const std::string& bytes, std::size_t offset) {
@@ -150,6 +151,34 @@ TEST(CliLas, NormalsThroughLasComeBackToPly) {
   for (std::size_t i = 0; i < original.size(); ++i) {
     ASSERT_EQ(again.normals[i], original.normals[i].cast<float>().cast<double>()) << i;
   }
+}
+
+TEST(CliLas, AValueTheLasOutputCannotHoldFailsBeforeTheEstimate) {
+  // A PLY's classification of 300 cannot be a LAS classification (a byte): the run stops right
+  // after the read, naming it, instead of estimating first and failing at the write.
+  TempDir dir;
+  PointCloud cloud;
+  for (int i = 0; i < 400; ++i) {
+    cloud.positions.emplace_back(i % 20, i / 20, 0.1 * std::sin(i * 1.7));
+  }
+  ScalarField classification{"classification", std::vector<double>(400, 2.0), ScalarType::uint16};
+  classification.values[123] = 300;
+  cloud.scalars.push_back(classification);
+  io::write_ply(dir / "in.ply", cloud);
+  const auto out = dir / "out.las";
+  const CliResult result = run_cli(
+      {"estimate", (dir / "in.ply").string(), "-o", out.string(), "--k", "30", "--progress"});
+  EXPECT_EQ(result.exit_code, 1) << result.err;
+  EXPECT_THAT(result.err,
+              HasSubstr(out.string() + ": cannot write: classification 300 at point "
+                                       "123 is outside the LAS field's range [0, 255]"));
+  EXPECT_THAT(result.err, Not(HasSubstr("fits")));  // no progress: nothing was estimated
+  EXPECT_FALSE(std::filesystem::exists(out));
+  // To PLY, where the value fits, the same input is estimated.
+  EXPECT_EQ(run_cli({"estimate", (dir / "in.ply").string(), "-o", (dir / "out.ply").string(), "--k",
+                     "30", "--quiet"})
+                .exit_code,
+            0);
 }
 
 TEST(CliPly, KeepsInputPropertiesAndWritesQuality) {

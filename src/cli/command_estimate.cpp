@@ -156,6 +156,9 @@ int run_estimate(const EstimateArgs& args) {
   const PointCloud cloud = read_arena.execute([&] { return io::read_point_cloud(args.input); });
   const double read_s = seconds_since(start);
   throw_if_interrupted();
+  // A value that the LAS output cannot hold (a classification of 300 from a PLY) fails now, not
+  // after the estimate.
+  if (is_las(args.output)) io::check_las(args.output, cloud);
   const std::vector<bool> keep = class_selection(args, cloud);
   NoiseEstimate estimate;
   try {

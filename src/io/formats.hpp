@@ -126,6 +126,7 @@ TriangleMesh read_off_mesh(const std::filesystem::path& path, std::string_view b
 
 PointCloud read_las_point_cloud(const std::filesystem::path& path, std::string_view bytes);
 void write_las_file(const std::filesystem::path& path, const PointCloud& cloud);
+void check_las_file(const std::filesystem::path& path, const PointCloud& cloud);
 
 PointCloud read_pcd_point_cloud(const std::filesystem::path& path, std::string_view bytes);
 

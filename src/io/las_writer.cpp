@@ -479,32 +479,69 @@ void validate_las(const std::filesystem::path& path, const PointCloud& cloud) {
 
 }  // namespace
 
-void write_las_file(const std::filesystem::path& path, const PointCloud& cloud) {
+namespace {
+
+/// What writing `cloud` as LAS takes: the record plan, and per point the values it encodes.
+struct LasWrite {
+  las::LasPlan plan;
+  las::PositionBounds bounds;
+  bool from_source = false;  // the records of cloud.las are kept
+
+  /// The values of point i that the plan encodes, in plan.inputs order.
+  void values_of(const PointCloud& cloud, std::size_t i, std::vector<double>& values) const {
+    const std::size_t scalars = cloud.scalars.size();
+    values.resize(plan.inputs.size());
+    for (std::size_t v = 0; v < plan.inputs.size(); ++v) {
+      const std::size_t input = plan.inputs[v];
+      values[v] =
+          input < scalars ? cloud.scalars[input].values[i] : cloud.normals[i][input - scalars];
+    }
+  }
+};
+
+/// The plan for `cloud`, with every refusal that does not need the records written: the
+/// cloud's shape, the names, and each point's values against its LAS field.
+LasWrite plan_las_write(const std::filesystem::path& path, const PointCloud& cloud) {
   using namespace las;
   validate_las(path, cloud);
-  const bool from_source =
+  LasWrite write;
+  write.from_source =
       cloud.las && cloud.las->records.size() == cloud.size() * cloud.las->record_length;
-  PositionBounds bounds;
-  for (const Eigen::Vector3d& p : cloud.positions) bounds.add(p);
+  for (const Eigen::Vector3d& p : cloud.positions) write.bounds.add(p);
   std::vector<FieldInfo> scalars;
   for (const ScalarField& field : cloud.scalars) {
     scalars.push_back({field.name, field.type, field.description});
   }
-  const LasPlan plan = make_las_plan(path, from_source ? cloud.las.get() : nullptr, cloud.size(),
-                                     cloud.has_normals(), scalars, bounds);
+  write.plan = make_las_plan(path, write.from_source ? cloud.las.get() : nullptr, cloud.size(),
+                             cloud.has_normals(), scalars, write.bounds);
+  std::vector<double> values;
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    write.values_of(cloud, i, values);
+    check_las_values(path, write.plan, values.data(), i);
+  }
+  return write;
+}
+
+}  // namespace
+
+void check_las_file(const std::filesystem::path& path, const PointCloud& cloud) {
+  plan_las_write(path, cloud);
+}
+
+void write_las_file(const std::filesystem::path& path, const PointCloud& cloud) {
+  using namespace las;
+  const LasWrite write = plan_las_write(path, cloud);
+  const LasPlan& plan = write.plan;
+  const PositionBounds& bounds = write.bounds;
+  const bool from_source = write.from_source;
   std::string records(cloud.size() * plan.record_length, '\0');
-  std::vector<double> values(plan.inputs.size());
+  std::vector<double> values;
   const std::size_t source_length = from_source ? cloud.las->record_length : 0;
   for (std::size_t i = 0; i < cloud.size(); ++i) {
-    for (std::size_t v = 0; v < plan.inputs.size(); ++v) {
-      const std::size_t input = plan.inputs[v];
-      values[v] = input < scalars.size() ? cloud.scalars[input].values[i]
-                                         : cloud.normals[i][input - scalars.size()];
-    }
+    write.values_of(cloud, i, values);
     const std::string_view base =
         from_source ? std::string_view(cloud.las->records).substr(i * source_length, source_length)
                     : std::string_view();
-    check_las_values(path, plan, values.data(), i);
     encode_las_record(plan, base, cloud.positions[i], values.data(),
                       records.data() + i * plan.record_length);
   }

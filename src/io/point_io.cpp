@@ -89,6 +89,10 @@ void write_las(const std::filesystem::path& path, const PointCloud& cloud) {
   detail::write_las_file(path, cloud);
 }
 
+void check_las(const std::filesystem::path& path, const PointCloud& cloud) {
+  detail::check_las_file(path, cloud);
+}
+
 void write_point_cloud(const std::filesystem::path& path, const PointCloud& cloud) {
   const std::string extension = detail::to_lower(path.extension().string());
   if (extension == ".ply") return write_ply(path, cloud);

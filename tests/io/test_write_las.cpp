@@ -189,6 +189,7 @@ TEST(LasWriter, RefusesValuesThatDoNotFitTheirFieldAndNamesThatHideTheNormals) {
     field.values[7] = value;
     cloud.scalars.push_back(field);
     expect_io_message(io_error_of([&] { io::write_las(out, cloud); }), out, message);
+    expect_io_message(io_error_of([&] { io::check_las(out, cloud); }), out, message);
     EXPECT_FALSE(std::filesystem::exists(out)) << name;
   }
   // A fraction is rounded, as the reader's integers were: 2.7 is class 3.

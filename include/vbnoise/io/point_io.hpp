@@ -80,10 +80,16 @@ void write_ply(const std::filesystem::path& path, const PointCloud& cloud);
 /// extra-bytes dimension of its ScalarType, named after the field, with its description. Any
 /// other cloud becomes point format 6 (7 with red/green/blue, 8 with nir too): scalars named as
 /// LAS fields (intensity, return_number, classification, gps_time, ...) fill them, the others
-/// become extra bytes, and so do normals (float nx, ny, nz); coordinates are stored at a power-of-ten scale, offset at the box
-/// centre. Refused: no points, a non-finite coordinate, a scalar of the wrong size, an extra
-/// bytes name longer than 32 characters, records over 65535 bytes.
+/// become extra bytes, and so do normals (float nx, ny, nz); coordinates are stored at a
+/// power-of-ten scale, offset at the box centre. Refused: no points, a non-finite coordinate, a
+/// scalar of the wrong size, an extra bytes name longer than 32 characters, records over 65535
+/// bytes.
 void write_las(const std::filesystem::path& path, const PointCloud& cloud);
+
+/// Throws the IoError that write_las(path, cloud) would throw for the cloud itself (its shape, the
+/// names, a value that its LAS field cannot hold), without writing anything: to find, before a
+/// long computation, what would refuse its output. Scalars added afterwards are not checked.
+void check_las(const std::filesystem::path& path, const PointCloud& cloud);
 
 /// write_ply or write_las, by the extension (.ply, .las; case-insensitive); others: IoError.
 void write_point_cloud(const std::filesystem::path& path, const PointCloud& cloud);
