@@ -136,16 +136,19 @@ TEST(CliLas, BadClassesAreUsageErrorsAndNeedAClassification) {
 }
 
 TEST(CliLas, NormalsThroughLasComeBackToPly) {
-  // Normals written to LAS are the extra bytes nx, ny, nz; estimating that LAS to PLY writes
-  // them back as the PLY's normals (it once failed: "scalar field name nx is reserved").
+  // Normals written to LAS are the extra bytes nx, ny, nz; the LAS reader reads them as the
+  // normals, and estimating that LAS to PLY writes them back as the PLY's normals (it once
+  // failed: "scalar field name nx is reserved").
   TempDir dir;
   const auto input = dir / "s.ply", las = dir / "s.las", ply = dir / "o.ply";
   ASSERT_EQ(run_cli({"generate", "sphere", "-o", input.string(), "--points", "2000", "--normals"})
                 .exit_code,
             0);
   ASSERT_EQ(run_cli({"estimate", input.string(), "-o", las.string(), "--quiet"}).exit_code, 0);
-  const CliResult back = run_cli({"estimate", las.string(), "-o", ply.string(), "--quiet"});
+  const CliResult back = run_cli({"estimate", las.string(), "-o", ply.string()});
   ASSERT_EQ(back.exit_code, 0) << back.err;
+  // Read back as normals, they are the frames, as they are for the PLY (--normals auto).
+  EXPECT_THAT(back.out, HasSubstr("normals:            given"));
   const PointCloud original = io::read_point_cloud(input), again = io::read_point_cloud(ply);
   ASSERT_TRUE(again.has_normals());
   for (std::size_t i = 0; i < original.size(); ++i) {

@@ -35,8 +35,9 @@ def test_las_round_trip(tmp_path):
     assert np.allclose(back["positions"], arrays["positions"], atol=1e-6)
     for name in ("classification", "gps_time", "sigma"):
         assert np.array_equal(back[name], arrays[name]), name
-    normals = np.stack([back["nx"], back["ny"], back["nz"]], axis=1)  # LAS extra bytes
-    assert np.array_equal(normals, arrays["normals"].astype(np.float32))
+    # Written as the float extra bytes nx, ny, nz, read back as the normals (as from PLY).
+    assert "nx" not in back
+    assert np.array_equal(back["normals"], arrays["normals"].astype(np.float32))
 
 
 def test_errors(tmp_path):

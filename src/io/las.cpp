@@ -4,7 +4,8 @@
 // counts, scale and offset) and, per point, X Y Z (int32 * scale + offset) plus every field of the
 // format as a ScalarField (intensity, return_number, number_of_returns, classification first,
 // then flags, scan angle, user data, point source ID, GPS time, RGB, NIR; las_format.cpp) and
-// every extra byte named by an Extra Bytes VLR. Wave packets stay raw. The file's header, VLRs,
+// every extra byte named by an Extra Bytes VLR, but nx, ny, nz, which become the normals (as the
+// LAS writer names them). Wave packets stay raw. The file's header, VLRs,
 // records and EVLRs are kept verbatim in PointCloud::las for the LAS writer. LAZ (compressed)
 // files are refused with a clear message.
 #include <fmt/format.h>
@@ -140,6 +141,19 @@ std::vector<FieldSpec> record_fields(std::string_view bytes, const LasHeader& he
   return fields;
 }
 
+std::vector<FieldSpec> take_normal_fields(std::vector<FieldSpec>& fields) {
+  std::vector<FieldSpec> normals;
+  for (const char* name : {"nx", "ny", "nz"}) {
+    const auto named = [&](const FieldSpec& f) { return f.name == name; };
+    if (std::count_if(fields.begin(), fields.end(), named) != 1) return {};
+    normals.push_back(*std::find_if(fields.begin(), fields.end(), named));
+  }
+  std::erase_if(fields, [](const FieldSpec& f) {
+    return f.name == "nx" || f.name == "ny" || f.name == "nz";
+  });
+  return normals;
+}
+
 Eigen::Vector3d decode_position(std::string_view record, const LasHeader& header) {
   Eigen::Vector3d position;
   for (std::size_t axis = 0; axis < 3; ++axis) {
@@ -172,9 +186,11 @@ PointCloud read_las_point_cloud(const std::filesystem::path& path, std::string_v
   const LasHeader header = parse_header(path, bytes, bytes.size());
   check_point_count(path, header, bytes.size());
   const auto count = static_cast<std::size_t>(header.point_count);
-  const std::vector<FieldSpec> specs = record_fields(bytes, header);
+  std::vector<FieldSpec> specs = record_fields(bytes, header);
+  const std::vector<FieldSpec> normals = take_normal_fields(specs);
   PointCloud cloud;
   cloud.positions.reserve(count);
+  if (!normals.empty()) cloud.normals.reserve(count);
   for (const FieldSpec& spec : specs) {
     cloud.scalars.push_back({spec.name, {}, scalar_type_of(spec)});
     cloud.scalars.back().values.reserve(count);
@@ -183,6 +199,10 @@ PointCloud read_las_point_cloud(const std::filesystem::path& path, std::string_v
     const std::string_view record =
         bytes.substr(header.point_data_offset + i * header.record_length, header.record_length);
     cloud.positions.push_back(decode_position(record, header));
+    if (!normals.empty()) {
+      cloud.normals.emplace_back(decode_field(record, normals[0]), decode_field(record, normals[1]),
+                                 decode_field(record, normals[2]));
+    }
     for (std::size_t f = 0; f < specs.size(); ++f) {
       cloud.scalars[f].values.push_back(decode_field(record, specs[f]));
     }

@@ -176,6 +176,11 @@ void check_point_count(const std::filesystem::path& path, const LasHeader& heade
 /// `bytes` as for parse_header.
 std::vector<FieldSpec> record_fields(std::string_view bytes, const LasHeader& header);
 
+/// The normals among `fields`: when the extra bytes nx, ny and nz are each there once (what the
+/// writer names the normals, as PLY does), they are taken out of `fields` and returned in axis
+/// order; otherwise `fields` is left as it is and the result is empty.
+std::vector<FieldSpec> take_normal_fields(std::vector<FieldSpec>& fields);
+
 /// The position of a record: X, Y, Z (int32) * scale + offset.
 Eigen::Vector3d decode_position(std::string_view record, const LasHeader& header);
 

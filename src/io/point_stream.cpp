@@ -40,16 +40,17 @@ struct StreamSource {
   std::uint64_t data_offset = 0;   // first byte of the first record
   std::size_t record_size = 0;     // bytes per record
   std::vector<FieldInfo> scalars;  // as read_point_cloud names and types them
-  bool normals = false;            // PLY nx, ny, nz
+  bool normals = false;            // PLY nx, ny, nz; LAS extra bytes nx, ny, nz
   // PLY
   bool swap = false;                      // the file's byte order is not the machine's
   std::array<PlyValueAt, 3> position{};   // x, y, z
   std::array<PlyValueAt, 3> normal{};     // nx, ny, nz when `normals`
   std::vector<PlyValueAt> scalar_values;  // one per scalar
   // LAS
-  las::LasHeader header;              // the public header block, parsed
-  std::vector<las::FieldSpec> specs;  // one per scalar
-  std::string prefix;                 // the header block and the VLRs, verbatim
+  las::LasHeader header;                     // the public header block, parsed
+  std::vector<las::FieldSpec> specs;         // one per scalar
+  std::vector<las::FieldSpec> normal_specs;  // nx, ny, nz when `normals`
+  std::string prefix;                        // the header block and the VLRs, verbatim
 
   StreamSource() = default;
   StreamSource(const StreamSource&) = delete;
@@ -78,7 +79,8 @@ struct StreamSource {
   Eigen::Vector3d normal_of(const char* record) const {
     Eigen::Vector3d n;
     for (int axis = 0; axis < 3; ++axis) {
-      n[axis] = decode_ply_scalar(record + normal[axis].offset, normal[axis].type, swap);
+      n[axis] = las ? las::decode_field(std::string_view(record, record_size), normal_specs[axis])
+                    : decode_ply_scalar(record + normal[axis].offset, normal[axis].type, swap);
     }
     return n;
   }
@@ -250,6 +252,8 @@ void open_las(StreamSource& source) {
   source.header = las::parse_header(path, prefix, source.file_size);
   las::check_point_count(path, source.header, source.file_size);
   source.specs = las::record_fields(prefix, source.header);
+  source.normal_specs = las::take_normal_fields(source.specs);
+  source.normals = !source.normal_specs.empty();
   for (const las::FieldSpec& spec : source.specs) {
     source.scalars.push_back({spec.name, las::scalar_type_of(spec)});
   }

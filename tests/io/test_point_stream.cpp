@@ -362,6 +362,38 @@ TEST(PointStream, ReadsEveryRangeAsReadPointCloudBitForBit) {
     expect_reads_as_read_point_cloud(path);
 }
 
+TEST(PointStream, LasExtraBytesNxNyNzAreTheNormals) {
+  // The LAS writer stores normals as the float extra bytes nx, ny, nz; both readers give them
+  // back as normals (so --normals auto uses them, as for the PLY), not as three scalars.
+  TempDir dir;
+  const std::vector<std::filesystem::path> paths = write_inputs(dir);
+  const PointCloud ply = io::read_point_cloud(dir / "written.ply");
+  const PointCloud las = io::read_point_cloud(dir / "written.las");
+  ASSERT_TRUE(ply.has_normals());
+  ASSERT_TRUE(las.has_normals());
+  EXPECT_EQ(las.normals, ply.normals);  // both floats in the files
+  for (const char* name : {"nx", "ny", "nz"}) EXPECT_EQ(las.find_scalar(name), nullptr) << name;
+  EXPECT_TRUE(PointStream(dir / "written.las").has_normals());
+  // Written again from LAS, the records and the normals' descriptors are kept, not doubled.
+  io::write_las(dir / "again.las", las);
+  const PointCloud again = io::read_point_cloud(dir / "again.las");
+  EXPECT_EQ(again.normals, las.normals);
+  // The record length, at byte 105 of the header.
+  EXPECT_EQ(read_file(dir / "again.las").substr(105, 2),
+            read_file(dir / "written.las").substr(105, 2));
+  // Two of the three are no normals: they stay scalars.
+  PointCloud partial;
+  partial.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+  partial.scalars = {{"nx", {0.5, 0.5, 0.5}, ScalarType::float32},
+                     {"ny", {0.25, 0.25, 0.25}, ScalarType::float32}};
+  io::write_las(dir / "partial.las", partial);
+  const PointCloud back = io::read_point_cloud(dir / "partial.las");
+  EXPECT_FALSE(back.has_normals());
+  ASSERT_NE(back.find_scalar("ny"), nullptr);
+  EXPECT_EQ(back.find_scalar("ny")->values, partial.scalars[1].values);
+  EXPECT_FALSE(PointStream(dir / "partial.las").has_normals());
+}
+
 TEST(PointStream, RangesPastTheEndAreRefused) {
   TempDir dir;
   const auto path = dir / "points.ply";

@@ -42,8 +42,9 @@ class IoError : public std::runtime_error {
 ///                                 (intensity, return_number, number_of_returns, classification,
 ///                                 then flags, scan angle, user_data, point_source_id, gps_time,
 ///                                 red, green, blue, nir) and every extra byte an Extra Bytes VLR
-///                                 names; `las` keeps the file's bytes for write_las. LAZ is
-///                                 refused.
+///                                 names, but nx, ny, nz, which are the normals when all three
+///                                 exist (write_las names them so); `las` keeps the file's bytes
+///                                 for write_las. LAZ is refused.
 ///   .pcd                          PCD (Point Cloud Library) 0.5-0.7, DATA ascii / binary /
 ///                                 binary_compressed (LZF); types I U F of 1-8 bytes. x, y, z;
 ///                                 normal_x, normal_y, normal_z as normals when all three exist;

@@ -45,7 +45,7 @@ class PointStream {
   const std::filesystem::path& path() const;
   /// Points in the file.
   std::uint64_t size() const;
-  /// True when read() gives normals (PLY nx, ny, nz; never for LAS).
+  /// True when read() gives normals (PLY nx, ny, nz; LAS extra bytes nx, ny, nz).
   bool has_normals() const;
   /// Byte offset of point i's record in the file.
   std::uint64_t record_offset(std::uint64_t i) const;
