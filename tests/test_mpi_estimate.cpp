@@ -4,6 +4,7 @@
 // or vbnoise-mpi is absent. Also the parts of src/mpi/ that need no MPI: the tile assignment
 // and the messages.
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
 #include <sys/wait.h>
 #include <cmath>
@@ -306,6 +307,43 @@ TEST(MpiEstimate, BadInputFailsEveryRankAndWritesNothing) {
   for (const auto& entry : std::filesystem::directory_iterator(dir.path())) {
     const std::string name = entry.path().filename().string();
     EXPECT_TRUE(name == "in.xyz" || name == "small.ply" || name == "nan.ply")
+        << "left behind: " << name;
+  }
+}
+
+// Outputs as vbnoise estimate writes them: a symbolic link is written through, a FIFO (or
+// device) is refused rather than replaced by a regular file (rank 0 renamed over it: as root,
+// over /dev/null too), and a failed --json leaves the earlier -o as it was.
+TEST(MpiEstimate, OutputsThroughLinksNotOverDevicesAndReplacedTogether) {
+  SKIP_WITHOUT_MPI();
+  TempDir dir;
+  io::write_ply(dir / "in.ply", scene(3000, 4));
+  const std::string in = (dir / "in.ply").string();
+  write_text(dir / "real.ply", "the earlier output\n");
+  std::filesystem::create_symlink("real.ply", dir / "link.ply");
+  const CliResult linked =
+      run_mpi(2, {"estimate", in, "-o", (dir / "link.ply").string(), "--quiet"});
+  ASSERT_EQ(linked.exit_code, 0) << linked.err;
+  EXPECT_TRUE(std::filesystem::is_symlink(dir / "link.ply"));
+  EXPECT_EQ(read_file(dir / "real.ply").substr(0, 4), "ply\n");
+
+  ASSERT_EQ(::mkfifo((dir / "fifo.ply").c_str(), 0644), 0);
+  const CliResult fifo = run_mpi(2, {"estimate", in, "-o", (dir / "fifo.ply").string(), "--quiet"});
+  EXPECT_EQ(fifo.exit_code, 1) << fifo.err;
+  EXPECT_NE(fifo.err.find("fifo.ply: not a regular file"), std::string::npos) << fifo.err;
+  EXPECT_EQ(std::filesystem::status(dir / "fifo.ply").type(), std::filesystem::file_type::fifo);
+
+  if (std::filesystem::exists("/dev/full")) {
+    write_text(dir / "real.ply", "the earlier output\n");
+    const CliResult full = run_mpi(
+        2, {"estimate", in, "-o", (dir / "real.ply").string(), "--json", "/dev/full", "--quiet"});
+    EXPECT_EQ(full.exit_code, 1) << full.err;
+    EXPECT_NE(full.err.find("/dev/full: write error"), std::string::npos) << full.err;
+    EXPECT_TRUE(read_file(dir / "real.ply") == "the earlier output\n");
+  }
+  for (const auto& entry : std::filesystem::directory_iterator(dir.path())) {
+    const std::string name = entry.path().filename().string();
+    EXPECT_TRUE(name == "in.ply" || name == "real.ply" || name == "link.ply" || name == "fifo.ply")
         << "left behind: " << name;
   }
 }

@@ -46,6 +46,10 @@ void check_writable(const std::filesystem::path& path) {
   std::filesystem::remove(temp, error);
 }
 
+bool written_in_place(const std::filesystem::path& path) {
+  return output_target(path).in_place;
+}
+
 void write_file_atomically(const std::filesystem::path& target,
                            std::initializer_list<std::string_view> parts) {
   detail::AtomicFileWriter file(target);

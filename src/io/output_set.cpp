@@ -18,20 +18,25 @@ OutputSet::~OutputSet() {
   }
 }
 
-void OutputSet::write(const std::filesystem::path& target,
-                      const std::function<void(const std::filesystem::path&)>& write) {
+std::filesystem::path OutputSet::stage(const std::filesystem::path& target) {
   const detail::OutputTarget out = detail::output_target(target);
-  if (out.in_place) return write(target);
+  if (out.in_place) return target;
   Staged staged{target, out.path, {}};
   // The temporary ends in the target's extension: the writers pick the format by it.
   std::fclose(detail::create_temp_file(out.path, staged.temp, out.path.extension().string()));
   staged_.push_back(staged);  // removed by the destructor from here on
+  return staged_.back().temp;
+}
+
+void OutputSet::write(const std::filesystem::path& target,
+                      const std::function<void(const std::filesystem::path&)>& write) {
+  const std::filesystem::path path = stage(target);
   try {
-    write(staged.temp);
+    write(path);
   } catch (const IoError& error) {
     const std::string message = error.what();
-    const std::string prefix = staged.temp.string() + ": ";
-    if (message.rfind(prefix, 0) != 0) throw;
+    const std::string prefix = path.string() + ": ";
+    if (path == target || message.rfind(prefix, 0) != 0) throw;
     throw IoError(target.string() + ": " + message.substr(prefix.size()));
   }
 }

@@ -19,6 +19,7 @@
 #include "distributed_tiles.hpp"
 #include "exchange.hpp"
 #include "parallel_write.hpp"
+#include "vbnoise/io/output_set.hpp"
 #include "vbnoise/io/point_io.hpp"
 #include "vbnoise/io/point_stream.hpp"
 #include "vbnoise/summary.hpp"
@@ -138,6 +139,12 @@ void run(const cli::EstimateArgs& args, const EstimateOptions& options, const Ti
     for (const std::string& output : {args.output, args.json}) {
       if (!output.empty()) io::check_writable(output);
     }
+    // Renaming over a device or FIFO would replace it, and it takes no writes at offsets.
+    if (io::written_in_place(args.output)) {
+      throw io::IoError(args.output +
+                        ": not a regular file: every rank writes its records at their offsets "
+                        "(a device or FIFO takes none)");
+    }
   });
 
   auto start = Clock::now();
@@ -194,9 +201,22 @@ void run(const cli::EstimateArgs& args, const EstimateOptions& options, const Ti
   collective_step([&] {
     layout.emplace(io::stream_output_layout(*stream, args.output, output_options, bounds, returns));
   });
-  write_output(args.output, *stream, *layout, local.begin, estimate.sigma, estimate.lattice);
+  // -o and --json are replaced together at the end, as by vbnoise estimate (rank 0 holds them).
+  std::optional<io::OutputSet> outputs;
+  std::string staged;
+  collective_step([&] {
+    if (root) staged = outputs.emplace().stage(args.output).string();
+  });
+  broadcast(staged, 0);
+  write_output(args.output, staged, *stream, *layout, local.begin, estimate.sigma,
+               estimate.lattice);
   const double write_s = seconds_since(start);
-  if (!summary) return;
+  if (!summary) {
+    collective_step([&] {
+      if (root) outputs->commit();
+    });
+    return;
+  }
 
   // Rank 0 alone knows d (the others' `whole` is empty).
   std::string spacing;
@@ -208,9 +228,13 @@ void run(const cli::EstimateArgs& args, const EstimateOptions& options, const Ti
                                count,      read_s,      write_s,     {}};
   if (estimate.tiles > 1) whole.times.fits = estimate_s;  // the tiled run's stages are one
   collective_step([&] {
-    if (root && !args.json.empty()) {
-      io::write_file_atomically(args.json, {summary_json(whole, figures, context), "\n"});
+    if (!root) return;
+    if (!args.json.empty()) {
+      outputs->write(args.json, [&](const std::filesystem::path& path) {
+        io::write_file_atomically(path, {summary_json(whole, figures, context), "\n"});
+      });
     }
+    outputs->commit();
   });
   if (root && !args.quiet) {
     fmt::print("{}", summary_text(whole, figures, context));

@@ -21,9 +21,12 @@ class OutputSet {
   OutputSet(const OutputSet&) = delete;
   OutputSet& operator=(const OutputSet&) = delete;
 
-  /// Calls `write(path)` with the path to write the output `target` to: a temporary, or
-  /// `target` itself for a device or FIFO. An IoError of `write` that names the temporary is
-  /// thrown again naming `target`.
+  /// The path to write the output `target` to: a fresh temporary beside it (beside the file a
+  /// symbolic link names), renamed by commit(), or `target` itself for a device or FIFO.
+  std::filesystem::path stage(const std::filesystem::path& target);
+
+  /// Calls `write(stage(target))`. An IoError of `write` that names the temporary is thrown
+  /// again naming `target`.
   void write(const std::filesystem::path& target,
              const std::function<void(const std::filesystem::path&)>& write);
 

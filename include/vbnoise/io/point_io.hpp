@@ -109,4 +109,8 @@ void write_file_atomically(const std::filesystem::path& path,
 /// Throws IoError naming `path` and the folder otherwise. A full disk is found only when writing.
 void check_writable(const std::filesystem::path& path);
 
+/// Whether write_file_atomically writes `path` in place, with no temporary: an existing device
+/// or FIFO, or a symbolic link to one.
+bool written_in_place(const std::filesystem::path& path);
+
 }  // namespace vbnoise::io
