@@ -180,6 +180,48 @@ TEST(CliFaults, AFailedJsonLeavesEveryEarlierOutputAsItWas) {
   }
 }
 
+// The format follows the name given, not a link's target; names up to the longest that
+// check_writable lets through are written, and a dangling link is written through, in memory
+// and out of core.
+TEST(CliFaults, OutputsFollowTheNameGivenAndLongNamesAndDanglingLinksWork) {
+  TempDir dir;
+  const auto input = sphere(dir, "in.ply", 4000);
+  std::filesystem::create_directory(dir / "store");
+  write_text(dir / "store" / "real.las", "the earlier output\n");
+  std::filesystem::create_symlink("store/real.las", dir / "link.ply");
+  std::filesystem::create_symlink("store/new.ply", dir / "dangling.ply");
+  const std::string long_name = std::string(230, 'n') + ".json";
+  for (const bool tiled : {false, true}) {
+    SCOPED_TRACE(tiled ? "out of core" : "in memory");
+    std::vector<std::string> tiles;
+    if (tiled) tiles = {"--tile-size", "0.5"};
+    auto args = [&](const std::string& output, const std::vector<std::string>& more) {
+      std::vector<std::string> all = {"estimate", input.string(), "-o", output, "--quiet"};
+      all.insert(all.end(), more.begin(), more.end());
+      all.insert(all.end(), tiles.begin(), tiles.end());
+      return all;
+    };
+    CliResult result = run_cli(args((dir / "link.ply").string(), {}));
+    ASSERT_EQ(result.exit_code, 0) << result.err;
+    EXPECT_EQ(read_file(dir / "store" / "real.las").substr(0, 4), "ply\n");
+    EXPECT_TRUE(std::filesystem::is_symlink(dir / "link.ply"));
+
+    result = run_cli(args((dir / "dangling.ply").string(), {}));
+    ASSERT_EQ(result.exit_code, 0) << result.err;
+    EXPECT_TRUE(std::filesystem::is_symlink(dir / "dangling.ply"));
+    EXPECT_EQ(read_file(dir / "store" / "new.ply").substr(0, 4), "ply\n");
+    std::filesystem::remove(dir / "store" / "new.ply");
+
+    result = run_cli(args((dir / "out.ply").string(), {"--json", (dir / long_name).string()}));
+    ASSERT_EQ(result.exit_code, 0) << result.err;
+    EXPECT_THAT(read_file(dir / long_name), HasSubstr("\"points\""));
+    std::filesystem::remove(dir / long_name);
+  }
+  EXPECT_EQ(entries(dir.path()),
+            (std::vector<std::string>{"dangling.ply", "in.ply", "link.ply", "out.ply", "store"}));
+  EXPECT_EQ(entries(dir / "store"), (std::vector<std::string>{"real.las"}));
+}
+
 // ---------------------------------------------------------------- signals
 
 #if VBNOISE_TEST_ASAN

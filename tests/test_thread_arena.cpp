@@ -41,6 +41,16 @@ TEST(ThreadArena, HasEveryThreadAskedForEvenBeyondTheCores) {
   EXPECT_EQ(tasks_met_at_once(arena, threads), threads);
 }
 
+TEST(ThreadArena, AnArenaAliveBesideItDoesNotCapIt) {
+  // oneTBB applies the least of the live limits: with a limit per arena, the smaller arena
+  // alive beside a larger one (two Python threads estimating at once) capped the larger one.
+  const int cores = tbb::info::default_concurrency();
+  vbnoise::ThreadArena smaller(cores + 1);
+  vbnoise::ThreadArena larger(cores + 3);
+  EXPECT_EQ(tasks_met_at_once(larger, cores + 3), cores + 3);
+  EXPECT_EQ(tasks_met_at_once(smaller, cores + 1), cores + 1);
+}
+
 TEST(ThreadArena, OneThreadAndTheDefault) {
   vbnoise::ThreadArena one(1);
   EXPECT_EQ(one.arena().max_concurrency(), 1);

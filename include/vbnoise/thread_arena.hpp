@@ -1,10 +1,8 @@
 // The threads of one run: an arena of exactly the threads asked for, even beyond the cores.
 #pragma once
 
-#include <tbb/global_control.h>
 #include <tbb/task_arena.h>
 
-#include <memory>
 #include <utility>
 
 namespace vbnoise {
@@ -14,10 +12,12 @@ namespace vbnoise {
 ///
 /// Why not a plain task_arena: oneTBB caps its pool of workers at the cores, and an arena that
 /// asks for more gets no more, with a warning on stderr ("The number of workers is currently
-/// limited to 1", even under --quiet). So while an arena of more threads than that cap lives,
-/// this raises the cap with a tbb::global_control. A smaller cap that the caller set stays in
-/// force (oneTBB applies the least of the active limits). Results never depend on the thread
-/// count, so oversubscribing the cores changes no value, only the time.
+/// limited to 1", even under --quiet). So an arena of more threads than the cores raises that
+/// cap for the process, with a tbb::global_control that stays (raised again by a larger arena,
+/// never lowered; a smaller cap that the caller set stays in force, as oneTBB applies the least
+/// of the active limits). Results never depend on the thread count, so oversubscribing the
+/// cores changes no value, only the time. oneTBB's own ceiling on workers (256 or 4 per core,
+/// fixed when its pool is first made) still holds.
 class ThreadArena {
  public:
   explicit ThreadArena(int threads);
@@ -28,7 +28,6 @@ class ThreadArena {
   }
 
  private:
-  std::unique_ptr<tbb::global_control> allowance_;  // first: it must outlive the arena
   tbb::task_arena arena_;
 };
 

@@ -79,8 +79,13 @@ OutputTarget output_target(const std::filesystem::path& target) {
   OutputTarget out{target, false};
   std::error_code error;
   if (std::filesystem::is_symlink(std::filesystem::symlink_status(target, error))) {
-    const std::filesystem::path resolved = std::filesystem::weakly_canonical(target, error);
-    if (!error) out.path = resolved;  // a dangling link stays the path itself
+    std::filesystem::path resolved = std::filesystem::weakly_canonical(target, error);
+    if (!error && std::filesystem::is_symlink(std::filesystem::symlink_status(resolved, error))) {
+      // A dangling link (weakly_canonical leaves it as it is): the file it names is created.
+      const std::filesystem::path named = std::filesystem::read_symlink(resolved, error);
+      resolved = named.is_absolute() ? named : resolved.parent_path() / named;
+    }
+    if (!error) out.path = resolved;
   }
   const auto status = std::filesystem::status(out.path, error);
   out.in_place = std::filesystem::exists(status) && !std::filesystem::is_regular_file(status) &&

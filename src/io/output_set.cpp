@@ -22,8 +22,13 @@ std::filesystem::path OutputSet::stage(const std::filesystem::path& target) {
   const detail::OutputTarget out = detail::output_target(target);
   if (out.in_place) return target;
   Staged staged{target, out.path, {}};
-  // The temporary ends in the target's extension: the writers pick the format by it.
-  std::fclose(detail::create_temp_file(out.path, staged.temp, out.path.extension().string()));
+  // The temporary ends in the extension of the name given (a link's target may have another):
+  // the writers pick the format by it. Its name keeps at most 64 bytes of the target's, since
+  // the atomic writers create their own temporary beside it, named after it in turn.
+  constexpr std::size_t kNameKept = 64;
+  const std::filesystem::path short_name =
+      out.path.parent_path() / out.path.filename().string().substr(0, kNameKept);
+  std::fclose(detail::create_temp_file(short_name, staged.temp, target.extension().string()));
   staged_.push_back(staged);  // removed by the destructor from here on
   return staged_.back().temp;
 }

@@ -76,11 +76,13 @@ TEST(AtomicOutput, ASymbolicLinkIsWrittenThroughAndKept) {
   io::write_file_atomically(dir / "link.json", {"new\n"});
   EXPECT_TRUE(std::filesystem::is_symlink(dir / "link.json"));
   EXPECT_EQ(read_file(dir / "real.json"), "new\n");
-  // A dangling link is replaced by the file (there is nothing to write through to).
+  // A dangling link is written through too, creating the file it names, as a shell's `>` does
+  // (it was replaced by the file).
   std::filesystem::create_symlink("absent.json", dir / "dangling.json");
+  io::check_writable(dir / "dangling.json");
   io::write_file_atomically(dir / "dangling.json", {"x"});
-  EXPECT_FALSE(std::filesystem::is_symlink(dir / "dangling.json"));
-  EXPECT_EQ(read_file(dir / "dangling.json"), "x");
+  EXPECT_TRUE(std::filesystem::is_symlink(dir / "dangling.json"));
+  EXPECT_EQ(read_file(dir / "absent.json"), "x");
 }
 
 TEST(AtomicOutput, AFifoIsWrittenInPlaceNotReplaced) {

@@ -98,8 +98,9 @@ void write_point_cloud(const std::filesystem::path& path, const PointCloud& clou
 /// Writes `parts` one after the other to a fresh temporary file beside `path` (created
 /// exclusively, mode from the umask) and renames it over `path`: readers never see half a file,
 /// and on any failure the temporary is removed and IoError names `path` and the reason. A
-/// symbolic link is written through (the file it names is replaced, the link kept); an existing
-/// device or FIFO (/dev/null, /dev/stdout) is written in place, not replaced.
+/// symbolic link is written through (the file it names is replaced or, for a dangling link,
+/// created; the link kept); an existing device or FIFO (/dev/null, /dev/stdout) is written in
+/// place, not replaced.
 void write_file_atomically(const std::filesystem::path& path,
                            std::initializer_list<std::string_view> parts);
 
