@@ -156,6 +156,53 @@ TEST(CliLas, NormalsThroughLasComeBackToPly) {
   }
 }
 
+TEST(CliLas, ReEstimatingAnOutputReplacesItsSigma) {
+  // A LAS output read again has the extra bytes sigma in its records: the new estimate's sigma
+  // replaces those bytes (the records kept the old sigma, and the new one was dropped), in
+  // memory and out of core. A PLY read again with a sigma property gets one sigma too.
+  TempDir dir;
+  const auto input = dir / "s.ply", first = dir / "first.las";
+  ASSERT_EQ(run_cli({"generate", "sphere", "-o", input.string(), "--points", "3000"}).exit_code, 0);
+  ASSERT_EQ(
+      run_cli({"estimate", input.string(), "-o", first.string(), "--k", "30", "--quiet"}).exit_code,
+      0);
+  const auto again = dir / "again.las", tiled = dir / "tiled.las", ply = dir / "again.ply";
+  for (const auto& [out, more] : std::vector<std::pair<std::filesystem::path, std::string>>{
+           {again, "none"}, {tiled, "0.5"}, {ply, "none"}}) {
+    const CliResult result = run_cli({"estimate", first.string(), "-o", out.string(), "--k", "10",
+                                      "--tile-size", more, "--quiet"});
+    ASSERT_EQ(result.exit_code, 0) << result.err;
+  }
+  const PointCloud old_cloud = io::read_point_cloud(first), cloud = io::read_point_cloud(again);
+  int sigmas = 0;
+  for (const ScalarField& field : cloud.scalars) sigmas += field.name == "sigma" ? 1 : 0;
+  EXPECT_EQ(sigmas, 1);
+  const std::vector<double>& sigma = values(cloud, "sigma");
+  const PointCloud ply_cloud = io::read_point_cloud(ply);
+  const std::vector<double>& expected = values(ply_cloud, "scalar_sigma");
+  std::size_t changed = 0;
+  for (std::size_t i = 0; i < sigma.size(); ++i) {
+    if (std::isnan(expected[i])) {
+      EXPECT_TRUE(std::isnan(sigma[i])) << i;
+      continue;
+    }
+    EXPECT_EQ(static_cast<float>(sigma[i]), static_cast<float>(expected[i])) << i;
+    changed += sigma[i] != values(old_cloud, "sigma")[i] ? 1 : 0;
+  }
+  EXPECT_GT(changed, sigma.size() / 2);
+  EXPECT_TRUE(read_file(again).substr(400) == read_file(tiled).substr(400));  // past the date
+  // That PLY has the old sigma and the new scalar_sigma: written to LAS, one sigma descriptor.
+  const auto back = dir / "back.las";
+  ASSERT_EQ(
+      run_cli({"estimate", ply.string(), "-o", back.string(), "--k", "10", "--quiet"}).exit_code,
+      0);
+  sigmas = 0;
+  for (const ScalarField& field : io::read_point_cloud(back).scalars) {
+    sigmas += field.name == "sigma" ? 1 : 0;
+  }
+  EXPECT_EQ(sigmas, 1);
+}
+
 TEST(CliLas, AValueTheLasOutputCannotHoldFailsBeforeTheEstimate) {
   // A PLY's classification of 300 cannot be a LAS classification (a byte): the run stops right
   // after the read, naming it, instead of estimating first and failing at the write.

@@ -127,17 +127,25 @@ std::vector<ExtraBytesDescriptor> read_descriptors(std::string_view bytes,
 
 }  // namespace
 
-std::vector<FieldSpec> record_fields(std::string_view bytes, const LasHeader& header) {
-  std::vector<FieldSpec> fields = core_fields(header.point_format);
-  std::size_t at = kMinRecordLength[header.point_format];
-  for (const ExtraBytesDescriptor& d : read_descriptors(bytes, header)) {
+std::vector<FieldSpec> extra_fields(const std::vector<ExtraBytesDescriptor>& descriptors,
+                                    std::size_t at, std::size_t record_length) {
+  std::vector<FieldSpec> fields;
+  for (const ExtraBytesDescriptor& d : descriptors) {
     const std::size_t size = extra_bytes_size(d);
-    if (size == 0 || at + size > header.record_length) break;  // reserved type or mismatch
+    if (size == 0 || at + size > record_length) break;  // reserved type or mismatch
     if (d.data_type >= kUChar && d.data_type <= kDouble && !d.name.empty()) {
       fields.push_back({d.name, at, d.data_type, 0, 0, (d.options & 0x18) != 0, d.scale, d.offset});
     }
     at += size;
   }
+  return fields;
+}
+
+std::vector<FieldSpec> record_fields(std::string_view bytes, const LasHeader& header) {
+  std::vector<FieldSpec> fields = core_fields(header.point_format);
+  const std::vector<FieldSpec> extras = extra_fields(
+      read_descriptors(bytes, header), kMinRecordLength[header.point_format], header.record_length);
+  fields.insert(fields.end(), extras.begin(), extras.end());
   return fields;
 }
 

@@ -174,6 +174,11 @@ void check_point_count(const std::filesystem::path& path, const LasHeader& heade
 /// Every field of a record: the format's own, then each described extra byte that fits the
 /// record (undocumented and deprecated array extra bytes are stepped over, kept raw only).
 /// `bytes` as for parse_header.
+/// The numeric extra bytes that `descriptors` describe in records of `record_length` bytes whose
+/// extra bytes start at `at` (the first that does not fit ends them).
+std::vector<FieldSpec> extra_fields(const std::vector<ExtraBytesDescriptor>& descriptors,
+                                    std::size_t at, std::size_t record_length);
+
 std::vector<FieldSpec> record_fields(std::string_view bytes, const LasHeader& header);
 
 /// The normals among `fields`: when the extra bytes nx, ny and nz are each there once (what the
@@ -208,7 +213,8 @@ struct PositionBounds {
 /// How write_las lays out a file: its records (the input's bytes kept, or point format 6-8
 /// made from positions and fields), the extra bytes appended to each, and the parts around them.
 struct LasPlan {
-  /// A field of the format set from a value (records made from fields only).
+  /// A field set from a value: the format's (records made from fields), or an extra-bytes field
+  /// of the records a later scalar of its name replaces (records from a source).
   struct CoreFill {
     FieldSpec spec;  // where and how
     int input;       // index in `inputs`, or -1: the value 1.0 (a single return)

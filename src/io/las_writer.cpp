@@ -124,7 +124,8 @@ std::vector<std::string> source_descriptors(const LasSource& source,
 /// Keeps the input's header fields, VLRs (but its Extra Bytes VLR, whose descriptors go to
 /// `descriptors`) and EVLRs; the records start as the input's.
 void plan_from_source(const LasSource& source, std::uint64_t count, LasPlan& plan,
-                      std::vector<std::string>& descriptors, std::set<std::string>& field_names) {
+                      std::vector<std::string>& descriptors, std::set<std::string>& field_names,
+                      std::vector<FieldSpec>& source_extras) {
   plan.from_source = true;
   plan.header = std::string(kHeaderSize14, '\0');
   plan.header.replace(0, kMinHeaderSize, source.header.substr(0, kMinHeaderSize));
@@ -142,6 +143,7 @@ void plan_from_source(const LasSource& source, std::uint64_t count, LasPlan& pla
   }
   descriptors = source_descriptors(source, parsed);
   for (const ExtraBytesDescriptor& d : parsed) field_names.insert(d.name);
+  source_extras = extra_fields(parsed, source.extra_bytes_at, source.record_length);
   for (const FieldSpec& f : core_fields(source.point_format)) field_names.insert(f.name);
   plan.point_format = source.point_format;
   plan.base_length = source.record_length;
@@ -208,11 +210,43 @@ void plan_from_fields(const std::vector<FieldInfo>& scalars, const PositionBound
 
 // ---------------------------------------------------------------- the common part
 
+/// The source extra-bytes field that the scalar `f` of `scalars` replaces: a scalar after the
+/// first of its name (the first is the record's own field, as read), named as one of the
+/// records' extra bytes; null for any other scalar. So the sigma of a new estimate replaces the
+/// sigma bytes of an earlier one in the records.
+const FieldSpec* replaced_field(const std::filesystem::path& path,
+                                const std::vector<FieldInfo>& scalars, std::size_t f,
+                                const std::vector<FieldSpec>& source_extras) {
+  if (f >= scalars.size() || find_field(scalars, scalars[f].name) == static_cast<int>(f)) {
+    return nullptr;
+  }
+  for (const FieldSpec& spec : source_extras) {
+    if (spec.name != scalars[f].name) continue;
+    if (spec.scaled) {
+      fail(path, fmt::format("cannot write: extra bytes {} of the input are scaled; new values "
+                             "cannot replace them",
+                             spec.name));
+    }
+    return &spec;
+  }
+  return nullptr;
+}
+
+/// Whether a scalar after `f` has its name: of scalars of one name, the last is written.
+bool named_again(const std::vector<FieldInfo>& fields, std::size_t f) {
+  for (std::size_t g = f + 1; g < fields.size(); ++g) {
+    if (fields[g].name == fields[f].name) return true;
+  }
+  return false;
+}
+
 /// Appends to every record the scalars, then the normals (float nx, ny, nz: LAS has no normal
-/// field), whose names are not in `field_names`, and describes them.
+/// field), whose names are not in `field_names`, and describes them; of several scalars of one
+/// name only the last. A later scalar named as one of `source_extras` fills those bytes instead.
 void plan_extra_bytes(const std::filesystem::path& path, bool normals,
                       const std::vector<FieldInfo>& scalars,
-                      const std::set<std::string>& field_names, LasPlan& plan,
+                      const std::set<std::string>& field_names,
+                      const std::vector<FieldSpec>& source_extras, LasPlan& plan,
                       std::vector<std::string>& descriptors) {
   std::vector<FieldInfo> fields = scalars;
   if (normals) {
@@ -230,7 +264,14 @@ void plan_extra_bytes(const std::filesystem::path& path, bool normals,
   std::size_t added = 0;
   for (std::size_t f = 0; f < fields.size(); ++f) {
     const FieldInfo& field = fields[f];
-    if (field_names.count(field.name)) continue;
+    if (named_again(fields, f)) continue;
+    if (field_names.count(field.name)) {
+      if (const FieldSpec* spec = replaced_field(path, scalars, f, source_extras)) {
+        plan.core.push_back({*spec, static_cast<int>(plan.inputs.size())});
+        plan.inputs.push_back(f);
+      }
+      continue;
+    }
     if (field.name.empty() || field.name.size() > 32) {
       fail(path, fmt::format("cannot write: extra bytes name {} must have 1-32 characters",
                              quote_token(field.name)));
@@ -359,12 +400,13 @@ LasPlan make_las_plan(const std::filesystem::path& path, const LasSource* source
   LasPlan plan;
   std::vector<std::string> descriptors;
   std::set<std::string> field_names;
+  std::vector<FieldSpec> source_extras;
   if (source != nullptr) {
-    plan_from_source(*source, count, plan, descriptors, field_names);
+    plan_from_source(*source, count, plan, descriptors, field_names, source_extras);
   } else {
     plan_from_fields(scalars, bounds, plan, field_names);
   }
-  plan_extra_bytes(path, normals, scalars, field_names, plan, descriptors);
+  plan_extra_bytes(path, normals, scalars, field_names, source_extras, plan, descriptors);
   plan.vlrs += extra_bytes_vlr(path, descriptors);
   ++plan.vlr_count;
   if (kHeaderSize14 + plan.vlrs.size() > std::numeric_limits<std::uint32_t>::max()) {
