@@ -216,14 +216,18 @@ TEST(CliLas, AValueTheLasOutputCannotHoldFailsBeforeTheEstimate) {
   cloud.scalars.push_back(classification);
   io::write_ply(dir / "in.ply", cloud);
   const auto out = dir / "out.las";
-  const CliResult result = run_cli(
-      {"estimate", (dir / "in.ply").string(), "-o", out.string(), "--k", "30", "--progress"});
-  EXPECT_EQ(result.exit_code, 1) << result.err;
-  EXPECT_THAT(result.err,
-              HasSubstr(out.string() + ": cannot write: classification 300 at point "
-                                       "123 is outside the LAS field's range [0, 255]"));
-  EXPECT_THAT(result.err, Not(HasSubstr("fits")));  // no progress: nothing was estimated
-  EXPECT_FALSE(std::filesystem::exists(out));
+  for (const char* tiles : {"none", "5"}) {  // in memory, and out of core (16 tiles)
+    const CliResult result = run_cli({"estimate", (dir / "in.ply").string(), "-o", out.string(),
+                                      "--k", "30", "--progress", "--tile-size", tiles});
+    EXPECT_EQ(result.exit_code, 1) << result.err;
+    EXPECT_THAT(result.err, HasSubstr(out.string() + ": cannot write: classification 300 at "
+                                                     "point 123 is outside the LAS field's "
+                                                     "range [0, 255]"));
+    // No progress (fits in memory, tiles out of core): nothing was estimated.
+    EXPECT_THAT(result.err, Not(HasSubstr("fits")));
+    EXPECT_THAT(result.err, Not(HasSubstr("tiles")));
+    EXPECT_FALSE(std::filesystem::exists(out));
+  }
   // To PLY, where the value fits, the same input is estimated.
   EXPECT_EQ(run_cli({"estimate", (dir / "in.ply").string(), "-o", (dir / "out.ply").string(), "--k",
                      "30", "--quiet"})

@@ -303,10 +303,25 @@ TEST(MpiEstimate, BadInputFailsEveryRankAndWritesNothing) {
   EXPECT_EQ(classes.exit_code, 2) << classes.err;
   EXPECT_NE(classes.err.find("--classes"), std::string::npos) << classes.err;
 
+  // A value the LAS output cannot hold: refused, with vbnoise estimate's message (rank 0 checks
+  // it before the estimate; vbnoise-mpi shows no progress to tell when).
+  PointCloud classified = scene(3000, 5);
+  const std::size_t last = classified.size() - 1;  // the scene adds a few points
+  classified.scalars.push_back(
+      {"classification", std::vector<double>(classified.size(), 2.0), ScalarType::uint16});
+  classified.scalars.back().values[last] = 300;
+  io::write_ply(dir / "classified.ply", classified);
+  const CliResult las =
+      run_mpi(2, {"estimate", (dir / "classified.ply").string(), "-o", (dir / "out.las").string()});
+  EXPECT_EQ(las.exit_code, 1) << las.err;
+  EXPECT_NE(las.err.find("classification 300 at point " + std::to_string(last)), std::string::npos)
+      << las.err;
+
   // Nothing left behind: no output, no temporary.
   for (const auto& entry : std::filesystem::directory_iterator(dir.path())) {
     const std::string name = entry.path().filename().string();
-    EXPECT_TRUE(name == "in.xyz" || name == "small.ply" || name == "nan.ply")
+    EXPECT_TRUE(name == "in.xyz" || name == "small.ply" || name == "nan.ply" ||
+                name == "classified.ply")
         << "left behind: " << name;
   }
 }

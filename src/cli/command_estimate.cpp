@@ -77,6 +77,10 @@ int run_out_of_core(const EstimateArgs& args, const EstimateOptions& options,
   files.temp_dir = args.temp_dir.empty() ? std::filesystem::absolute(args.output).parent_path()
                                          : std::filesystem::path(args.temp_dir);
   files.output.quality = args.quality;
+  // A value that the LAS output cannot hold fails now, not after the estimate (as in memory).
+  io::StreamOutputOptions written = files.output;
+  written.lattice = options.method == NoiseMethod::vb;  // as estimate_out_of_core sets it
+  io::check_stream_output(args.output, input, written);
   OutOfCoreRun run;
   io::OutputSet outputs;  // -o and --json replaced together, as in run_estimate
   try {

@@ -10,6 +10,7 @@
 #include <bit>
 #include <cerrno>
 #include <cstring>
+#include <limits>
 #include <stdexcept>
 #include <type_traits>
 
@@ -707,6 +708,26 @@ void encode_records(const StreamOutputLayout& layout, std::uint64_t begin,
     detail::las::check_las_values(encoder.output, encoder.plan, values.data(), begin + i);
     detail::las::encode_las_record(encoder.plan, std::string_view(record, source.record_size),
                                    position, values.data(), at);
+  }
+}
+
+void check_stream_output(const std::filesystem::path& output, const PointStream& input,
+                         const StreamOutputOptions& options, std::size_t chunk) {
+  const auto encoder = output_encoder(input, output, options);
+  // A LAS input's records are kept as they are; only a new file's fields take values.
+  if (!encoder->las || encoder->source->las) {
+    stream_output_layout(input, output, options, chunk);  // names and sizes
+    return;
+  }
+  const StreamOutputLayout layout = stream_output_layout(input, output, options, chunk);
+  std::string records, encoded;
+  std::vector<double> sigma, lattice;
+  for (std::uint64_t begin = 0; begin < layout.count; begin += chunk) {
+    const auto n = static_cast<std::size_t>(std::min<std::uint64_t>(chunk, layout.count - begin));
+    input.read_records(begin, n, records);
+    sigma.assign(n, std::numeric_limits<double>::quiet_NaN());  // a double field: never refused
+    lattice.assign(options.lattice ? n : 0, std::numeric_limits<double>::quiet_NaN());
+    encode_records(layout, begin, records, sigma, lattice, encoded);
   }
 }
 

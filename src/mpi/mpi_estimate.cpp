@@ -166,8 +166,14 @@ void run(const cli::EstimateArgs& args, const EstimateOptions& options, const Ti
   const std::uint64_t count = stream->size();
   Eigen::Vector3d lo = Eigen::Vector3d::Zero(), hi = lo;
   bounding_box(local, lo, hi);
+  io::StreamOutputOptions output_options;
+  output_options.lattice = options.method == NoiseMethod::vb;
+  output_options.quality = args.quality;
   collective_step([&] {
-    if (root) check_input(args.input, *stream, options, lo, hi);
+    if (!root) return;
+    check_input(args.input, *stream, options, lo, hi);
+    // A value that the LAS output cannot hold fails now, not after the estimate.
+    io::check_stream_output(args.output, *stream, output_options);
   });
   const double read_s = seconds_since(start);
 
@@ -184,9 +190,6 @@ void run(const cli::EstimateArgs& args, const EstimateOptions& options, const Ti
   start = Clock::now();
   // A LAS header holds the bounds and return counts of all records: each rank tallies its own
   // range, and every rank folds the tallies in rank order (ranges are in rank order).
-  io::StreamOutputOptions output_options;
-  output_options.lattice = options.method == NoiseMethod::vb;
-  output_options.quality = args.quality;
   const std::uint64_t end = share_begin(count, ranks(), rank() + 1);
   std::string mine;
   collective_step([&] {

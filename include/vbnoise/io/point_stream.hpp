@@ -156,6 +156,14 @@ void encode_records(const StreamOutputLayout& layout, std::uint64_t begin,
 using StreamValues = std::function<void(std::uint64_t begin, std::size_t count,
                                         std::vector<double>& sigma, std::vector<double>& lattice)>;
 
+/// Throws, without writing, the IoError that write_stream_output would throw for the input
+/// itself: its field names and sizes, and a value that its LAS field cannot hold (a PLY's
+/// classification of 300). For a long computation to fail at its start: for a LAS output of a
+/// non-LAS input it reads the input three times, `chunk` points at a time (the bounds, the
+/// returns, the values); anything else needs the header only.
+void check_stream_output(const std::filesystem::path& output, const PointStream& input,
+                         const StreamOutputOptions& options, std::size_t chunk = 1 << 16);
+
 /// Writes `output` as write_ply / write_las would write estimate_output(read_point_cloud(input),
 /// sigma, lattice, output, quality), byte for byte, atomically (a temporary beside `output`,
 /// renamed), reading the input `chunk` points at a time and asking `values` for theirs, in
