@@ -162,7 +162,10 @@ int run_estimate(const EstimateArgs& args) {
   throw_if_interrupted();
   // A value that the LAS output cannot hold (a classification of 300 from a PLY) fails now, not
   // after the estimate.
-  if (is_las(args.output)) io::check_las(args.output, cloud);
+  io::StreamOutputOptions written;
+  written.lattice = options.method == NoiseMethod::vb;  // as estimate_output is given one
+  written.quality = args.quality;
+  io::check_estimate_output(cloud, args.output, written);
   const std::vector<bool> keep = class_selection(args, cloud);
   NoiseEstimate estimate;
   try {

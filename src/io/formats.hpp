@@ -126,7 +126,10 @@ TriangleMesh read_off_mesh(const std::filesystem::path& path, std::string_view b
 
 PointCloud read_las_point_cloud(const std::filesystem::path& path, std::string_view bytes);
 void write_las_file(const std::filesystem::path& path, const PointCloud& cloud);
-void check_las_file(const std::filesystem::path& path, const PointCloud& cloud);
+/// Throws what write_las_file would for `cloud` with the scalars `added` after its own (values
+/// NaN), writing nothing.
+void check_las_file(const std::filesystem::path& path, const PointCloud& cloud,
+                    const std::vector<FieldInfo>& added = {});
 
 PointCloud read_pcd_point_cloud(const std::filesystem::path& path, std::string_view bytes);
 

@@ -99,7 +99,8 @@ void encode(char* out, std::uint8_t data_type, double value) {
 /// The input's descriptors when they match its records, plus a data_type 0 descriptor for
 /// extra bytes they leave undocumented (R15 4.2: options then holds the byte count).
 std::vector<std::string> source_descriptors(const LasSource& source,
-                                            const std::vector<ExtraBytesDescriptor>& parsed) {
+                                            const std::vector<ExtraBytesDescriptor>& parsed,
+                                            bool& parsed_kept) {
   const std::size_t available = source.record_length - source.extra_bytes_at;
   std::vector<std::string> kept;
   std::size_t described = 0;
@@ -107,7 +108,8 @@ std::vector<std::string> source_descriptors(const LasSource& source,
     described += extra_bytes_size(d);
     kept.push_back(d.raw);
   }
-  if (described > available) {  // an "extra bytes mismatch" invalidates the VLR
+  parsed_kept = described <= available;
+  if (!parsed_kept) {  // an "extra bytes mismatch" invalidates the VLR
     kept.clear();
     described = 0;
   }
@@ -141,9 +143,14 @@ void plan_from_source(const LasSource& source, std::uint64_t count, LasPlan& pla
     plan.vlrs += whole;
     ++plan.vlr_count;
   }
-  descriptors = source_descriptors(source, parsed);
-  for (const ExtraBytesDescriptor& d : parsed) field_names.insert(d.name);
-  source_extras = extra_fields(parsed, source.extra_bytes_at, source.record_length);
+  bool parsed_kept = false;
+  descriptors = source_descriptors(source, parsed, parsed_kept);
+  // Names described again in the output: a scalar of one of them is not appended (a reader
+  // would see one of two fields of a name). Dropped descriptors leave their bytes undocumented.
+  if (parsed_kept) {
+    for (const ExtraBytesDescriptor& d : parsed) field_names.insert(d.name);
+    source_extras = extra_fields(parsed, source.extra_bytes_at, source.record_length);
+  }
   for (const FieldSpec& f : core_fields(source.point_format)) field_names.insert(f.name);
   plan.point_format = source.point_format;
   plan.base_length = source.record_length;
@@ -210,26 +217,35 @@ void plan_from_fields(const std::vector<FieldInfo>& scalars, const PositionBound
 
 // ---------------------------------------------------------------- the common part
 
-/// The source extra-bytes field that the scalar `f` of `scalars` replaces: a scalar after the
-/// first of its name (the first is the record's own field, as read), named as one of the
-/// records' extra bytes; null for any other scalar. So the sigma of a new estimate replaces the
-/// sigma bytes of an earlier one in the records.
-const FieldSpec* replaced_field(const std::filesystem::path& path,
+/// For a cloud from a LAS source, the records' own extra-bytes field that the scalar `f` of
+/// `scalars` fills, or null when its values are the records' own. The reader gives one scalar
+/// per field of the records (the format's, then the described extra bytes, in order): a scalar
+/// of a name beyond as many as the records have is a new value of that field, as the sigma of
+/// an estimate made again, and goes into the last extra bytes of the name, which must hold it:
+/// float or double, unscaled. Anything else is refused (a reader would see two fields of one
+/// name, or rounded values).
+const FieldSpec* replaced_field(const std::filesystem::path& path, int point_format,
                                 const std::vector<FieldInfo>& scalars, std::size_t f,
                                 const std::vector<FieldSpec>& source_extras) {
-  if (f >= scalars.size() || find_field(scalars, scalars[f].name) == static_cast<int>(f)) {
-    return nullptr;
-  }
+  const std::string& name = scalars[f].name;
+  std::size_t earlier = 0, in_records = 0;
+  for (std::size_t g = 0; g < f; ++g) earlier += scalars[g].name == name ? 1 : 0;
+  for (const FieldSpec& spec : core_fields(point_format)) in_records += spec.name == name ? 1 : 0;
+  const FieldSpec* target = nullptr;
   for (const FieldSpec& spec : source_extras) {
-    if (spec.name != scalars[f].name) continue;
-    if (spec.scaled) {
-      fail(path, fmt::format("cannot write: extra bytes {} of the input are scaled; new values "
-                             "cannot replace them",
-                             spec.name));
-    }
-    return &spec;
+    if (spec.name != name) continue;
+    ++in_records;
+    target = &spec;
   }
-  return nullptr;
+  if (earlier < in_records) return nullptr;
+  const bool holds = target != nullptr && !target->scaled &&
+                     (target->data_type == kFloat || target->data_type == kDouble);
+  if (!holds) {
+    fail(path, fmt::format("cannot write: {} is a field of the input's records that new values "
+                           "cannot replace (only unscaled float or double extra bytes can be)",
+                           name));
+  }
+  return target;
 }
 
 /// Whether a scalar after `f` has its name: of scalars of one name, the last is written.
@@ -242,7 +258,8 @@ bool named_again(const std::vector<FieldInfo>& fields, std::size_t f) {
 
 /// Appends to every record the scalars, then the normals (float nx, ny, nz: LAS has no normal
 /// field), whose names are not in `field_names`, and describes them; of several scalars of one
-/// name only the last. A later scalar named as one of `source_extras` fills those bytes instead.
+/// name only the last. A new value of a field of the source's records fills it instead
+/// (replaced_field).
 void plan_extra_bytes(const std::filesystem::path& path, bool normals,
                       const std::vector<FieldInfo>& scalars,
                       const std::set<std::string>& field_names,
@@ -266,7 +283,10 @@ void plan_extra_bytes(const std::filesystem::path& path, bool normals,
     const FieldInfo& field = fields[f];
     if (named_again(fields, f)) continue;
     if (field_names.count(field.name)) {
-      if (const FieldSpec* spec = replaced_field(path, scalars, f, source_extras)) {
+      const bool replaces = plan.from_source && f < scalars.size();
+      if (const FieldSpec* spec =
+              replaces ? replaced_field(path, plan.point_format, scalars, f, source_extras)
+                       : nullptr) {
         plan.core.push_back({*spec, static_cast<int>(plan.inputs.size())});
         plan.inputs.push_back(f);
       }
@@ -528,6 +548,7 @@ struct LasWrite {
   las::LasPlan plan;
   las::PositionBounds bounds;
   bool from_source = false;  // the records of cloud.las are kept
+  std::size_t added = 0;     // scalars after the cloud's, NaN everywhere (a check's)
 
   /// The values of point i that the plan encodes, in plan.inputs order.
   void values_of(const PointCloud& cloud, std::size_t i, std::vector<double>& values) const {
@@ -535,25 +556,34 @@ struct LasWrite {
     values.resize(plan.inputs.size());
     for (std::size_t v = 0; v < plan.inputs.size(); ++v) {
       const std::size_t input = plan.inputs[v];
-      values[v] =
-          input < scalars ? cloud.scalars[input].values[i] : cloud.normals[i][input - scalars];
+      if (input < scalars) {
+        values[v] = cloud.scalars[input].values[i];
+      } else if (input < scalars + added) {
+        values[v] = std::numeric_limits<double>::quiet_NaN();
+      } else {
+        values[v] = cloud.normals[i][input - scalars - added];
+      }
     }
   }
 };
 
-/// The plan for `cloud`, with every refusal that does not need the records written: the
-/// cloud's shape, the names, and each point's values against its LAS field.
-LasWrite plan_las_write(const std::filesystem::path& path, const PointCloud& cloud) {
+/// The plan for `cloud` with the scalars `added` after its own, with every refusal that does not
+/// need the records written: the cloud's shape, the names, and each point's values against its
+/// LAS field (the added ones NaN).
+LasWrite plan_las_write(const std::filesystem::path& path, const PointCloud& cloud,
+                        const std::vector<FieldInfo>& added = {}) {
   using namespace las;
   validate_las(path, cloud);
   LasWrite write;
   write.from_source =
       cloud.las && cloud.las->records.size() == cloud.size() * cloud.las->record_length;
+  write.added = added.size();
   for (const Eigen::Vector3d& p : cloud.positions) write.bounds.add(p);
   std::vector<FieldInfo> scalars;
   for (const ScalarField& field : cloud.scalars) {
     scalars.push_back({field.name, field.type, field.description});
   }
+  scalars.insert(scalars.end(), added.begin(), added.end());
   write.plan = make_las_plan(path, write.from_source ? cloud.las.get() : nullptr, cloud.size(),
                              cloud.has_normals(), scalars, write.bounds);
   std::vector<double> values;
@@ -566,8 +596,9 @@ LasWrite plan_las_write(const std::filesystem::path& path, const PointCloud& clo
 
 }  // namespace
 
-void check_las_file(const std::filesystem::path& path, const PointCloud& cloud) {
-  plan_las_write(path, cloud);
+void check_las_file(const std::filesystem::path& path, const PointCloud& cloud,
+                    const std::vector<FieldInfo>& added) {
+  plan_las_write(path, cloud, added);
 }
 
 void write_las_file(const std::filesystem::path& path, const PointCloud& cloud) {

@@ -462,6 +462,22 @@ PointCloud estimate_output(const PointCloud& input, std::span<const double> sigm
   return out;
 }
 
+void check_estimate_output(const PointCloud& input, const std::filesystem::path& output,
+                           const StreamOutputOptions& options) {
+  using From = detail::OutputField::From;
+  if (!detail::is_las_path(output)) return;
+  std::vector<detail::FieldInfo> input_fields, added;
+  for (const ScalarField& field : input.scalars) {
+    input_fields.push_back({field.name, field.type, field.description});
+  }
+  // A LAS output is the input's fields, then the added ones (estimate_output).
+  for (const detail::OutputField& field :
+       detail::estimate_output_fields(input_fields, true, options.lattice, options.quality)) {
+    if (field.from != From::input) added.push_back(field.info);
+  }
+  detail::check_las_file(output, input, added);
+}
+
 namespace {
 
 /// A tally of records [begin, end): the bounds of their positions, with las::PositionBounds'

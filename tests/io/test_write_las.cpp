@@ -8,6 +8,7 @@
 #include <utility>
 
 #include "io_test_util.hpp"
+#include "vbnoise/io/point_stream.hpp"
 
 namespace vbnoise::test {
 namespace {
@@ -144,6 +145,45 @@ TEST(LasWriter, KeepsRecordsAndEarlierExtraBytes) {
   const PointCloud back = io::read_point_cloud(dir / "second.las");
   EXPECT_EQ(back.find_scalar("height")->values, first.find_scalar("height")->values);
   EXPECT_EQ(back.find_scalar("sigma")->values, std::vector<double>(50, 0.25));
+}
+
+TEST(LasWriter, ANewValueOfARecordsFieldReplacesItsBytesOnlyWhenItCanHoldThem) {
+  TempDir dir;
+  // A later scalar of a name the records have (an estimate's sigma made again) goes into the
+  // records' double field; the records' other bytes and the descriptors stay as they were.
+  PointCloud first = plain_cloud();
+  first.scalars.push_back({"sigma", std::vector<double>(50, 0.25), ScalarType::float64, "s"});
+  io::write_las(dir / "first.las", first);
+  PointCloud again = io::read_point_cloud(dir / "first.las");
+  again.scalars.push_back({"sigma", std::vector<double>(50, 0.5), ScalarType::float64, "s"});
+  io::write_las(dir / "again.las", again);
+  const std::string a = read_file(dir / "first.las"), b = read_file(dir / "again.las");
+  ASSERT_EQ(at<std::uint16_t>(b, 105), at<std::uint16_t>(a, 105));  // no bytes appended
+  EXPECT_EQ(extra_bytes_descriptors(b).size(), extra_bytes_descriptors(a).size());
+  EXPECT_EQ(io::read_point_cloud(dir / "again.las").find_scalar("sigma")->values,
+            std::vector<double>(50, 0.5));
+  EXPECT_EQ(io::read_point_cloud(dir / "again.las").find_scalar("height")->values,
+            first.find_scalar("height")->values);
+
+  // Read and written again with no new value: byte for byte (past the header's date).
+  PointCloud twice = io::read_point_cloud(dir / "first.las");
+  io::write_las(dir / "twice.las", twice);
+  EXPECT_EQ(read_file(dir / "twice.las").substr(400), a.substr(400));
+
+  // An integer field cannot hold a new sigma: refused (it was rounded to 0), and the check
+  // before an estimate says so too.
+  PointCloud integer = plain_cloud();
+  integer.scalars.push_back({"sigma", std::vector<double>(50, 3.0), ScalarType::uint16});
+  io::write_las(dir / "integer.las", integer);
+  PointCloud read = io::read_point_cloud(dir / "integer.las");
+  const std::string message =
+      "cannot write: sigma is a field of the input's records that new values cannot replace";
+  expect_io_message(io_error_of([&] { io::check_estimate_output(read, dir / "out.las", {}); }),
+                    dir / "out.las", message);
+  read.scalars.push_back({"sigma", std::vector<double>(50, 0.5), ScalarType::float64});
+  expect_io_message(io_error_of([&] { io::write_las(dir / "out.las", read); }), dir / "out.las",
+                    message);
+  EXPECT_FALSE(std::filesystem::exists(dir / "out.las"));
 }
 
 TEST(LasWriter, RefusesWhatCannotBeWritten) {

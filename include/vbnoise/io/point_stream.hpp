@@ -90,6 +90,13 @@ PointCloud estimate_output(const PointCloud& input, std::span<const double> sigm
                            std::span<const double> lattice, const std::filesystem::path& output,
                            bool quality);
 
+/// Throws, writing nothing, what writing estimate_output(input, sigma, lattice, output, ...) to
+/// a LAS `output` would throw for the input itself (the fields' names, a value that its LAS
+/// field cannot hold, a field of the input's records that the new sigma cannot replace), so
+/// that a long estimate fails at its start. Nothing for a PLY output.
+void check_estimate_output(const PointCloud& input, const std::filesystem::path& output,
+                           const StreamOutputOptions& options);
+
 /// The bytes that write_ply / write_las write for estimate_output of a streamable input, split
 /// so that the records can be made in any order and written at fixed offsets: `header`, then
 /// `count` records of `record_size` bytes, then `trailer`.
