@@ -338,6 +338,14 @@ OutOfCoreRun estimate_out_of_core(const io::PointStream& input, const std::files
           static_cast<std::size_t>(std::min<std::uint64_t>(chunk, box.count - begin));
       input.read(begin, count, positions, normals);
       for (std::size_t j = 0; j < count; ++j) {
+        // Each point may go into many halos (a small --tile-size visits thousands of tiles per
+        // point): the pass can be long, and a cancel (Ctrl-C) is seen every 256 points.
+        constexpr std::size_t kReport = 256;
+        if (j % kReport == 0 && options.progress &&
+            !options.progress("binning", double(begin + j) / double(box.count))) {
+          result.cancelled = true;
+          return run;
+        }
         const Eigen::Vector3d p = positions[j] - frame.middle;
         const Eigen::Vector3d* normal = with_normals ? &normals[j] : nullptr;
         const CellKey home = grid.tile_of(p);

@@ -233,20 +233,24 @@ constexpr double kStopWithinSeconds = 10.0;
 constexpr double kStopWithinSeconds = 1.0;  // the bound, in the Release pass
 #endif
 
-/// Starts an estimate, waits until its fits have begun, sends `signal`, and checks that it
-/// exits with `expected_code` within kStopWithinSeconds, leaving only its input behind.
-void expect_stops_on(int signal, int expected_code) {
+/// Starts an estimate with `args` after its input and output, waits until its progress shows
+/// `stage`, sends `signal`, and checks that it exits with `expected_code` within
+/// kStopWithinSeconds, leaving only its input behind (no output, temporary or tile folder).
+void expect_stops_on(int signal, int expected_code, const std::string& stage = "fits",
+                     std::vector<std::string> args = {}) {
   TempDir dir;
   const auto input = sphere(dir, "in.ply", 60000);
   const auto output = dir / "out.ply";
-  Background run({"estimate", input.string(), "-o", output.string(), "--progress", "--fits",
-                  (dir / "fits.csv").string(), "--threads", "2"},
-                 dir.path(), "run");
+  if (args.empty()) args = {"--fits", (dir / "fits.csv").string()};
+  std::vector<std::string> all = {"estimate",   input.string(), "-o", output.string(),
+                                  "--progress", "--threads",    "2"};
+  all.insert(all.end(), args.begin(), args.end());
+  Background run(all, dir.path(), "run");
   const auto give_up = Clock::now() + std::chrono::seconds(120);
-  while (run.err().find("fits") == std::string::npos && Clock::now() < give_up) {
+  while (run.err().find(stage) == std::string::npos && Clock::now() < give_up) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
-  ASSERT_THAT(run.err(), HasSubstr("fits")) << "the fits never started";
+  ASSERT_THAT(run.err(), HasSubstr(stage)) << stage << " never started";
   const auto sent = Clock::now();
   kill(run.pid(), signal);
   const int code = run.wait();
@@ -263,6 +267,12 @@ TEST(CliFaults, SigintDuringTheFitsStopsWithin1sExit130) {
 
 TEST(CliFaults, SigtermDuringTheFitsStopsWithin1sExit143) {
   expect_stops_on(SIGTERM, 143);
+}
+
+TEST(CliFaults, SigtermWhileBinningTilesOutOfCoreStopsWithin1s) {
+  // A small --tile-size puts each point into the halos of many tiles: binning took minutes on
+  // this input (its progress bar estimated about 100 s) and heeded no signal until its end.
+  expect_stops_on(SIGTERM, 143, "binning", {"--tile-size", "0.05"});
 }
 
 TEST(CliFaults, ASecondSignalOfEitherKindStopsAtOnce) {

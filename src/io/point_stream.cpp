@@ -730,9 +730,14 @@ void encode_records(const StreamOutputLayout& layout, std::uint64_t begin,
 void check_stream_output(const std::filesystem::path& output, const PointStream& input,
                          const StreamOutputOptions& options, std::size_t chunk) {
   const auto encoder = output_encoder(input, output, options);
-  // A LAS input's records are kept as they are; only a new file's fields take values.
-  if (!encoder->las || encoder->source->las) {
-    stream_output_layout(input, output, options, chunk);  // names and sizes
+  if (!encoder->las) {
+    stream_output_layout(input, output, options, chunk);  // PLY: names, from the header only
+    return;
+  }
+  if (encoder->source->las) {
+    // A LAS input's records are kept as they are: the plan (names, sizes, a field the new sigma
+    // cannot replace) is all there is to check, and the bounds do not change it.
+    plan_las_output(*encoder, detail::las::PositionBounds{});
     return;
   }
   const StreamOutputLayout layout = stream_output_layout(input, output, options, chunk);

@@ -164,10 +164,11 @@ using StreamValues = std::function<void(std::uint64_t begin, std::size_t count,
                                         std::vector<double>& sigma, std::vector<double>& lattice)>;
 
 /// Throws, without writing, the IoError that write_stream_output would throw for the input
-/// itself: its field names and sizes, and a value that its LAS field cannot hold (a PLY's
-/// classification of 300). For a long computation to fail at its start: for a LAS output of a
-/// non-LAS input it reads the input three times, `chunk` points at a time (the bounds, the
-/// returns, the values); anything else needs the header only.
+/// itself: its field names and sizes, a value that its LAS field cannot hold (a PLY's
+/// classification of 300), a field of a LAS input's records that the new sigma cannot replace.
+/// For a long computation to fail at its start: for a LAS output of a non-LAS input it reads
+/// the input three times, `chunk` points at a time (the bounds, the returns, the values);
+/// anything else needs the header only.
 void check_stream_output(const std::filesystem::path& output, const PointStream& input,
                          const StreamOutputOptions& options, std::size_t chunk = 1 << 16);
 
