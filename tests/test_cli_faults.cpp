@@ -4,6 +4,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -276,25 +277,38 @@ TEST(CliFaults, SigtermWhileBinningTilesOutOfCoreStopsWithin1s) {
 }
 
 TEST(CliFaults, ASecondSignalOfEitherKindStopsAtOnce) {
-  // A text file of 400,000 points: its reading reports no progress, so SIGINT waits for it to
-  // end; SIGTERM 50 ms later kills the process at once (its default action: no message).
+  // The input is a FIFO held open by the test, so the read, which reports no progress, lasts
+  // until the test ends it, on any machine: the SIGINT is recorded and waits for the read to end;
+  // SIGTERM then kills the process at once (its default action: no message). A file read in a
+  // fixed time was not enough: on a fast machine its read ended before the SIGTERM came.
   TempDir dir;
   const auto input = dir / "in.xyz";
-  {
-    std::string text;
-    for (int i = 0; i < 400000; ++i) text += fmt::format("{} {} {}\n", i % 1000, i / 1000, i % 7);
-    write_text(input, text);
-  }
+  ASSERT_EQ(mkfifo(input.c_str(), 0600), 0);
   const auto output = dir / "out.ply";
   Background run({"estimate", input.string(), "-o", output.string(), "--method", "plane"},
                  dir.path(), "run");
-  std::this_thread::sleep_for(std::chrono::milliseconds(150));
+  // Opening the FIFO to write succeeds once the run has opened it to read: its handlers are
+  // installed by then, and it is in the read.
+  int fifo = -1;
+  const auto give_up = Clock::now() + std::chrono::seconds(60);
+  while ((fifo = open(input.c_str(), O_WRONLY | O_NONBLOCK)) < 0 && Clock::now() < give_up) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  ASSERT_GE(fifo, 0) << "the run never opened its input: " << run.err();
+  const std::string points = "0 0 0\n1 0 0\n0 1 0\n";
+  ASSERT_EQ(write(fifo, points.data(), points.size()), static_cast<ssize_t>(points.size()));
   kill(run.pid(), SIGINT);
   std::this_thread::sleep_for(std::chrono::milliseconds(50));
   const auto sent = Clock::now();
   kill(run.pid(), SIGTERM);
+  // Ends the read 2 s on, so that a run which survived the SIGTERM ends too, and fails below.
+  std::thread end_of_input([fifo] {
+    std::this_thread::sleep_for(std::chrono::seconds(2));
+    close(fifo);
+  });
   const int code = run.wait();
   const double seconds = std::chrono::duration<double>(Clock::now() - sent).count();
+  end_of_input.join();
   EXPECT_EQ(code, 128 + SIGTERM) << run.err();
   EXPECT_EQ(run.err(), "") << "killed, not stopped at the end of the read";
   EXPECT_LT(seconds, 0.5);
