@@ -248,6 +248,23 @@ const FieldSpec* replaced_field(const std::filesystem::path& path, int point_for
   return target;
 }
 
+/// A new value of a described field makes its descriptor's no_data, min and max stale (R15
+/// Table 24: options bits 0-2, and their bytes 40-111): on the descriptor of the extra bytes
+/// that start at `offset` in the records, they are unset and zeroed; the rest is kept.
+void forget_statistics(std::vector<std::string>& descriptors, std::size_t extra_bytes_at,
+                       std::size_t offset) {
+  std::size_t at = extra_bytes_at;
+  for (std::string& raw : descriptors) {
+    const std::size_t size = extra_bytes_size(parse_descriptors(raw).front());
+    if (at == offset && size > 0) {
+      raw[3] = static_cast<char>(raw[3] & ~0x07);
+      std::fill(raw.begin() + 40, raw.begin() + 112, '\0');
+      return;
+    }
+    at += size;
+  }
+}
+
 /// Whether a scalar after `f` has its name: of scalars of one name, the last is written.
 bool named_again(const std::vector<FieldInfo>& fields, std::size_t f) {
   for (std::size_t g = f + 1; g < fields.size(); ++g) {
@@ -289,6 +306,7 @@ void plan_extra_bytes(const std::filesystem::path& path, bool normals,
                        : nullptr) {
         plan.core.push_back({*spec, static_cast<int>(plan.inputs.size())});
         plan.inputs.push_back(f);
+        forget_statistics(descriptors, kMinRecordLength[plan.point_format], spec->offset);
       }
       continue;
     }

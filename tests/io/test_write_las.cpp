@@ -154,12 +154,25 @@ TEST(LasWriter, ANewValueOfARecordsFieldReplacesItsBytesOnlyWhenItCanHoldThem) {
   PointCloud first = plain_cloud();
   first.scalars.push_back({"sigma", std::vector<double>(50, 0.25), ScalarType::float64, "s"});
   io::write_las(dir / "first.las", first);
+  {
+    // The first sigma's descriptor records a no_data, a min and a max (options bits 0-2), as
+    // another tool may have written them: the new values make them stale.
+    std::string bytes = read_file(dir / "first.las");
+    const std::size_t d = extra_bytes_descriptors(bytes).at("sigma");
+    bytes[d + 3] = static_cast<char>(bytes[d + 3] | 0x07);
+    for (std::size_t i = 40; i < 112; ++i) bytes[d + i] = '\x11';
+    write_text(dir / "first.las", bytes);
+  }
   PointCloud again = io::read_point_cloud(dir / "first.las");
   again.scalars.push_back({"sigma", std::vector<double>(50, 0.5), ScalarType::float64, "s"});
   io::write_las(dir / "again.las", again);
   const std::string a = read_file(dir / "first.las"), b = read_file(dir / "again.las");
   ASSERT_EQ(at<std::uint16_t>(b, 105), at<std::uint16_t>(a, 105));  // no bytes appended
-  EXPECT_EQ(extra_bytes_descriptors(b).size(), extra_bytes_descriptors(a).size());
+  const auto descriptors_a = extra_bytes_descriptors(a), descriptors_b = extra_bytes_descriptors(b);
+  EXPECT_EQ(descriptors_b.size(), descriptors_a.size());
+  // The replaced field's no_data, min and max are gone; the other descriptors are as they were.
+  expect_descriptor(b, descriptors_b.at("sigma"), 10, "s");
+  EXPECT_EQ(b.substr(descriptors_b.at("height"), 192), a.substr(descriptors_a.at("height"), 192));
   EXPECT_EQ(io::read_point_cloud(dir / "again.las").find_scalar("sigma")->values,
             std::vector<double>(50, 0.5));
   EXPECT_EQ(io::read_point_cloud(dir / "again.las").find_scalar("height")->values,
