@@ -727,6 +727,29 @@ void encode_records(const StreamOutputLayout& layout, std::uint64_t begin,
   }
 }
 
+namespace {
+
+/// Reads the input `chunk` records at a time and encodes their output records, with the values
+/// that `values` gives, handing each chunk's bytes to `take`: what write_stream_output writes
+/// and check_stream_output only checks.
+void encode_in_chunks(const StreamOutputLayout& layout, const PointStream& input,
+                      const StreamValues& values, std::size_t chunk,
+                      const std::function<void(const std::string&)>& take) {
+  std::string records, encoded;
+  std::vector<double> sigma, lattice;
+  for (std::uint64_t begin = 0; begin < layout.count; begin += chunk) {
+    const auto n = static_cast<std::size_t>(std::min<std::uint64_t>(chunk, layout.count - begin));
+    input.read_records(begin, n, records);
+    sigma.clear();
+    lattice.clear();
+    values(begin, n, sigma, lattice);
+    encode_records(layout, begin, records, sigma, lattice, encoded);
+    take(encoded);
+  }
+}
+
+}  // namespace
+
 void check_stream_output(const std::filesystem::path& output, const PointStream& input,
                          const StreamOutputOptions& options, std::size_t chunk) {
   const auto encoder = output_encoder(input, output, options);
@@ -740,16 +763,15 @@ void check_stream_output(const std::filesystem::path& output, const PointStream&
     plan_las_output(*encoder, detail::las::PositionBounds{});
     return;
   }
-  const StreamOutputLayout layout = stream_output_layout(input, output, options, chunk);
-  std::string records, encoded;
-  std::vector<double> sigma, lattice;
-  for (std::uint64_t begin = 0; begin < layout.count; begin += chunk) {
-    const auto n = static_cast<std::size_t>(std::min<std::uint64_t>(chunk, layout.count - begin));
-    input.read_records(begin, n, records);
-    sigma.assign(n, std::numeric_limits<double>::quiet_NaN());  // a double field: never refused
+  // NaN values: a double field, never refused; the input's own values are the ones checked.
+  const StreamValues no_values = [&options](std::uint64_t, std::size_t n,
+                                            std::vector<double>& sigma,
+                                            std::vector<double>& lattice) {
+    sigma.assign(n, std::numeric_limits<double>::quiet_NaN());
     lattice.assign(options.lattice ? n : 0, std::numeric_limits<double>::quiet_NaN());
-    encode_records(layout, begin, records, sigma, lattice, encoded);
-  }
+  };
+  encode_in_chunks(stream_output_layout(input, output, options, chunk), input, no_values, chunk,
+                   [](const std::string&) {});
 }
 
 void write_stream_output(const std::filesystem::path& output, const PointStream& input,
@@ -758,17 +780,8 @@ void write_stream_output(const std::filesystem::path& output, const PointStream&
   const StreamOutputLayout layout = stream_output_layout(input, output, options, chunk);
   detail::AtomicFileWriter file(output);
   file.write(layout.header);
-  std::string records, encoded;
-  std::vector<double> sigma, lattice;
-  for (std::uint64_t begin = 0; begin < layout.count; begin += chunk) {
-    const auto n = static_cast<std::size_t>(std::min<std::uint64_t>(chunk, layout.count - begin));
-    input.read_records(begin, n, records);
-    sigma.clear();
-    lattice.clear();
-    values(begin, n, sigma, lattice);
-    encode_records(layout, begin, records, sigma, lattice, encoded);
-    file.write(encoded);
-  }
+  encode_in_chunks(layout, input, values, chunk,
+                   [&file](const std::string& encoded) { file.write(encoded); });
   file.write(layout.trailer);
   file.commit();
 }
