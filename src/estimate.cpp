@@ -85,9 +85,15 @@ void check_estimate_options(const EstimateOptions& options) {
   if (options.method == NoiseMethod::plane && options.k < 3) {
     throw std::invalid_argument("plane needs k >= 3 (three coefficients per neighbourhood)");
   }
-  if (options.method == NoiseMethod::diff) check_diff_options(options.diff);
+  // Every method's options, whichever runs: as the CLI checks every flag's range.
+  check_diff_options(options.diff);
+  check_fit_options(options.fit);
   if (!(options.lmax_step > 0.0 && options.lmax_step <= 1.0)) {
     throw std::invalid_argument("lmax_step must be in (0, 1]");
+  }
+  if (!(options.sheet_gap > 0.0)) {  // +infinity: the paper's prism, no sheet rule
+    throw std::invalid_argument(
+        fmt::format("sheet_gap must be > 0 (infinity: no sheet rule), not {}", options.sheet_gap));
   }
 }
 
@@ -105,8 +111,11 @@ void check_estimate_input(std::span<const Eigen::Vector3d> positions,
   if (options.normals == NormalSource::given && normals.empty()) {
     throw std::invalid_argument("normals were requested but the input has none");
   }
-  for (const Eigen::Vector3d& p : positions) {
-    if (!p.allFinite()) throw std::invalid_argument("a coordinate is NaN or infinite");
+  for (std::size_t i = 0; i < positions.size(); ++i) {
+    if (!positions[i].allFinite()) {
+      throw std::invalid_argument(
+          fmt::format("point {} (counted from 0) has a NaN or infinite coordinate", i));
+    }
   }
   if (!positions.empty()) {
     const Box box = bounding_box(positions);

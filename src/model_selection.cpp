@@ -2,8 +2,12 @@
 
 #include <Eigen/Eigenvalues>
 
+#include <fmt/core.h>
+
 #include <cmath>
 #include <limits>
+#include <stdexcept>
+#include <string>
 
 namespace vbnoise {
 
@@ -86,8 +90,45 @@ HeightFieldFit failed(FitStatus status) {
 
 }  // namespace
 
+void check_fit_options(const FitOptions& options) {
+  const auto fail = [](const std::string& message) { throw std::invalid_argument(message); };
+  if (options.min_lattice < 4 || options.min_lattice > kMaxLattice) {
+    fail(fmt::format("the fit's min_lattice must be in [4, {}], not {}", kMaxLattice,
+                     options.min_lattice));
+  }
+  if (options.max_lattice < options.min_lattice || options.max_lattice > kMaxLattice) {
+    fail(fmt::format("the fit's max_lattice must be in [min_lattice = {}, {}], not {}",
+                     options.min_lattice, kMaxLattice, options.max_lattice));
+  }
+  if (!(options.max_coefficient_fraction > 0.0 && options.max_coefficient_fraction <= 1.0)) {
+    fail(fmt::format("the fit's max_coefficient_fraction must be in (0, 1], not {}",
+                     options.max_coefficient_fraction));
+  }
+  const VbOptions& vb = options.vb;
+  const auto positive = [&](double value, const char* name) {
+    if (!(std::isfinite(value) && value > 0.0)) {
+      fail(fmt::format("the fit's {} must be finite and > 0, not {}", name, value));
+    }
+  };
+  const auto not_negative = [&](double value, const char* name) {
+    if (!(std::isfinite(value) && value >= 0.0)) {
+      fail(fmt::format("the fit's {} must be finite and >= 0, not {}", name, value));
+    }
+  };
+  positive(vb.alpha_w_factor, "alpha_w_factor");
+  positive(vb.tolerance, "tolerance");
+  not_negative(vb.a0, "a0");
+  not_negative(vb.b0_factor, "b0_factor");
+  if (vb.max_iterations < 1) {
+    fail(fmt::format("the fit's max_iterations must be >= 1, not {}", vb.max_iterations));
+  }
+}
+
 HeightFieldFit fit_height_field(std::span<const Eigen::Vector3d> points, double r,
                                 const FitOptions& options) {
+  // Checked here too: a lattice side below 4 wrote past the normal equations (the bicubic basis
+  // has 4 functions a side).
+  check_fit_options(options);
   if (!std::isfinite(r) || r <= 0.0) return failed(FitStatus::invalid_radius);
   if (!all_finite(points)) return failed(FitStatus::non_finite_input);
   const int point_count = static_cast<int>(points.size());

@@ -148,11 +148,14 @@ std::vector<double> peer_noise_sigma(const PointIndex& index, int k, NoiseMethod
   ThreadArena arena_threads(threads);
   tbb::task_arena& arena = arena_threads.arena();
   // Batches between the progress reports: each point is computed alone, so the batching
-  // changes no value.
-  constexpr std::size_t kBatch = 1 << 15;
+  // changes no value. A point's work grows with k: 32,768 points at k = 100 (a few tenths of a
+  // second on 2 cores), fewer for a larger k, so that a cancel is heeded as soon for any k (at
+  // k = 400 a fixed batch of 32,768 took 1.8 s).
+  const std::size_t batch =
+      std::max<std::size_t>(256, (std::size_t{1} << 15) * 101 / (static_cast<std::size_t>(k) + 1));
   cancelled = false;
-  for (std::size_t begin = 0; begin < points.size() && !cancelled; begin += kBatch) {
-    const std::size_t end = std::min(points.size(), begin + kBatch);
+  for (std::size_t begin = 0; begin < points.size() && !cancelled; begin += batch) {
+    const std::size_t end = std::min(points.size(), begin + batch);
     arena.execute([&] {
       tbb::parallel_for(tbb::blocked_range<std::size_t>(begin, end, 256),
                         [&](const tbb::blocked_range<std::size_t>& range) {

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <numeric>
 #include <random>
 #include <stdexcept>
@@ -380,14 +381,14 @@ INSTANTIATE_TEST_SUITE_P(Scheduled, Estimate, ::testing::Values(NoiseMethod::dif
                          method_name);
 
 TEST(EstimatePeers, ReportProgressAndCanCancel) {
-  // 40,000 points: two batches of the peers' reports (32,768 points each), so a cancel at the
-  // first report stops before the end.
+  // 40,000 points: two batches of the peers' reports (32,768 points each at k = 100), so a
+  // cancel at the first report stops before the end.
   const NoisySphere sphere = noisy_sphere(40000, 1.0, 1.0, 14);
   for (NoiseMethod method : {NoiseMethod::plane, NoiseMethod::jet2, NoiseMethod::jet4}) {
     SCOPED_TRACE(std::string(to_string(method)));
     EstimateOptions options;
     options.method = method;
-    options.k = 30;
+    options.k = 100;
     std::vector<double> fractions;
     options.progress = [&](std::string_view stage, double fraction) {
       EXPECT_EQ(stage, "fits");
@@ -407,6 +408,18 @@ TEST(EstimatePeers, ReportProgressAndCanCancel) {
     EXPECT_TRUE(cancelled.sigma.empty());
     EXPECT_EQ(calls, 1);
   }
+  // A batch holds fewer points for a larger k (its work grows with k): 16,384 at k = 201.
+  EstimateOptions wide;
+  wide.method = NoiseMethod::plane;
+  wide.k = 201;
+  std::vector<double> fractions;
+  wide.progress = [&](std::string_view, double fraction) {
+    fractions.push_back(fraction);
+    return true;
+  };
+  const std::span<const Eigen::Vector3d> half(sphere.positions.data(), 20000);
+  estimate_noise(half, {}, wide);
+  EXPECT_EQ(fractions, (std::vector<double>{16384.0 / 20000.0, 1.0}));
 }
 
 TEST(EstimateDiff, WildPointsNearTheSurfaceDoNotSpoilTheirNeighbours) {
@@ -549,6 +562,51 @@ TEST(EstimateInput, BadInputThrowsInvalidArgument) {
     d.degree = 2;
     d.neighbours = 5;  // a quadric has six
   });
+  // Every method's options are checked whichever runs, as the CLI checks every flag.
+  for (const NoiseMethod method : {NoiseMethod::vb, NoiseMethod::plane, NoiseMethod::jet4}) {
+    EstimateOptions options;
+    options.method = method;
+    options.diff.degree = 3;
+    EXPECT_THROW(estimate_noise(bigger.positions, {}, options), std::invalid_argument);
+  }
+}
+
+TEST(EstimateInput, FitOptionsAndTheSheetGapOutOfRangeThrowInsteadOfFailingEveryPoint) {
+  // A min_lattice below 4 wrote past the normal equations (a segfault); the others gave NaN at
+  // every point, silently.
+  const NoisySphere sphere = noisy_sphere(500, 1.0, 1.0, 15);
+  const auto refused = [&](auto change) {
+    for (const NoiseMethod method : {NoiseMethod::vb, NoiseMethod::diff}) {
+      EstimateOptions options;
+      options.method = method;
+      change(options);
+      EXPECT_THROW(estimate_noise(sphere.positions, {}, options), std::invalid_argument);
+    }
+  };
+  refused([](EstimateOptions& o) { o.fit.min_lattice = 0; });
+  refused([](EstimateOptions& o) { o.fit.min_lattice = 3; });
+  refused([](EstimateOptions& o) { o.fit.max_lattice = 3; });  // below min_lattice
+  refused([](EstimateOptions& o) { o.fit.max_lattice = kMaxLattice + 1; });
+  refused([](EstimateOptions& o) { o.fit.max_coefficient_fraction = 0.0; });
+  refused([](EstimateOptions& o) { o.fit.vb.max_iterations = 0; });
+  refused([](EstimateOptions& o) { o.fit.vb.a0 = -1.0; });
+  refused([](EstimateOptions& o) { o.fit.vb.b0_factor = std::nan(""); });
+  refused([](EstimateOptions& o) { o.fit.vb.alpha_w_factor = 0.0; });
+  refused([](EstimateOptions& o) { o.fit.vb.tolerance = -1e-10; });
+  refused([](EstimateOptions& o) { o.sheet_gap = 0.0; });
+  refused([](EstimateOptions& o) { o.sheet_gap = -1.0; });
+  refused([](EstimateOptions& o) { o.sheet_gap = std::nan(""); });
+  // The paper's prism, no sheet rule, is sheet_gap = infinity: accepted.
+  EstimateOptions prism;
+  prism.method = NoiseMethod::vb;
+  prism.sheet_gap = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(estimate_noise(sphere.positions, {}, prism).sigma.size(), sphere.positions.size());
+  // A single fit refuses them too, rather than reading memory it never wrote.
+  Points flat;
+  for (int i = 0; i < 200; ++i) flat.emplace_back(std::cos(i) * 0.9, std::sin(2.0 * i) * 0.9, 0.0);
+  FitOptions small;
+  small.min_lattice = 1;
+  EXPECT_THROW(fit_height_field(flat, 1.0, small), std::invalid_argument);
 }
 
 }  // namespace

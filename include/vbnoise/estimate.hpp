@@ -82,8 +82,9 @@ struct NoiseEstimate {
   StageTimes times;
 };
 
-/// The checks of the options alone (k for the method, threads, lmax_step, diff's options, in
-/// the ranges above); throws std::invalid_argument with the reason.
+/// The checks of the options alone (k for the method, threads, lmax_step, sheet_gap, diff's
+/// options and the fit's (check_fit_options), whichever the method, in the ranges above); throws
+/// std::invalid_argument with the reason.
 void check_estimate_options(const EstimateOptions& options);
 
 /// Throws std::invalid_argument when the box [lo, hi] spans more than kMaxExtent (or NaN), or

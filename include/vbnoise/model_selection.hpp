@@ -60,9 +60,18 @@ struct HeightFieldFit {
   std::vector<LatticeTrial> trials;  // every tried m, in order
 };
 
+/// The largest lattice side check_fit_options accepts: a fit solves systems of m^2 unknowns.
+inline constexpr int kMaxLattice = 64;
+
+/// Throws std::invalid_argument naming the first option out of range: min_lattice in
+/// [4, kMaxLattice] (the bicubic basis needs 4), max_lattice in [min_lattice, kMaxLattice],
+/// max_coefficient_fraction in (0, 1], and the VbOptions: alpha_w_factor and tolerance finite and
+/// > 0, a0 and b0_factor finite and >= 0, max_iterations >= 1.
+void check_fit_options(const FitOptions& options);
+
 /// Fits a height field to `points` (local frame: x, y in [-r, r], z the height, all in one
 /// length unit) and selects the lattice size by C_KL. Never throws on bad data: the status
-/// says why no estimate was made.
+/// says why no estimate was made. Options out of range throw (check_fit_options).
 HeightFieldFit fit_height_field(std::span<const Eigen::Vector3d> points, double r,
                                 const FitOptions& options = {});
 
