@@ -355,10 +355,14 @@ std::string summary_text(const NoiseEstimate& e, const SummaryFigures& f, const 
                    e.normals_given ? "given" : "pca (k nearest neighbours)");
   s += fmt::format("d:                  {:.6g} (mean nearest-neighbour distance)\n", d);
   if (scheduled) s += fmt::format("fits:               {} ({} ok)\n", f.fits, f.ok_fits);
-  s += fmt::format("sigma per point:    mean {:.6g} (input units)\n", f.per_point.mean * d);
-  s += fmt::format("sigma/d per point:  mean {:.4f}  variance {:.4f}\n", f.per_point.mean,
-                   f.per_point.variance);
-  if (scheduled) {
+  if (f.per_point.count == 0) {
+    s += "sigma per point:    none (no point has an estimate)\n";
+  } else {
+    s += fmt::format("sigma per point:    mean {:.6g} (input units)\n", f.per_point.mean * d);
+    s += fmt::format("sigma/d per point:  mean {:.4f}  variance {:.4f}\n", f.per_point.mean,
+                     f.per_point.variance);
+  }
+  if (scheduled && f.per_fit.count > 0) {
     s += fmt::format("sigma/d per fit:    mean {:.4f}  variance {:.4f}\n", f.per_fit.mean,
                      f.per_fit.variance);
   }

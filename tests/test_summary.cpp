@@ -369,6 +369,29 @@ TEST(SummaryText, WarnsWhenATenthOfTheFitsHaveNoiseLargeAgainstTheirRadius) {
   EXPECT_EQ(text.find("0.25 r"), std::string::npos) << text;
 }
 
+TEST(SummaryFigures, NoEstimateAnywhereHasNoMeanNotAMeanOfZero) {
+  // Collinear points, every fit degenerate: the means and variances were 0, as if every point
+  // read no noise.
+  const SummaryInputs in = summary_inputs();
+  NoiseEstimate e = estimate_of(in);
+  std::fill(e.sigma.begin(), e.sigma.end(), std::numeric_limits<double>::quiet_NaN());
+  for (FitRecord& fit : e.fits) fit.status = FitStatus::degenerate_footprint;
+  const SummaryFigures f = summary_figures(e, {});
+  EXPECT_EQ(f.per_point.count, 0u);
+  EXPECT_TRUE(std::isnan(f.per_point.mean) && std::isnan(f.per_point.variance));
+  EXPECT_TRUE(std::isnan(f.per_fit.mean) && std::isnan(f.per_fit.variance));
+  SummaryContext context;
+  context.method = "diff";
+  const std::string json = summary_json(e, context);
+  EXPECT_NE(json.find("\"points\": {\n      \"mean\": null,\n      \"variance\": null\n    }"),
+            std::string::npos)
+      << json;
+  const std::string text = summary_text(e, context);
+  EXPECT_NE(text.find("sigma per point:    none (no point has an estimate)\n"), std::string::npos)
+      << text;
+  EXPECT_EQ(text.find("sigma/d per"), std::string::npos) << text;
+}
+
 TEST(SummaryFigures, SplitIntoPartsGiveTheWholeRunsBits) {
   const SummaryInputs in = summary_inputs();
   const NoiseEstimate e = estimate_of(in);

@@ -6,6 +6,7 @@
 
 #include <cstddef>
 #include <functional>
+#include <limits>
 #include <map>
 #include <span>
 #include <string>
@@ -42,9 +43,10 @@ struct SourceSigma {
 
 /// Mean and population variance of finite values.
 struct Moments {
-  double mean = 0.0;      // 0 when count is 0
-  double variance = 0.0;  // mean squared deviation from `mean`
-  std::size_t count = 0;  // finite values
+  double mean = std::numeric_limits<double>::quiet_NaN();      // NaN (JSON null) when count is 0
+  double variance = std::numeric_limits<double>::quiet_NaN();  // mean squared deviation from
+                                                               // `mean`; NaN when count is 0
+  std::size_t count = 0;                                       // finite values
 };
 
 /// A fit whose sigma is above this share of its radius r spans less than 4 sigma of surface.
