@@ -7,6 +7,8 @@
 #include <pybind11/stl.h>
 #include <pybind11/stl/filesystem.h>
 
+#include <cmath>
+#include <limits>
 #include <optional>
 #include <span>
 #include <string>
@@ -15,6 +17,7 @@
 #include "vbnoise/io/point_io.hpp"
 #include "vbnoise/point_selection.hpp"
 #include "vbnoise/summary.hpp"
+#include "vbnoise/tiling.hpp"
 
 namespace py = pybind11;
 
@@ -109,6 +112,30 @@ NoiseEstimate run_released(EstimateOptions& options, const py::object& progress,
   return estimate;
 }
 
+/// The CLI's --tile-size: "auto" (tiles of about 2e6 points, as TileOptions' default), "none"
+/// (never tiled) or a positive length in input units.
+TileOptions tile_options(const py::object& tile_size) {
+  constexpr const char* kWhat = "tile_size takes a positive length, 'auto' or 'none'";
+  TileOptions tiles;
+  if (py::isinstance<py::str>(tile_size)) {
+    const std::string text = tile_size.cast<std::string>();
+    if (text == "none") {
+      tiles.tile_size = std::numeric_limits<double>::infinity();
+    } else if (text != "auto") {
+      throw py::value_error(std::string(kWhat) + ", not '" + text + "'");
+    }
+    return tiles;
+  }
+  if (!py::isinstance<py::int_>(tile_size) && !py::isinstance<py::float_>(tile_size)) {
+    throw py::type_error(kWhat);
+  }
+  tiles.tile_size = tile_size.cast<double>();
+  if (!(std::isfinite(tiles.tile_size) && tiles.tile_size > 0.0)) {
+    throw py::value_error(std::string(kWhat) + ", not " + py::repr(tile_size).cast<std::string>());
+  }
+  return tiles;
+}
+
 /// The class codes of `classes`: the CLI's text ("2,6") or a sequence of integers, each 0-255.
 std::vector<int> class_codes(const py::object& classes) {
   constexpr const char* kWhat =
@@ -137,7 +164,8 @@ PyEstimate estimate(const DoubleArray& points, const std::optional<DoubleArray>&
                     const std::optional<std::string>& selection, const py::object& classes,
                     const py::object& classification, const py::object& point_source_id,
                     int diff_neighbours, int diff_degree, double diff_weight_radius,
-                    double diff_merge_radius, double diff_sheet_split) {
+                    double diff_merge_radius, double diff_sheet_split,
+                    const py::object& tile_size) {
   const std::span<const Eigen::Vector3d> positions = as_points(points, "points");
   std::span<const Eigen::Vector3d> given;
   if (normals) given = as_points(*normals, "normals");
@@ -155,6 +183,14 @@ PyEstimate estimate(const DoubleArray& points, const std::optional<DoubleArray>&
   if (!point_source_id.is_none()) {
     result.context.point_source_id =
         as_vector(point_source_id, positions.size(), "point_source_id");
+    for (const double id : result.context.point_source_id) {
+      // LAS's point source ID: a uint16. A fraction or NaN would be truncated or lost, silently.
+      if (!(id >= 0.0 && id <= 65535.0 && id == std::floor(id))) {
+        throw py::value_error(
+            "point_source_id takes integers 0-65535 (LAS's point source ID), not " +
+            py::repr(py::float_(id)).cast<std::string>());
+      }
+    }
   }
   std::vector<bool> keep;
   if (!classes.is_none()) {
@@ -164,8 +200,10 @@ PyEstimate estimate(const DoubleArray& points, const std::optional<DoubleArray>&
     result.context.selected_points =
         static_cast<std::size_t>(std::count(keep.begin(), keep.end(), true));
   }
+  const TileOptions tiles = tile_options(tile_size);
+  // As the CLI: tiled by --tile-size, except with --classes.
   result.estimate = run_released(options, progress, [&] {
-    return keep.empty() ? estimate_noise(positions, given, options)
+    return keep.empty() ? estimate_noise_tiled(positions, given, options, tiles)
                         : estimate_noise_selected(positions, given, keep, options);
   });
   return result;
@@ -248,6 +286,11 @@ py::dict read_arrays(const std::filesystem::path& path) {
   arrays["positions"] = points_array(cloud.positions);
   if (cloud.has_normals()) arrays["normals"] = points_array(cloud.normals);
   for (const ScalarField& field : cloud.scalars) {
+    if (field.name == "positions" || field.name == "normals") {
+      // Its array would replace the coordinates' (or the normals') under the same key.
+      throw io::IoError(path.string() + ": its field '" + field.name +
+                        "' has the name of read()'s own key for the " + field.name);
+    }
     arrays[py::str(field.name)] = to_array(field.values).attr("astype")(dtype_of(field.type));
   }
   return arrays;
@@ -288,8 +331,17 @@ classes, classification: estimate on the points whose classification is in class
 (the others get NaN), as --classes. point_source_id: per point, for the summary's
 sigma_by_point_source. diff_neighbours, diff_degree, diff_weight_radius, diff_merge_radius,
 diff_sheet_split: diff's options, as the CLI's --diff-neighbours, --diff-degree,
---diff-weight-radius, --diff-merge-radius and --diff-sheet-split. The GIL is released while
-it computes; Ctrl-C cancels. Bad input raises ValueError with the CLI's message.)";
+--diff-weight-radius, --diff-merge-radius and --diff-sheet-split. tile_size: as --tile-size,
+'auto' (tiles of about 2e6 points), 'none' or a length in input units (diff gives the same
+bits for any tiling; vb does not). The GIL is released while it computes. Ctrl-C cancels, and
+so does an exception raised by progress, which is raised again; progress's return value is
+ignored. Bad input raises ValueError with the CLI's message.)";
+
+/// Estimate's tp_new: a TypeError, as its __new__ (see PYBIND11_MODULE).
+extern "C" PyObject* refuse_new_estimate(PyTypeObject*, PyObject*, PyObject*) {
+  PyErr_SetString(PyExc_TypeError, "vbnoise.Estimate objects come from vbnoise.estimate()");
+  return nullptr;
+}
 
 }  // namespace
 }  // namespace vbnoise::python
@@ -299,10 +351,23 @@ PYBIND11_MODULE(vbnoise, m) {
   using namespace vbnoise::python;
   m.doc() = "Per-point noise of 3D point sets by variational Bayesian B-spline fits";
   m.attr("__version__") = VBNOISE_VERSION;
-  py::register_exception<io::IoError>(m, "IoError", PyExc_OSError);
+  // IoError's message holds the path's bytes as given: decoded with backslashreplace, a path that
+  // is not UTF-8 keeps its message (register_exception's translator gave an empty one).
+  static py::handle io_error = py::exception<io::IoError>(m, "IoError", PyExc_OSError).release();
+  py::register_exception_translator([](std::exception_ptr raised) {
+    try {
+      if (raised) std::rethrow_exception(raised);
+    } catch (const io::IoError& error) {
+      const std::string what = error.what();
+      py::object message = py::reinterpret_steal<py::object>(PyUnicode_DecodeUTF8(
+          what.data(), static_cast<py::ssize_t>(what.size()), "backslashreplace"));
+      PyErr_SetObject(io_error.ptr(), message.ptr());
+    }
+  });
   PYBIND11_NUMPY_DTYPE(FitRow, centre, radius, point_count, sigma, m, c_kl, status);
 
-  py::class_<PyEstimate>(m, "Estimate", "The result of vbnoise.estimate()")
+  py::class_<PyEstimate> estimate_class(m, "Estimate", "The result of vbnoise.estimate()");
+  estimate_class
       .def_property_readonly("sigma",
                              [](const PyEstimate& e) { return to_array(e.estimate.sigma); })
       .def_property_readonly("lattice",
@@ -324,6 +389,12 @@ PYBIND11_MODULE(vbnoise, m) {
       .def_static("__new__", [](const py::args&, const py::kwargs&) -> py::object {
         throw py::type_error("vbnoise.Estimate objects come from vbnoise.estimate()");
       });
+  // The base's pybind11_object.__new__(Estimate) would make one too. Python refuses a base's
+  // __new__ for a type whose C-level tp_new differs from the base's, so Estimate gets one of its
+  // own, which refuses as well (set after the __new__ above, whose definition resets it).
+  auto* estimate_type = reinterpret_cast<PyTypeObject*>(estimate_class.ptr());
+  estimate_type->tp_new = refuse_new_estimate;
+  PyType_Modified(estimate_type);
 
   const EstimateOptions defaults;
   m.def("estimate", &estimate, kEstimateDoc, py::arg("points"), py::arg("normals") = py::none(),
@@ -336,7 +407,7 @@ PYBIND11_MODULE(vbnoise, m) {
         py::arg("diff_degree") = defaults.diff.degree,
         py::arg("diff_weight_radius") = defaults.diff.weight_radius,
         py::arg("diff_merge_radius") = defaults.diff.merge_radius,
-        py::arg("diff_sheet_split") = defaults.diff.sheet_split);
+        py::arg("diff_sheet_split") = defaults.diff.sheet_split, py::arg("tile_size") = "auto");
   m.def("read", &read_arrays, py::arg("path"),
         "Reads a point file (any format the CLI reads) into a dict of numpy arrays: positions "
         "(n, 3), normals (n, 3) when present, and every other attribute by name in its type.");

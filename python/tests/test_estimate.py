@@ -1,5 +1,6 @@
 """vbnoise.estimate: the CLI's result bit for bit, options, errors, progress and Ctrl-C."""
 import _thread
+import copy
 import json
 
 import numpy as np
@@ -58,6 +59,12 @@ def test_an_estimate_comes_only_from_estimate():
         vbnoise.Estimate.__new__(vbnoise.Estimate)
     with pytest.raises(TypeError):
         vbnoise.Estimate()
+    # Nor through the base's __new__, nor by a copy (copy.copy calls cls.__new__).
+    base = vbnoise.Estimate.__mro__[1]
+    with pytest.raises(TypeError):
+        base.__new__(vbnoise.Estimate)
+    with pytest.raises(TypeError):
+        copy.copy(vbnoise.estimate(np.random.default_rng(1).normal(size=(200, 3)), k=20))
 
 
 def test_any_float_array_gives_the_same_result(sphere):
@@ -177,3 +184,28 @@ def test_classes_and_point_sources(sphere):
                        ("2,", ValueError)]:
         with pytest.raises(error, match="classes takes class codes 0-255"):
             vbnoise.estimate(sphere, k=40, classes=bad, classification=classification)
+    # Point source IDs are LAS's uint16: a fraction, NaN or 70000 is refused, not truncated.
+    for bad in (1.5, np.nan, -1, 70000):
+        ids = source.astype(float)
+        ids[5] = bad
+        with pytest.raises(ValueError, match="point_source_id takes integers 0-65535"):
+            vbnoise.estimate(sphere, k=40, point_source_id=ids)
+
+
+def test_tile_size_is_the_clis(tmp_path, cli, sphere):
+    # 'auto' is the CLI's default (one tile here); diff gives the same bits for any tiling, vb
+    # the CLI's for the same tile size.
+    untiled = vbnoise.estimate(sphere, k=40, tile_size="none").sigma
+    assert np.array_equal(vbnoise.estimate(sphere, k=40).sigma, untiled)
+    assert np.array_equal(vbnoise.estimate(sphere, k=40, tile_size=0.5).sigma, untiled)
+    vbnoise.write(tmp_path / "in.ply", {"positions": sphere})
+    cli("estimate", tmp_path / "in.ply", "-o", tmp_path / "out.ply", "--method", "vb", "--k", "40",
+        "--tile-size", "0.5", "--quiet")
+    from_cli = vbnoise.read(tmp_path / "out.ply")["scalar_sigma"]
+    tiled_vb = vbnoise.estimate(sphere, k=40, method="vb", tile_size=0.5).sigma
+    assert np.array_equal(tiled_vb.astype(np.float32), from_cli, equal_nan=True)
+    assert not np.array_equal(tiled_vb, vbnoise.estimate(sphere, k=40, method="vb").sigma)
+    for bad, error in [(0, ValueError), (-1.0, ValueError), (np.inf, ValueError),
+                       ("big", ValueError), ([1], TypeError)]:
+        with pytest.raises(error, match="tile_size takes a positive length"):
+            vbnoise.estimate(sphere, k=40, tile_size=bad)

@@ -49,6 +49,16 @@ def test_errors(tmp_path):
         vbnoise.write(tmp_path / "x.ply", {"red": np.zeros(3)})
     with pytest.raises(ValueError, match="one value per point"):
         vbnoise.write(tmp_path / "x.ply", {"positions": np.zeros((3, 3)), "red": np.zeros(4)})
+    # A path that is not UTF-8 keeps its message (it was empty).
+    with pytest.raises(vbnoise.IoError, match="no such file"):
+        vbnoise.read(bytes(tmp_path) + b"/\xfemissing.ply")
+    # A field named as read()'s own keys would replace the coordinates: refused.
+    (tmp_path / "clash.ply").write_text("ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\n"
+                                        "property float y\nproperty float z\n"
+                                        "property float positions\nend_header\n"
+                                        "1 2 3 4\n5 6 7 8\n")
+    with pytest.raises(vbnoise.IoError, match="'positions' has the name of read"):
+        vbnoise.read(tmp_path / "clash.ply")
 
 
 def test_urban_las_attributes(shared_file):
