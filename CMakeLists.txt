@@ -76,13 +76,21 @@ add_library(vbnoise
 )
 target_include_directories(vbnoise PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
-  ${NANOFLANN_INCLUDE_DIR})
-target_include_directories(vbnoise PRIVATE ${LZF_INCLUDE_DIR})
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+# nanoflann is in no public header.
+target_include_directories(vbnoise PRIVATE ${NANOFLANN_INCLUDE_DIR})
+# The public headers use std::span: a consumer gets C++20 from the target itself.
+target_compile_features(vbnoise PUBLIC cxx_std_20)
 # Position-independent, so that the Python module (a shared object) can link it.
 set_target_properties(vbnoise PROPERTIES POSITION_INDEPENDENT_CODE ON)
-target_link_libraries(vbnoise PUBLIC Eigen3::Eigen
-                      PRIVATE TBB::tbb fmt::fmt PNG::PNG nlohmann_json::nlohmann_json ${LZF_LIBRARY})
+# liblzf as an imported target: the exported link interface names it, and vbnoiseConfig.cmake
+# finds it again on the consumer's machine (not this machine's absolute path).
+add_library(vbnoise::lzf UNKNOWN IMPORTED)
+set_target_properties(vbnoise::lzf PROPERTIES IMPORTED_LOCATION ${LZF_LIBRARY}
+                                              INTERFACE_INCLUDE_DIRECTORIES ${LZF_INCLUDE_DIR})
+# Eigen and oneTBB are in the public headers (thread_arena.hpp, first_touch.hpp).
+target_link_libraries(vbnoise PUBLIC Eigen3::Eigen TBB::tbb
+                      PRIVATE fmt::fmt PNG::PNG nlohmann_json::nlohmann_json vbnoise::lzf)
 target_compile_definitions(vbnoise PUBLIC VBNOISE_VERSION="${PROJECT_VERSION}")
 
 add_executable(vbnoise_cli

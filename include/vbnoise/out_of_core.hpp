@@ -14,10 +14,10 @@ namespace vbnoise {
 
 /// Options of estimate_out_of_core.
 struct OutOfCoreOptions {
-  std::filesystem::path temp_dir;  // a fresh folder is made in it for the tile files, and
-                                   // removed at the end, failure or not
-  std::size_t chunk = 1 << 16;     // points per read of the input and per write of the output
-  io::StreamOutputOptions output;  // quality flag (lattice follows the method)
+  std::filesystem::path temp_dir;    // a fresh folder is made in it for the tile files, and
+                                     // removed at the end, failure or not
+  std::size_t chunk = 1 << 16;       // points per read of the input and per write of the output
+  io::StreamOutputOptions output{};  // quality flag (lattice follows the method)
 };
 
 /// What an out-of-core run produced besides the output file.

@@ -14,6 +14,10 @@
 
 namespace vbnoise {
 
+/// A 128-bit integer for exact fixed-point sums (a GCC and Clang extension: __extension__ keeps
+/// a consumer's -Wpedantic quiet).
+__extension__ typedef __int128 Int128;
+
 /// What every tile of one run agrees on: fixed by the bounding box and the point count alone.
 struct GlobalFrame {
   Eigen::Vector3d middle = Eigen::Vector3d::Zero();  // box centre, subtracted from positions
@@ -56,7 +60,7 @@ struct SharedFit {
 /// Exact sum of nearest-neighbour distances, in units of GlobalFrame::unit: the same
 /// whatever order the tiles add it in.
 struct SpacingSum {
-  __int128 units = 0;       // sum of round(distance / unit)
+  Int128 units = 0;         // sum of round(distance / unit)
   std::uint64_t count = 0;  // distances summed
   void add(const SpacingSum& other) {
     units += other.units;
@@ -68,10 +72,10 @@ struct SpacingSum {
 /// The merge sums of one point (Eq. 27-29), in fixed point so that they are exact: fits may
 /// be added in any order, by any tile or rank, and give the same bits.
 struct MergeSums {
-  __int128 sigma = 0;     // sum of phi sigma_fit, units of GlobalFrame::unit
-  __int128 weight = 0;    // sum of phi over the fits that gave an estimate, units of 2^-62
-  __int128 lattice = 0;   // sum of phi m (vb), units of 2^-56
-  __int128 coverage = 0;  // sum of phi over every fit (L of Eq. 28), units of 2^-62
+  Int128 sigma = 0;     // sum of phi sigma_fit, units of GlobalFrame::unit
+  Int128 weight = 0;    // sum of phi over the fits that gave an estimate, units of 2^-62
+  Int128 lattice = 0;   // sum of phi m (vb), units of 2^-56
+  Int128 coverage = 0;  // sum of phi over every fit (L of Eq. 28), units of 2^-62
   /// The terms one fit with bell weight phi at the point adds.
   static MergeSums of(double phi, FitStatus status, double sigma_fit, double m, double unit);
   /// Adds another point's or fit's sums: integer additions, exact in any order.

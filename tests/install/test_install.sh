@@ -12,8 +12,14 @@ for f in include/vbnoise/estimate.hpp lib/libvbnoise.a bin/vbnoise \
   [ -e "$prefix/usr/$f" ] || { echo "not installed: $f"; exit 1; }
 done
 "$prefix/usr/bin/vbnoise" --version
+# The README's library example, verbatim: the C++ block of its "Library use" section.
+readme=$(dirname "$0")/../../README.md
+sed -n '/^## Library use/,/^## [^L]/p' "$readme" | sed -n '/^```cpp$/,/^```$/p' | sed '1d;$d' \
+  > "$prefix/readme_example.cpp"
+grep -q 'int main' "$prefix/readme_example.cpp" || { echo "no example in $readme"; exit 1; }
 cmake -S "$consumer" -B "$prefix/consumer" -G Ninja -DCMAKE_BUILD_TYPE=Release \
-  -DCMAKE_PREFIX_PATH="$prefix/usr" > "$prefix/configure.log" || { cat "$prefix/configure.log"; exit 1; }
+  -DCMAKE_PREFIX_PATH="$prefix/usr" -DREADME_EXAMPLE="$prefix/readme_example.cpp" \
+  > "$prefix/configure.log" || { cat "$prefix/configure.log"; exit 1; }
 cmake --build "$prefix/consumer" > "$prefix/build.log" || { cat "$prefix/build.log"; exit 1; }
 "$prefix/consumer/app"
 if [ -n "$python" ]; then
