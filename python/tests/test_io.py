@@ -49,6 +49,11 @@ def test_errors(tmp_path):
         vbnoise.write(tmp_path / "x.ply", {"red": np.zeros(3)})
     with pytest.raises(ValueError, match="one value per point"):
         vbnoise.write(tmp_path / "x.ply", {"positions": np.zeros((3, 3)), "red": np.zeros(4)})
+    # No points: refused, as every reader refuses such a file (PLY wrote one).
+    for extension in ("ply", "las"):
+        with pytest.raises(vbnoise.IoError, match="cannot write: no points"):
+            vbnoise.write(tmp_path / f"empty.{extension}", {"positions": np.zeros((0, 3))})
+        assert not (tmp_path / f"empty.{extension}").exists()
     # A path that is not UTF-8 keeps its message (it was empty).
     with pytest.raises(vbnoise.IoError, match="no such file"):
         vbnoise.read(bytes(tmp_path) + b"/\xfemissing.ply")

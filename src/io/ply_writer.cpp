@@ -179,6 +179,8 @@ char* encode_ply_record(char* out, const PlyRecordLayout& layout, const Eigen::V
 
 void write_ply_binary(const std::filesystem::path& path, const PointCloud& cloud) {
   if (!path.has_filename()) fail(path, "cannot write: not a file name");
+  // As the LAS writer: every reader here refuses a file of no points.
+  if (cloud.positions.empty()) fail(path, "cannot write: no points");
   const PlyRecordLayout layout = record_layout(cloud);
   validate(path, cloud, layout);
   write_file_atomically(path, {ply_header(layout, cloud.size()), make_body(cloud, layout)});
