@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdint>
 #include <stdexcept>
+#include <utility>
 
 #include "vbnoise/point_index.hpp"
 #include "vbnoise/thread_arena.hpp"
@@ -52,6 +53,13 @@ void check_diff_options(const DiffOptions& diff) {
         fmt::format("diff's weight_radius must be in [{}, {:g}] (units "
                     "of r), not {}",
                     kMinWeightRadius, kMaxBellRadius, diff.weight_radius));
+  }
+  // 0 means none; NaN or a negative value means nothing (every comparison with it is false).
+  for (const auto& [value, name] : {std::pair{diff.trim, "trim"}, {diff.exclude, "exclude"}}) {
+    if (!(value >= 0.0)) {
+      throw std::invalid_argument(
+          fmt::format("diff's {} must be >= 0 (0: none), not {}", name, value));
+    }
   }
   // Below about 0.9 the points of a leaf cell could get no weight from their own fit.
   if (!(diff.merge_radius >= 1.0 && diff.merge_radius <= kMaxBellRadius)) {

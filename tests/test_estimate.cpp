@@ -556,6 +556,8 @@ TEST(EstimateInput, BadInputThrowsInvalidArgument) {
   diff_refused([](DiffOptions& d) { d.weight_radius = 0.0; });
   diff_refused([](DiffOptions& d) { d.sheet_split = 1.0; });  // would part any sheet
   diff_refused([](DiffOptions& d) { d.sheet_split = -0.1; });
+  diff_refused([](DiffOptions& d) { d.trim = -1.0; });
+  diff_refused([](DiffOptions& d) { d.exclude = std::nan(""); });
   diff_refused([](DiffOptions& d) { d.degree = 3; });
   diff_refused([](DiffOptions& d) { d.neighbours = 2; });  // a plane has three terms
   diff_refused([](DiffOptions& d) {
