@@ -22,6 +22,7 @@ namespace vbnoise::test {
 namespace {
 
 using ::testing::HasSubstr;
+using ::testing::Not;
 using Clock = std::chrono::steady_clock;
 
 /// A noisy sphere written by `vbnoise generate`.
@@ -313,6 +314,29 @@ TEST(CliFaults, ASecondSignalOfEitherKindStopsAtOnce) {
   EXPECT_EQ(run.err(), "") << "killed, not stopped at the end of the read";
   EXPECT_LT(seconds, 0.5);
   EXPECT_EQ(entries(dir.path()), (std::vector<std::string>{"in.xyz", "run.err", "run.out"}));
+}
+
+TEST(CliFaults, ASecondSignalRemovesTheTemporaryBesideTheOutput) {
+  // Out of core, the output is staged beside -o from the start. The run is stopped while it bins
+  // its points, both signals are sent, and it is continued: the first is recorded, the second
+  // ends it at once. It left the staged temporary (hidden, beside -o) behind.
+  TempDir dir, tiles;
+  const auto input = sphere(dir, "in.ply", 60000);
+  Background run({"estimate", input.string(), "-o", (dir / "out.ply").string(), "--progress",
+                  "--tile-size", "0.05", "--temp-dir", tiles.path().string()},
+                 dir.path(), "run");
+  const auto give_up = Clock::now() + std::chrono::seconds(120);
+  while (run.err().find("binning") == std::string::npos && Clock::now() < give_up) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ASSERT_THAT(run.err(), HasSubstr("binning"));
+  kill(run.pid(), SIGSTOP);
+  kill(run.pid(), SIGINT);
+  kill(run.pid(), SIGTERM);
+  kill(run.pid(), SIGCONT);
+  EXPECT_EQ(run.wait(), 128 + SIGTERM);
+  EXPECT_THAT(run.err(), Not(HasSubstr("nothing written"))) << "stopped, not killed";
+  EXPECT_EQ(entries(dir.path()), (std::vector<std::string>{"in.ply", "run.err", "run.out"}));
 }
 
 // ---------------------------------------------------------------- concurrent writers

@@ -5,18 +5,28 @@
 #include <csignal>
 #include <string>
 
+#include "vbnoise/io/temporaries.hpp"
+
 namespace vbnoise::cli {
 namespace {
 
 volatile std::sig_atomic_t g_signal = 0;
 
+/// A second signal: the temporaries beside the outputs are removed, then the signal's default
+/// action ends the process (raise() delivers it once this handler returns).
+extern "C" void stop_at_once(int signal) {
+  io::remove_temporaries_now();
+  std::signal(signal, SIG_DFL);
+  std::raise(signal);
+}
+
 extern "C" void record_signal(int signal) {
   g_signal = signal;
   // Stages without progress reports (reading, the k-d tree) notice the signal only when they
-  // end, so a second SIGINT or SIGTERM, of either kind, must stop the process at once: both go
-  // back to their default action (signal() is async-signal-safe).
-  std::signal(SIGINT, SIG_DFL);
-  std::signal(SIGTERM, SIG_DFL);
+  // end, so a second SIGINT or SIGTERM, of either kind, must stop the process at once
+  // (signal() is async-signal-safe).
+  std::signal(SIGINT, stop_at_once);
+  std::signal(SIGTERM, stop_at_once);
 }
 
 std::string describe(int signal) {
@@ -31,7 +41,10 @@ Interrupted::Interrupted(int signal) : std::runtime_error(describe(signal)), sig
 void install_interrupt_handlers() {
   struct sigaction action {};
   action.sa_handler = record_signal;
+  // Both blocked while it runs: a second signal waits until it has installed stop_at_once.
   sigemptyset(&action.sa_mask);
+  sigaddset(&action.sa_mask, SIGINT);
+  sigaddset(&action.sa_mask, SIGTERM);
   // Reads and writes in progress go on and finish whole; record_signal resets both handlers.
   action.sa_flags = SA_RESTART;
   sigaction(SIGINT, &action, nullptr);

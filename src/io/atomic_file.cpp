@@ -44,6 +44,7 @@ void check_writable(const std::filesystem::path& path) {
   std::filesystem::path temp;
   std::fclose(create_temp_file(target, temp));
   std::filesystem::remove(temp, error);
+  detail::forget_temporary(temp);
 }
 
 bool written_in_place(const std::filesystem::path& path) {
@@ -68,7 +69,10 @@ std::FILE* create_temp_file(const std::filesystem::path& target, std::filesystem
       target.has_parent_path() ? target.parent_path() : std::filesystem::path(".");
   for (int attempt = 0; attempt < 64; ++attempt) {
     temp = folder / fmt::format(".{}.tmp-{:08x}{}", target.filename().string(), entropy(), suffix);
-    if (std::FILE* file = std::fopen(temp.c_str(), "wbx")) return file;
+    if (std::FILE* file = std::fopen(temp.c_str(), "wbx")) {
+      remember_temporary(temp);  // removed by a fatal signal's handler from here on
+      return file;
+    }
     if (errno != EEXIST) break;
   }
   fail(target, fmt::format("cannot create a temporary file in {}: {}", folder.string(),
@@ -110,6 +114,7 @@ AtomicFileWriter::~AtomicFileWriter() {
   if (!committed_ && !temp_.empty()) {
     std::error_code ignored;
     std::filesystem::remove(temp_, ignored);
+    forget_temporary(temp_);
   }
 }
 
@@ -136,6 +141,7 @@ void AtomicFileWriter::commit() {
   std::error_code error;
   std::filesystem::rename(temp_, replaced_, error);
   if (error) fail(target_, fmt::format("cannot replace the file: {}", error.message()));
+  forget_temporary(temp_);
   committed_ = true;
 }
 

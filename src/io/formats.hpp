@@ -87,6 +87,11 @@ struct OutputTarget {
 };
 OutputTarget output_target(const std::filesystem::path& target);
 
+/// Records `temp`, just created, for remove_temporaries_now (vbnoise/io/temporaries.hpp), and
+/// forgets it once it is renamed or removed. create_temp_file records every temporary it makes.
+void remember_temporary(const std::filesystem::path& temp);
+void forget_temporary(const std::filesystem::path& temp);
+
 /// A file written part by part to a fresh temporary beside `target` (as write_file_atomically
 /// does) and renamed over `target` by commit(): readers never see half a file, and a writer
 /// destroyed before commit() removes its temporary. Errors: IoError naming `target`. A

@@ -3,6 +3,7 @@ set(VBNOISE_IO_SOURCES
   src/io/point_io.cpp
   src/io/atomic_file.cpp
   src/io/output_set.cpp
+  src/io/temporaries.cpp
   src/io/io_common.cpp
   src/io/ply.cpp
   src/io/ply_writer.cpp

@@ -15,6 +15,7 @@ OutputSet::~OutputSet() {
   for (const Staged& staged : staged_) {
     std::error_code ignored;
     std::filesystem::remove(staged.temp, ignored);
+    detail::forget_temporary(staged.temp);
   }
 }
 
@@ -53,6 +54,7 @@ void OutputSet::commit() {
     std::filesystem::rename(staged.temp, staged.replaced, error);
     if (error)
       detail::fail(staged.target, fmt::format("cannot replace the file: {}", error.message()));
+    detail::forget_temporary(staged.temp);
     staged_.erase(staged_.begin());
   }
 }

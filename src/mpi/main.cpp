@@ -12,8 +12,18 @@
 #include "estimate_args.hpp"
 #include "exchange.hpp"
 #include "mpi_estimate.hpp"
+#include "vbnoise/io/temporaries.hpp"
 
 namespace {
+
+/// SIGINT and SIGTERM (mpirun sends SIGTERM to every rank on Ctrl-C or when a rank fails): the
+/// temporaries beside the outputs are removed, then the default action ends the rank. A run
+/// across ranks has no progress to stop at together, so it stops at once.
+extern "C" void stop_at_once(int signal) {
+  vbnoise::io::remove_temporaries_now();
+  std::signal(signal, SIG_DFL);
+  std::raise(signal);
+}
 
 int run(int argc, char** argv) {
   CLI::App app{
@@ -50,6 +60,8 @@ int main(int argc, char** argv) {
   std::signal(SIGXFSZ, SIG_IGN);
   int provided = 0;
   MPI_Init_thread(&argc, &argv, MPI_THREAD_FUNNELED, &provided);
+  std::signal(SIGINT, stop_at_once);  // after MPI_Init, which could set handlers of its own
+  std::signal(SIGTERM, stop_at_once);
   int code = vbnoise::cli::kExitBadInput;
   try {
     code = run(argc, argv);

@@ -4,6 +4,8 @@
 #include <thread>
 
 #include "io_test_util.hpp"
+#include "vbnoise/io/output_set.hpp"
+#include "vbnoise/io/temporaries.hpp"
 
 namespace vbnoise::test {
 namespace {
@@ -98,6 +100,35 @@ TEST(AtomicOutput, AFifoIsWrittenInPlaceNotReplaced) {
   EXPECT_EQ(received, "{\"a\": 1}\n");
   EXPECT_TRUE(std::filesystem::is_fifo(fifo));
   EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir.path()), {}), 1);  // no temp
+}
+
+TEST(AtomicOutput, TheTemporariesHeldNowAreRemovedForAFatalSignal) {
+  // What a second Ctrl-C's handler calls: the staged outputs and the file being written go;
+  // those already renamed or removed are forgotten, so an output in place is never touched.
+  TempDir dir;
+  const auto count = [&] {
+    return std::distance(std::filesystem::directory_iterator(dir.path()), {});
+  };
+  io::write_file_atomically(dir / "done.json", {"{}\n"});
+  {
+    io::OutputSet outputs;
+    outputs.stage(dir / "a.ply");
+    outputs.stage(dir / "b.json");
+    EXPECT_EQ(count(), 3);
+    io::remove_temporaries_now();
+    EXPECT_EQ(count(), 1);
+  }
+  {
+    io::OutputSet outputs;
+    outputs.write(dir / "c.json", [](const std::filesystem::path& path) {
+      io::write_file_atomically(path, {"{}\n"});
+    });
+    outputs.commit();
+  }
+  EXPECT_EQ(count(), 2);
+  io::remove_temporaries_now();  // nothing held: done.json and c.json stay
+  EXPECT_EQ(count(), 2);
+  EXPECT_EQ(read_file(dir / "c.json"), "{}\n");
 }
 
 }  // namespace
