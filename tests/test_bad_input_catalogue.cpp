@@ -146,6 +146,8 @@ TEST(BadInputCatalogue, ScanSetsEmptySelfNamingOrMissingAScan) {
   expect_cli_refuses(dir / "empty.conf", "no bmesh line");
   write_text(dir / "self.conf", "bmesh self.conf 0 0 0 0 0 0 1\n");
   expect_cli_refuses(dir / "self.conf", "a scan set cannot list another scan set (self.conf)");
+  write_text(dir / "self.CONF", "bmesh self.CONF 0 0 0 0 0 0 1\n");  // a segfault
+  expect_cli_refuses(dir / "self.CONF", "a scan set cannot list another scan set (self.CONF)");
   write_text(dir / "gap.conf", "bmesh nothing.ply 0 0 0 0 0 0 1\n");
   const CliResult result = run_cli(
       {"estimate", (dir / "gap.conf").string(), "-o", (dir / "out.ply").string(), "--k", "8"});

@@ -254,6 +254,23 @@ TEST(CliPly, KeepsInputPropertiesAndWritesQuality) {
   const PointCloud back = io::read_point_cloud(dir / "out.ply");
   EXPECT_EQ(values(back, "red"), red.values);
   EXPECT_EQ(values(back, "quality"), values(back, "scalar_sigma"));
+  // An input's own quality (MeshLab writes one) is kept without --quality, in memory and out of
+  // core (it was dropped, silently), and replaced with it.
+  ScalarField quality{"quality", std::vector<double>(400, 0.5), ScalarType::float32};
+  cloud.scalars.push_back(quality);
+  io::write_ply(dir / "meshlab.ply", cloud);
+  for (const char* tiles : {"auto", "5"}) {
+    const CliResult kept =
+        run_cli({"estimate", (dir / "meshlab.ply").string(), "-o", (dir / "kept.ply").string(),
+                 "--k", "30", "--tile-size", tiles});
+    ASSERT_EQ(kept.exit_code, 0) << kept.err;
+    EXPECT_EQ(values(io::read_point_cloud(dir / "kept.ply"), "quality"), quality.values) << tiles;
+  }
+  const CliResult replaced = run_cli({"estimate", (dir / "meshlab.ply").string(), "-o",
+                                      (dir / "new.ply").string(), "--k", "30", "--quality"});
+  ASSERT_EQ(replaced.exit_code, 0) << replaced.err;
+  const PointCloud again = io::read_point_cloud(dir / "new.ply");
+  EXPECT_EQ(values(again, "quality"), values(again, "scalar_sigma"));
 }
 
 }  // namespace

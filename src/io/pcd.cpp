@@ -195,6 +195,16 @@ constexpr std::array<Keyword, 11> kKeywords = {{
     {"DATA", "data", &RawHeader::data},
 }};
 
+/// The type a scalar keeps in memory and in the outputs: its own, but 8-byte integers, which
+/// become float64 (as LAS's do; exact to 2^53).
+ScalarType type_of(ValueKind kind) {
+  constexpr std::array<ScalarType, 10> kTypes = {
+      ScalarType::int8,    ScalarType::int16,  ScalarType::int32,  ScalarType::float64,
+      ScalarType::uint8,   ScalarType::uint16, ScalarType::uint32, ScalarType::float64,
+      ScalarType::float32, ScalarType::float64};
+  return kTypes[static_cast<std::size_t>(kind)];
+}
+
 class PcdReader {
  public:
   PcdReader(const std::filesystem::path& path, std::string_view bytes)
@@ -208,7 +218,8 @@ class PcdReader {
     read_dimensions(v07);
     PointCloud cloud;
     for (const PcdField& field : fields_) {
-      if (field.role == Role::Scalar) cloud.scalars.push_back({field.name, {}});
+      if (field.role == Role::Scalar)
+        cloud.scalars.push_back({field.name, {}, type_of(field.kind)});
     }
     switch (encoding_) {
       case Encoding::Ascii:

@@ -297,8 +297,10 @@ std::vector<OutputField> estimate_output_fields(const std::vector<FieldInfo>& in
   std::vector<OutputField> fields;
   for (std::size_t k = 0; k < input.size(); ++k) {
     const std::string& name = input[k].name;
-    // A PLY output replaces an earlier estimate's fields (an output read again).
-    const bool replaced = name == "scalar_sigma" || name == "scalar_lattice" || name == "quality";
+    // A PLY output replaces an earlier estimate's fields (an output read again); an input's
+    // own quality (MeshLab writes one) only when --quality writes a new one.
+    const bool replaced =
+        name == "scalar_sigma" || name == "scalar_lattice" || (quality && name == "quality");
     if (las || !replaced) fields.push_back({input[k], From::input, k});
   }
   if (las) {

@@ -86,7 +86,9 @@ PointCloud read_scan_configuration(const std::filesystem::path& conf) {
   std::vector<std::exception_ptr> errors(placements.size());
   tbb::parallel_for(std::size_t{0}, placements.size(), [&](std::size_t s) {
     try {
-      if (placements[s].file.extension() == ".conf") {
+      // Case-insensitive, as the reader picks the format: a self.CONF listing itself recursed
+      // until the stack overflowed.
+      if (detail::to_lower(placements[s].file.extension().string()) == ".conf") {
         detail::fail(conf, "a scan set cannot list another scan set (" +
                                placements[s].file.filename().string() + ")");
       }

@@ -2,11 +2,15 @@
 // "x y z nx ny nz", values separated by blanks and/or commas (runs of separators count as one).
 // Blank lines and lines whose first non-blank characters are '#' or '//' are comments. The first
 // non-comment line is skipped when none of its values is a number (a CSV header "x,y,z").
-// Every data line must have the column count of the first one; anything else is an error
-// naming the line. Open3D's text formats, as Open3D writes them: .xyzn (x y z nx ny nz),
-// .xyzrgb (x y z r g b, colours in [0, 1], kept as uchar red green blue like Open3D's PLY
-// writer) and .pts (a first line with the point count, checked; then x y z, x y z i, or
-// x y z i r g b with uchar colours, as Leica PTS; 6 values are x y z nx ny nz as before).
+// A header that names x, y and z columns (that line, or a "//" comment just before the data, as
+// CloudCompare writes "//X,Y,Z,R,G,B") says what each column is, in any order and number:
+// x y z, nx ny nz (the normals, all three), r g b or red green blue (uchar colours), and any
+// other name a float64 scalar of that name. Every data line must have the column count of the
+// first one (or of the header); anything else is an error naming the line. Open3D's text formats,
+// as Open3D writes them: .xyzn (x y z nx ny nz), .xyzrgb (x y z r g b, colours in [0, 1], kept as
+// uchar red green blue like Open3D's PLY writer) and .pts (a first line with the point count,
+// checked; then x y z, x y z i, or x y z i r g b with uchar colours, as Leica PTS; 6 values are x y
+// z nx ny nz as before).
 #include <fmt/format.h>
 #include <algorithm>
 #include <array>
@@ -93,6 +97,27 @@ bool is_count_line(const std::vector<std::string_view>& fields, std::size_t& cou
   return error == std::errc() && end == fields[0].data() + fields[0].size();
 }
 
+/// What a named column holds.
+struct NamedColumn {
+  enum class Kind { position, normal, colour, scalar } kind;
+  std::size_t index;  // the axis (position, normal), colour channel, or scalar
+};
+
+/// A header's name, as compared: lower case, without quotes.
+std::string column_name(std::string_view field) {
+  std::string name = to_lower(field);
+  std::erase(name, '"');
+  std::erase(name, '\'');
+  return name;
+}
+
+int axis_of(const std::string& name, const std::array<const char*, 3>& names) {
+  for (int axis = 0; axis < 3; ++axis) {
+    if (name == names[axis]) return axis;
+  }
+  return -1;
+}
+
 bool none_numeric(const std::vector<std::string_view>& fields) {
   double ignored;
   for (std::string_view field : fields) {
@@ -109,13 +134,21 @@ class TextReader {
   PointCloud read() {
     std::string_view line;
     bool first_data_line = true;
+    std::vector<std::string> comment_header;  // the last "//" comment before the data
     while (lines_.next(line)) {
-      if (is_comment_or_blank(line)) continue;
+      if (is_comment_or_blank(line)) {
+        if (first_data_line) remember_comment_header(line, comment_header);
+        continue;
+      }
       split_fields(line, fields_);
       if (fields_.empty()) continue;  // a line of commas only
       if (first_data_line) {
         first_data_line = false;
-        if (none_numeric(fields_)) continue;  // CSV header
+        if (none_numeric(fields_)) {  // CSV header
+          take_header({fields_.begin(), fields_.end()});
+          continue;
+        }
+        if (comment_header.size() == fields_.size()) take_header(comment_header);
         if (layout_ == TextLayout::pts && is_count_line(fields_, declared_)) {
           has_count_ = true;
           continue;
@@ -137,6 +170,97 @@ class TextReader {
     fail(path_, fmt::format("line {}: {}", lines_.line_number(), message));
   }
 
+  /// A "//" comment whose fields are all names: a header, if the data's first line agrees.
+  static void remember_comment_header(std::string_view line, std::vector<std::string>& header) {
+    const std::size_t at = line.find("//");
+    if (at == std::string_view::npos) return;
+    std::vector<std::string_view> fields;
+    split_fields(line.substr(at + 2), fields);
+    if (fields.empty() || !none_numeric(fields)) return;
+    header.assign(fields.begin(), fields.end());
+  }
+
+  /// Maps the columns by a header's names, when it names x, y and z; else the header is only
+  /// skipped, as before.
+  void take_header(const std::vector<std::string>& fields) {
+    if (layout_ != TextLayout::generic) return;
+    std::vector<std::string> names;
+    for (const std::string& field : fields) names.push_back(column_name(field));
+    constexpr std::array<const char*, 3> kPosition = {"x", "y", "z"};
+    constexpr std::array<const char*, 3> kNormal = {"nx", "ny", "nz"};
+    constexpr std::array<const char*, 3> kShort = {"r", "g", "b"};
+    constexpr std::array<const char*, 3> kColour = {"red", "green", "blue"};
+    const auto count = [&](const std::array<const char*, 3>& set) {
+      int found = 0;
+      for (const std::string& name : names) found += axis_of(name, set) >= 0 ? 1 : 0;
+      return found;
+    };
+    for (const char* axis : kPosition) {
+      if (std::find(names.begin(), names.end(), axis) == names.end()) return;  // no x, y or z
+    }
+    for (std::size_t c = 0; c < names.size(); ++c) {
+      for (std::size_t d = 0; d < c; ++d) {
+        if (names[d] == names[c]) {
+          fail_line(fmt::format("the header names the column {} twice", quote_token(fields[c])));
+        }
+      }
+    }
+    const bool normals = count(kNormal) == 3;
+    const bool colours = count(kShort) == 3 || count(kColour) == 3;
+    for (std::size_t c = 0; c < names.size(); ++c) {
+      const std::string& name = names[c];
+      int axis = axis_of(name, kPosition);
+      if (axis >= 0) {
+        named_.push_back({NamedColumn::Kind::position, std::size_t(axis)});
+      } else if (normals && (axis = axis_of(name, kNormal)) >= 0) {
+        named_.push_back({NamedColumn::Kind::normal, std::size_t(axis)});
+      } else if (colours && (axis = std::max(axis_of(name, kShort), axis_of(name, kColour))) >= 0) {
+        named_.push_back({NamedColumn::Kind::colour, std::size_t(axis)});
+      } else {
+        named_.push_back({NamedColumn::Kind::scalar, named_scalars_.size()});
+        named_scalars_.push_back({name, {}, ScalarType::float64});
+      }
+    }
+    columns_ = names.size();
+    columns_line_ = lines_.line_number();
+  }
+
+  /// A data line of a file whose header named its columns.
+  void add_named_point() {
+    Eigen::Vector3d position, normal;
+    std::array<double, 3> colour{};
+    bool coloured = false;
+    for (std::size_t c = 0; c < columns_; ++c) {
+      double value = 0.0;
+      if (!parse_double(fields_[c], value)) {
+        fail_line(fmt::format("non-number {}", quote_token(fields_[c])));
+      }
+      const NamedColumn& column = named_[c];
+      switch (column.kind) {
+        case NamedColumn::Kind::position:
+          position[column.index] = value;
+          break;
+        case NamedColumn::Kind::normal:
+          normal[column.index] = value;
+          break;
+        case NamedColumn::Kind::colour:
+          colour[column.index] = value;
+          coloured = true;
+          break;
+        case NamedColumn::Kind::scalar:
+          named_scalars_[column.index].values.push_back(value);
+          break;
+      }
+    }
+    if (!position.allFinite()) fail_line("non-finite coordinate");
+    cloud_.positions.push_back(position);
+    if (std::any_of(named_.begin(), named_.end(),
+                    [](const NamedColumn& c) { return c.kind == NamedColumn::Kind::normal; })) {
+      cloud_.normals.push_back(normal);
+    }
+    for (int c = 0; c < 3 && coloured; ++c) colours_[c].push_back(colour[c]);
+  }
+
   void check_column_count() {
     if (columns_ == 0) {
       const std::vector<std::size_t> allowed = allowed_columns(layout_);
@@ -153,6 +277,7 @@ class TextReader {
 
   void add_point() {
     check_column_count();
+    if (!named_.empty()) return add_named_point();
     std::array<double, 7> values{};
     for (std::size_t i = 0; i < columns_; ++i) {
       if (!parse_double(fields_[i], values[i])) {
@@ -172,16 +297,25 @@ class TextReader {
     }
   }
 
-  /// The intensity and colour columns become scalar fields.
+  /// The intensity and colour columns become scalar fields, then the named ones.
   void move_columns() {
     if (!intensity_.empty()) {
       cloud_.scalars.push_back({"intensity", std::move(intensity_), ScalarType::float32});
     }
     constexpr std::array<const char*, 3> kNames = {"red", "green", "blue"};
+    // Colours are uchar, as Leica's and CloudCompare's 0-255; named colours of other values
+    // (in [0, 1]) stay as they are, float32.
+    const auto uchar = [](const std::vector<double>& values) {
+      return std::all_of(values.begin(), values.end(),
+                         [](double v) { return v >= 0.0 && v <= 255.0 && v == std::floor(v); });
+    };
+    const bool bytes = uchar(colours_[0]) && uchar(colours_[1]) && uchar(colours_[2]);
     for (int c = 0; c < 3; ++c) {
       if (colours_[c].empty()) continue;
-      cloud_.scalars.push_back({kNames[c], std::move(colours_[c]), ScalarType::uint8});
+      cloud_.scalars.push_back({kNames[c], std::move(colours_[c]),
+                                bytes || named_.empty() ? ScalarType::uint8 : ScalarType::float32});
     }
+    for (ScalarField& field : named_scalars_) cloud_.scalars.push_back(std::move(field));
   }
 
   const std::filesystem::path& path_;
@@ -194,12 +328,16 @@ class TextReader {
   std::size_t declared_ = 0;  // the count it declares
   std::vector<double> intensity_;
   std::array<std::vector<double>, 3> colours_;
+  std::vector<NamedColumn> named_;          // by the header's names, or empty
+  std::vector<ScalarField> named_scalars_;  // the named columns that are no x y z, normal, colour
   PointCloud cloud_;
 };
 
 }  // namespace
 
 PointCloud read_text_point_cloud(const std::filesystem::path& path, std::string_view bytes) {
+  // The byte order mark that Windows tools put first: "non-number '\xef\xbb\xbf0.0'" otherwise.
+  if (bytes.starts_with("\xEF\xBB\xBF")) bytes.remove_prefix(3);
   return TextReader(path, bytes).read();
 }
 

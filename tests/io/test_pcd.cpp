@@ -208,20 +208,24 @@ struct TypeCase {
   char type;
   int size;
   std::vector<double> values;  // exactly representable in the type (and as a double)
+  ScalarType kept;             // the scalar's type in memory and in the outputs
 };
 
 std::vector<TypeCase> type_cases() {
   return {
-      {'I', 1, {-128, 127, 0, -1}},
-      {'I', 2, {-32768, 32767, 5, -300}},
-      {'I', 4, {-2147483648.0, 2147483647.0, 0, 123456}},
-      {'I', 8, {-4611686018427387904.0, 9007199254740992.0, 7, -1}},
-      {'U', 1, {0, 255, 17, 128}},
-      {'U', 2, {0, 65535, 1000, 32768}},
-      {'U', 4, {0, 4294967295.0, 65536, 3}},
-      {'U', 8, {0, 9223372036854775808.0, 12345, 1}},
-      {'F', 4, {0.5, static_cast<double>(3.1415927f), static_cast<double>(-1.5e-3f), 1e30f}},
-      {'F', 8, {0.1, -1e300, 2.5e-300, 123456.789}},
+      {'I', 1, {-128, 127, 0, -1}, ScalarType::int8},
+      {'I', 2, {-32768, 32767, 5, -300}, ScalarType::int16},
+      {'I', 4, {-2147483648.0, 2147483647.0, 0, 123456}, ScalarType::int32},
+      {'I', 8, {-4611686018427387904.0, 9007199254740992.0, 7, -1}, ScalarType::float64},
+      {'U', 1, {0, 255, 17, 128}, ScalarType::uint8},
+      {'U', 2, {0, 65535, 1000, 32768}, ScalarType::uint16},
+      {'U', 4, {0, 4294967295.0, 65536, 3}, ScalarType::uint32},
+      {'U', 8, {0, 9223372036854775808.0, 12345, 1}, ScalarType::float64},
+      {'F',
+       4,
+       {0.5, static_cast<double>(3.1415927f), static_cast<double>(-1.5e-3f), 1e30f},
+       ScalarType::float32},
+      {'F', 8, {0.1, -1e300, 2.5e-300, 123456.789}, ScalarType::float64},
   };
 }
 
@@ -247,6 +251,8 @@ TEST_P(PcdTypes, DecodesEveryValue) {
   EXPECT_FALSE(cloud.has_normals());
   ASSERT_EQ(cloud.scalars.size(), 1u);
   EXPECT_EQ(cloud.scalars[0].name, "v");
+  // Its own type (every PCD scalar was float32: a double timestamp lost its seconds' fractions).
+  EXPECT_EQ(cloud.scalars[0].type, type.kept);
   for (std::size_t i = 0; i < n; ++i) {
     SCOPED_TRACE(i);
     EXPECT_EQ(cloud.positions[i],

@@ -74,6 +74,51 @@ TEST(TextReader, SkipsACsvHeaderOnlyOnTheFirstDataLine) {
   expect_text_error("mixed_header.csv", "x,1,2\n1,2,3\n", "line 1: non-number 'x'");
 }
 
+TEST(TextReader, AHeaderNamingXYZSaysWhatEachColumnIs) {
+  // CloudCompare's "//X,Y,Z,R,G,B": six columns were read as normals (the colours became
+  // normals of length 286, and the diff method used them).
+  const PointCloud rgb = read_text("cc.txt", "//X,Y,Z,R,G,B\n1,2,3,255,128,0\n4,5,6,1,2,3\n");
+  ASSERT_EQ(rgb.size(), 2u);
+  EXPECT_FALSE(rgb.has_normals());
+  ASSERT_NE(rgb.find_scalar("red"), nullptr);
+  EXPECT_EQ(rgb.find_scalar("red")->type, ScalarType::uint8);
+  EXPECT_EQ(rgb.find_scalar("green")->values, (std::vector<double>{128, 2}));
+  EXPECT_EQ(rgb.positions[1], Eigen::Vector3d(4, 5, 6));
+  // Columns in any order, by name; other names are float64 scalars; the normals by nx ny nz.
+  const PointCloud named =
+      read_text("named.csv", "z,intensity,y,Nx,x,Ny,Nz,gps_time\n3,7,2,0,1,0,1,1700000000.25\n");
+  ASSERT_EQ(named.size(), 1u);
+  EXPECT_EQ(named.positions[0], Eigen::Vector3d(1, 2, 3));
+  ASSERT_TRUE(named.has_normals());
+  EXPECT_EQ(named.normals[0], Eigen::Vector3d(0, 0, 1));
+  ASSERT_NE(named.find_scalar("gps_time"), nullptr);
+  EXPECT_EQ(named.find_scalar("gps_time")->values[0], 1700000000.25);
+  EXPECT_EQ(named.find_scalar("gps_time")->type, ScalarType::float64);
+  EXPECT_EQ(named.find_scalar("intensity")->values[0], 7.0);
+  // Colours in [0, 1] are kept as they are (float32), not rounded to bytes.
+  const PointCloud unit = read_text("unit.csv", "x,y,z,red,green,blue\n1,2,3,0.5,0.25,1\n");
+  EXPECT_EQ(unit.find_scalar("red")->type, ScalarType::float32);
+  EXPECT_EQ(unit.find_scalar("red")->values[0], 0.5);
+  // A UTF-8 byte order mark first (Windows tools) is skipped, as the header after it works.
+  EXPECT_EQ(read_text("bom.xyz",
+                      "\xEF\xBB\xBF"
+                      "0.5 2 3\n")
+                .positions[0],
+            Eigen::Vector3d(0.5, 2, 3));
+  EXPECT_TRUE(read_text("bom.csv",
+                        "\xEF\xBB\xBF"
+                        "x,y,z,nx,ny,nz\n1,2,3,0,0,1\n")
+                  .has_normals());
+  // A "//" comment that is no header (other count, or no x y z) stays a comment.
+  const PointCloud comment = read_text("comment.xyz", "// exported by a tool\n1 2 3 0 0 1\n");
+  EXPECT_TRUE(comment.has_normals());
+  // A header without x y z is skipped as before; a line that does not match it is an error.
+  EXPECT_EQ(read_text("abc.csv", "a,b,c\n1,2,3\n").positions[0], Eigen::Vector3d(1, 2, 3));
+  expect_text_error("short.csv", "x,y,z,red,green,blue\n1,2,3,4\n",
+                    "line 2: expected 6 values as on line 1, found 4");
+  expect_text_error("twice.csv", "x,y,z,x\n1,2,3,4\n", "the header names the column 'x' twice");
+}
+
 TEST(TextReader, EveryTextExtensionIsRecognisedCaseInsensitively) {
   for (const char* name :
        {"a.xyz", "b.txt", "c.csv", "d.pts", "e.pwn", "f.asc", "G.XYZ", "h.Csv"}) {

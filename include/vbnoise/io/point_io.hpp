@@ -29,7 +29,12 @@ class IoError : public std::runtime_error {
 ///                                 blanks and/or commas; every data line has the same count, 3 or
 ///                                 6. Blank lines and lines starting with '#' or '//' are
 ///                                 comments. The first non-comment line is skipped when none of
-///                                 its values is a number (a CSV header such as "x,y,z").
+///                                 its values is a number (a CSV header such as "x,y,z"). A
+///                                 header naming x, y and z (that line, or a "//" comment just
+///                                 before the data with as many names as columns) maps the
+///                                 columns by name, any number in any order: nx ny nz normals,
+///                                 r g b / red green blue colours (uchar when 0-255 integers),
+///                                 any other name a float64 ScalarField. A UTF-8 BOM is skipped.
 ///   .xyzn .xyzrgb .pts            Open3D's text formats as Open3D writes them: .xyzn is
 ///                                 x y z nx ny nz; .xyzrgb is x y z r g b with colours in [0, 1]
 ///                                 (kept as uchar red, green, blue: round(255 c)); .pts may start
