@@ -275,6 +275,9 @@ TEST(CliEstimateUsage, BadCommandLinesExitTwo) {
   EXPECT_EQ(run_cli({"estimate", in, "-o", out, "--diff-sheet-split", "1"}).exit_code, 2);
   EXPECT_EQ(run_cli({"estimate", in, "-o", (dir / "o.txt").string()}).exit_code, 2);
   EXPECT_FALSE(std::filesystem::exists(out));
+  // An upper-case extension is taken, as vbnoise-mpi and the readers take it (it was exit 2).
+  EXPECT_EQ(run_cli({"estimate", in, "-o", (dir / "O.PLY").string(), "--quiet"}).exit_code, 0);
+  EXPECT_EQ(io::read_point_cloud(dir / "O.PLY").size(), io::read_point_cloud(in).size());
 }
 
 TEST(CliEstimateUsage, OutputsThatWouldOverwriteTheInputOrEachOtherExitTwo) {

@@ -3,7 +3,9 @@
 // the same output at once, and an input truncated while it is read.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <linux/fs.h>
 #include <signal.h>
+#include <sys/ioctl.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -180,6 +182,39 @@ TEST(CliFaults, AFailedJsonLeavesEveryEarlierOutputAsItWas) {
     EXPECT_EQ(read_file(fits) == "the earlier fits\n", tiled);
     std::filesystem::remove(dir / "run.json");
   }
+}
+
+/// Sets or clears a file's immutable flag (chattr +i / -i); false where it cannot be set.
+bool set_immutable(const std::filesystem::path& path, bool on) {
+  const int fd = open(path.c_str(), O_RDONLY);
+  if (fd < 0) return false;
+  int flags = 0;
+  bool done = ioctl(fd, FS_IOC_GETFLAGS, &flags) == 0;
+  flags = on ? (flags | FS_IMMUTABLE_FL) : (flags & ~FS_IMMUTABLE_FL);
+  done = done && ioctl(fd, FS_IOC_SETFLAGS, &flags) == 0;
+  close(fd);
+  return done;
+}
+
+TEST(CliFaults, AJsonThatCannotBeReplacedLeavesTheOutputAsItWas) {
+  // -o was renamed first, then the --json rename failed: exit 1 with a new -o. A user meets it
+  // with another user's --json in /tmp (sticky); root only with an immutable file.
+  TempDir dir;
+  const auto input = sphere(dir, "in.ply", 4000);
+  const auto output = dir / "out.ply", json = dir / "run.json";
+  write_text(json, "the earlier json\n");
+  if (!set_immutable(json, true)) GTEST_SKIP() << "cannot set the immutable flag here (root?)";
+  for (const char* tiles : {"auto", "0.5"}) {
+    write_text(output, "the earlier output\n");
+    const CliResult result = run_cli({"estimate", input.string(), "-o", output.string(), "--json",
+                                      json.string(), "--quiet", "--tile-size", tiles});
+    EXPECT_EQ(result.exit_code, 1) << result.err;
+    EXPECT_THAT(result.err, HasSubstr("run.json: cannot replace the file: the file is immutable"));
+    EXPECT_TRUE(read_file(output) == "the earlier output\n") << tiles;
+    EXPECT_EQ(read_file(json), "the earlier json\n");
+    EXPECT_EQ(entries(dir.path()), (std::vector<std::string>{"in.ply", "out.ply", "run.json"}));
+  }
+  set_immutable(json, false);
 }
 
 // The format follows the name given, not a link's target; names up to the longest that

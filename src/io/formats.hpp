@@ -87,6 +87,9 @@ struct OutputTarget {
 };
 OutputTarget output_target(const std::filesystem::path& target);
 
+/// Throws read_point_cloud's IoError for an extension it does not read (unknown, none, .laz).
+void check_known_extension(const std::filesystem::path& path);
+
 /// Records `temp`, just created, for remove_temporaries_now (vbnoise/io/temporaries.hpp), and
 /// forgets it once it is renamed or removed. create_temp_file records every temporary it makes.
 void remember_temporary(const std::filesystem::path& temp);

@@ -1,6 +1,11 @@
 #include "vbnoise/io/output_set.hpp"
 
+#include <fcntl.h>
 #include <fmt/format.h>
+#include <linux/fs.h>
+#include <sys/ioctl.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <string>
@@ -10,6 +15,35 @@
 #include "vbnoise/io/point_io.hpp"
 
 namespace vbnoise::io {
+namespace {
+
+/// Why renaming over `target` would be refused, found before anything is renamed, so that the
+/// refusal replaces none of the outputs: an immutable or append-only file (root too), or, for a
+/// user other than root, another user's file in a sticky folder such as /tmp. Empty otherwise.
+std::string replace_refusal(const std::filesystem::path& target) {
+  struct stat file {};
+  if (::lstat(target.c_str(), &file) != 0) return {};  // no file yet: nothing to replace
+  const int fd = ::open(target.c_str(), O_RDONLY | O_NONBLOCK | O_NOFOLLOW | O_CLOEXEC);
+  if (fd >= 0) {
+    int flags = 0;
+    const bool known = ::ioctl(fd, FS_IOC_GETFLAGS, &flags) == 0;
+    ::close(fd);
+    if (known && (flags & (FS_IMMUTABLE_FL | FS_APPEND_FL)) != 0) {
+      return "the file is immutable or append-only (chattr)";
+    }
+  }
+  const std::filesystem::path folder =
+      target.has_parent_path() ? target.parent_path() : std::filesystem::path(".");
+  struct stat dir {};
+  const uid_t user = ::geteuid();
+  if (user != 0 && ::stat(folder.c_str(), &dir) == 0 && (dir.st_mode & S_ISVTX) != 0 &&
+      file.st_uid != user && dir.st_uid != user) {
+    return "it belongs to another user in a sticky folder";
+  }
+  return {};
+}
+
+}  // namespace
 
 OutputSet::~OutputSet() {
   for (const Staged& staged : staged_) {
@@ -48,6 +82,11 @@ void OutputSet::write(const std::filesystem::path& target,
 }
 
 void OutputSet::commit() {
+  for (const Staged& staged : staged_) {
+    if (const std::string why = replace_refusal(staged.replaced); !why.empty()) {
+      detail::fail(staged.target, "cannot replace the file: " + why);
+    }
+  }
   while (!staged_.empty()) {
     const Staged staged = staged_.front();
     std::error_code error;

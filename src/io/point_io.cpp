@@ -101,4 +101,12 @@ void write_point_cloud(const std::filesystem::path& path, const PointCloud& clou
                                  detail::quote_token(path.extension().string()), kWritable));
 }
 
+namespace detail {
+
+void check_known_extension(const std::filesystem::path& path) {
+  format_of(path);
+}
+
+}  // namespace detail
+
 }  // namespace vbnoise::io

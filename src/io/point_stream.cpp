@@ -342,13 +342,10 @@ PointStream::PointStream(const std::filesystem::path& path) {
   auto source = std::make_shared<detail::StreamSource>();
   source->path = path;
   const std::string extension = detail::to_lower(path.extension().string());
-  if (extension == ".laz") {
-    detail::fail(path, "compressed LAZ is not supported (decompress it to LAS)");
-  }
+  detail::check_known_extension(path);  // an unknown one says so, as read_point_cloud does
   if (extension != ".ply" && extension != ".las") {
     detail::not_streamable(
-        path, fmt::format("only binary PLY and uncompressed LAS can be ({} is read whole by "
-                          "read_point_cloud)",
+        path, fmt::format("only binary PLY and uncompressed LAS can be ({} is read whole)",
                           detail::quote_token(path.extension().string())));
   }
   detail::open_file(*source);

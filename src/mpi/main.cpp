@@ -43,6 +43,10 @@ int run(int argc, char** argv) {
     estimate->get_option(refused)->description(
         "Not supported across ranks (refused, exit 2; use vbnoise estimate)");
   }
+  for (const char* unused : {"--progress", "--temp-dir"}) {
+    estimate->get_option(unused)->description(
+        "No effect across ranks (accepted, as vbnoise estimate takes it)");
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {

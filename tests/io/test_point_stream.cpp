@@ -695,6 +695,10 @@ TEST(PointStreamErrors, UnstreamableFilesSayWhy) {
   const auto xyz = dir / "points.xyz";
   write_text(xyz, "1 2 3\n");
   expect_not_streamable(xyz, "cannot read in ranges: only binary PLY and uncompressed LAS");
+  // An extension no reader takes says so, as read_point_cloud does (not "read whole").
+  const auto unknown = dir / "points.abc";
+  write_text(unknown, "hi\n");
+  expect_not_streamable(unknown, "unknown extension '.abc' (supported:");
   std::string laz = las_bytes({"l", 2, 1, false, false, false, 3});
   laz[104] = static_cast<char>(laz[104] | 0x80);
   const auto laz_path = dir / "points.laz";

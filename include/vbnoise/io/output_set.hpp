@@ -30,8 +30,10 @@ class OutputSet {
   void write(const std::filesystem::path& target,
              const std::function<void(const std::filesystem::path&)>& write);
 
-  /// Renames every temporary over its target. Throws IoError naming the target whose rename
-  /// failed (a rename within one folder; those before it are then replaced already).
+  /// Renames every temporary over its target. First checks that each target can be replaced
+  /// (not immutable, not another user's file in a sticky folder): otherwise IoError naming it,
+  /// and none is replaced. Throws IoError naming a target whose rename still failed (a race:
+  /// those before it are then replaced already).
   void commit();
 
  private:
