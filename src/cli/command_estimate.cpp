@@ -44,13 +44,6 @@ std::string fits_csv(const PointCloud& cloud, const NoiseEstimate& e) {
   return csv;
 }
 
-/// The extension of `path`, lower case (.PLY and .LAS are taken, as the readers take them).
-std::string lower_extension(const std::string& path) {
-  std::string extension = std::filesystem::path(path).extension().string();
-  for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return extension;
-}
-
 bool is_las(const std::string& path) {
   return lower_extension(path) == ".las";
 }
@@ -128,11 +121,6 @@ int run_estimate(const EstimateArgs& args) {
   TileOptions tiles;
   if (const std::string error = parse_estimate_args(args, options, tiles); !error.empty()) {
     return usage_error(error);
-  }
-  // Case-insensitive, as vbnoise-mpi and the readers take extensions (A.PLY was refused).
-  const std::string extension = lower_extension(args.output);
-  if (extension != ".ply" && extension != ".las") {
-    return usage_error("-o must name a .ply or .las file, not '" + args.output + "'");
   }
   if (const std::string error = same_file_error({{"INPUT", args.input},
                                                  {"-o", args.output},

@@ -35,12 +35,6 @@ struct CleanSurface {
   std::string origin;
 };
 
-std::string lower_extension(const std::string& path) {
-  std::string extension = std::filesystem::path(path).extension().string();
-  for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return extension;
-}
-
 /// True when the PLY header of `path` declares a face element (read only up to end_header).
 bool ply_declares_faces(const std::string& path) {
   std::ifstream in(path, std::ios::binary);

@@ -1,5 +1,6 @@
 #include "distinct_paths.hpp"
 
+#include <cctype>
 #include <filesystem>
 #include <system_error>
 
@@ -35,6 +36,12 @@ std::string same_file_error(const std::vector<NamedPath>& paths) {
     }
   }
   return {};
+}
+
+std::string lower_extension(const std::string& path) {
+  std::string extension = std::filesystem::path(path).extension().string();
+  for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return extension;
 }
 
 }  // namespace vbnoise::cli

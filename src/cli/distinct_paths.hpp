@@ -17,4 +17,7 @@ struct NamedPath {
 /// Devices and FIFOs (/dev/null) may be named twice: nothing is lost writing them.
 std::string same_file_error(const std::vector<NamedPath>& paths);
 
+/// The extension of `path` in lower case (".PLY" is ".ply"), as the readers compare it.
+std::string lower_extension(const std::string& path);
+
 }  // namespace vbnoise::cli

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "distinct_paths.hpp"
+
 namespace vbnoise::cli {
 
 void add_estimate_options(CLI::App& cmd, EstimateArgs& args) {
@@ -83,6 +85,11 @@ void add_estimate_options(CLI::App& cmd, EstimateArgs& args) {
 
 std::string parse_estimate_args(const EstimateArgs& args, EstimateOptions& options,
                                 TileOptions& tiles) {
+  // Case-insensitive, as the readers take extensions (vbnoise estimate refused A.PLY).
+  const std::string extension = lower_extension(args.output);
+  if (extension != ".ply" && extension != ".las") {
+    return "-o must name a .ply or .las file, not '" + args.output + "'";
+  }
   if (!parse_noise_method(args.method, options.method)) {
     return "unknown --method '" + args.method + "'";
   }

@@ -37,8 +37,8 @@ struct EstimateArgs {
 /// Registers INPUT, -o and every option of `estimate` on `cmd`, stored into `args`.
 void add_estimate_options(CLI::App& cmd, EstimateArgs& args);
 
-/// The library options the arguments stand for. Returns an error message for the user (a
-/// usage error), or an empty string.
+/// The library options the arguments stand for, after checking that -o names a .ply or .las
+/// file (any case). Returns an error message for the user (a usage error), or an empty string.
 std::string parse_estimate_args(const EstimateArgs& args, EstimateOptions& options,
                                 TileOptions& tiles);
 

@@ -35,12 +35,6 @@ double seconds_since(Clock::time_point start) {
 
 constexpr std::size_t kChunk = 1 << 16;  // points read at a time
 
-std::string lower_extension(const std::string& path) {
-  std::string extension = std::filesystem::path(path).extension().string();
-  for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return extension;
-}
-
 int usage_error(const std::string& message) {
   if (rank() == 0) {
     fmt::print(stderr, "vbnoise-mpi estimate: error: {}\n", message);
@@ -252,10 +246,6 @@ int run_mpi_estimate(const cli::EstimateArgs& args) {
   TileOptions tiles;
   if (const std::string error = cli::parse_estimate_args(args, options, tiles); !error.empty()) {
     return usage_error(error);
-  }
-  const std::string extension = lower_extension(args.output);
-  if (extension != ".ply" && extension != ".las") {
-    return usage_error("-o must name a .ply or .las file, not '" + args.output + "'");
   }
   if (const std::string error =
           cli::same_file_error({{"INPUT", args.input}, {"-o", args.output}, {"--json", args.json}});
