@@ -1,5 +1,9 @@
 // Text point sets (.xyz .txt .csv .pts .pwn .asc): one point per line, "x y z" or
-// "x y z nx ny nz", values separated by blanks and/or commas (runs of separators count as one).
+// "x y z nx ny nz", values separated by blanks, commas and/or semicolons (runs of separators count
+// as one). Decimal commas, as spreadsheets write them in much of Europe, are read too: the first
+// non-comment line that holds a comma decides, once for the file, that commas are decimal points
+// when that line also holds a semicolon ("1,5;2;3,25") or when its blank-separated values each
+// hold at most one comma, always between digits, and the line no '.' ("1,5\t2\t3,25").
 // Blank lines and lines whose first non-blank characters are '#' or '//' are comments. The first
 // non-comment line is skipped when none of its values is a number (a CSV header "x,y,z").
 // A header that names x, y and z columns (that line, or a "//" comment just before the data, as
@@ -10,7 +14,8 @@
 // as Open3D writes them: .xyzn (x y z nx ny nz), .xyzrgb (x y z r g b, colours in [0, 1], kept as
 // uchar red green blue like Open3D's PLY writer) and .pts (a first line with the point count,
 // checked; then x y z, x y z i, or x y z i r g b with uchar colours, as Leica PTS; 6 values are x y
-// z nx ny nz as before).
+// z nx ny nz as before). A .pts of several scans, as Leica Cyclone exports them, has a count line
+// before each scan; the scans are read one after another.
 #include <fmt/format.h>
 #include <algorithm>
 #include <array>
@@ -23,8 +28,45 @@
 namespace vbnoise::io::detail {
 namespace {
 
-bool is_separator(char c) {
-  return is_blank(c) || c == ',';
+/// Whether commas separate values or are decimal points (decided once per file).
+enum class Commas { undecided, separate, decimal };
+
+bool is_separator(char c, Commas commas) {
+  return is_blank(c) || c == ';' || (c == ',' && commas != Commas::decimal);
+}
+
+bool is_digit(char c) {
+  return c >= '0' && c <= '9';
+}
+
+/// How the commas of `line` read (see the file comment); undecided when it holds none.
+Commas commas_of(std::string_view line) {
+  if (line.find(',') == std::string_view::npos) return Commas::undecided;
+  if (line.find(';') != std::string_view::npos) return Commas::decimal;
+  if (line.find('.') != std::string_view::npos) return Commas::separate;
+  std::vector<std::string_view> values;
+  split_blanks(line, values);
+  if (values.size() < 2) return Commas::separate;  // "1,2,3"
+  for (std::string_view value : values) {
+    const std::size_t at = value.find(',');
+    if (at == std::string_view::npos) continue;
+    const bool between_digits =
+        at > 0 && at + 1 < value.size() && is_digit(value[at - 1]) && is_digit(value[at + 1]);
+    if (!between_digits || value.find(',', at + 1) != std::string_view::npos) {
+      return Commas::separate;  // "1, 2, 3" or "1,2 3,4,5"
+    }
+  }
+  return Commas::decimal;
+}
+
+/// parse_double, with a decimal comma read as a point.
+bool parse_value(std::string_view token, Commas commas, double& value) {
+  if (commas != Commas::decimal || token.find(',') == std::string_view::npos) {
+    return parse_double(token, value);
+  }
+  std::string dotted(token);
+  std::replace(dotted.begin(), dotted.end(), ',', '.');
+  return parse_double(dotted, value);
 }
 
 bool is_comment_or_blank(std::string_view line) {
@@ -34,13 +76,13 @@ bool is_comment_or_blank(std::string_view line) {
   return rest.empty() || rest.starts_with('#') || rest.starts_with("//");
 }
 
-void split_fields(std::string_view line, std::vector<std::string_view>& fields) {
+void split_fields(std::string_view line, Commas commas, std::vector<std::string_view>& fields) {
   fields.clear();
   std::size_t i = 0;
   while (i < line.size()) {
-    while (i < line.size() && is_separator(line[i])) ++i;
+    while (i < line.size() && is_separator(line[i], commas)) ++i;
     const std::size_t start = i;
-    while (i < line.size() && !is_separator(line[i])) ++i;
+    while (i < line.size() && !is_separator(line[i], commas)) ++i;
     if (i > start) fields.push_back(line.substr(start, i - start));
   }
 }
@@ -118,10 +160,10 @@ int axis_of(const std::string& name, const std::array<const char*, 3>& names) {
   return -1;
 }
 
-bool none_numeric(const std::vector<std::string_view>& fields) {
+bool none_numeric(const std::vector<std::string_view>& fields, Commas commas) {
   double ignored;
   for (std::string_view field : fields) {
-    if (parse_double(field, ignored)) return false;
+    if (parse_value(field, commas, ignored)) return false;
   }
   return true;
 }
@@ -140,27 +182,28 @@ class TextReader {
         if (first_data_line) remember_comment_header(line, comment_header);
         continue;
       }
-      split_fields(line, fields_);
+      if (commas_ == Commas::undecided) commas_ = commas_of(line);
+      split_fields(line, commas_, fields_);
       if (fields_.empty()) continue;  // a line of commas only
       if (first_data_line) {
         first_data_line = false;
-        if (none_numeric(fields_)) {  // CSV header
+        if (none_numeric(fields_, commas_)) {  // CSV header
           take_header({fields_.begin(), fields_.end()});
           continue;
         }
         if (comment_header.size() == fields_.size()) take_header(comment_header);
-        if (layout_ == TextLayout::pts && is_count_line(fields_, declared_)) {
-          has_count_ = true;
-          continue;
-        }
+      }
+      // A count line starts a .pts, and each further scan of one that starts with it.
+      std::size_t count = 0;
+      if (layout_ == TextLayout::pts && (has_count_ || cloud_.positions.empty()) &&
+          is_count_line(fields_, count)) {
+        start_scan(count);
+        continue;
       }
       add_point();
     }
     if (cloud_.positions.empty()) fail(path_, "contains no points");
-    if (has_count_ && declared_ != cloud_.positions.size()) {
-      fail(path_, fmt::format("the count line declares {} points, the file holds {}", declared_,
-                              cloud_.positions.size()));
-    }
+    end_scan();
     move_columns();
     return std::move(cloud_);
   }
@@ -170,13 +213,29 @@ class TextReader {
     fail(path_, fmt::format("line {}: {}", lines_.line_number(), message));
   }
 
+  /// A .pts count line: the scan before it must hold what its own count line declared.
+  void start_scan(std::size_t count) {
+    end_scan();
+    has_count_ = true;
+    declared_ = count;
+    scan_start_ = cloud_.positions.size();
+    count_line_ = lines_.line_number();
+  }
+
+  void end_scan() const {
+    const std::size_t held = cloud_.positions.size() - scan_start_;
+    if (!has_count_ || held == declared_) return;
+    fail(path_, fmt::format("line {}: the count line declares {} points, its scan holds {}",
+                            count_line_, declared_, held));
+  }
+
   /// A "//" comment whose fields are all names: a header, if the data's first line agrees.
   static void remember_comment_header(std::string_view line, std::vector<std::string>& header) {
     const std::size_t at = line.find("//");
     if (at == std::string_view::npos) return;
     std::vector<std::string_view> fields;
-    split_fields(line.substr(at + 2), fields);
-    if (fields.empty() || !none_numeric(fields)) return;
+    split_fields(line.substr(at + 2), Commas::undecided, fields);
+    if (fields.empty() || !none_numeric(fields, Commas::undecided)) return;
     header.assign(fields.begin(), fields.end());
   }
 
@@ -232,7 +291,7 @@ class TextReader {
     bool coloured = false;
     for (std::size_t c = 0; c < columns_; ++c) {
       double value = 0.0;
-      if (!parse_double(fields_[c], value)) {
+      if (!parse_value(fields_[c], commas_, value)) {
         fail_line(fmt::format("non-number {}", quote_token(fields_[c])));
       }
       const NamedColumn& column = named_[c];
@@ -280,7 +339,7 @@ class TextReader {
     if (!named_.empty()) return add_named_point();
     std::array<double, 7> values{};
     for (std::size_t i = 0; i < columns_; ++i) {
-      if (!parse_double(fields_[i], values[i])) {
+      if (!parse_value(fields_[i], commas_, values[i])) {
         fail_line(fmt::format("non-number {}", quote_token(fields_[i])));
       }
     }
@@ -324,8 +383,11 @@ class TextReader {
   std::size_t columns_ = 0;
   std::size_t columns_line_ = 0;
   TextLayout layout_;
-  bool has_count_ = false;    // a .pts count line was read
-  std::size_t declared_ = 0;  // the count it declares
+  Commas commas_ = Commas::undecided;
+  bool has_count_ = false;      // a .pts count line was read
+  std::size_t declared_ = 0;    // the count the last one declares
+  std::size_t scan_start_ = 0;  // the index of its scan's first point
+  std::size_t count_line_ = 0;  // its line number
   std::vector<double> intensity_;
   std::array<std::vector<double>, 3> colours_;
   std::vector<NamedColumn> named_;          // by the header's names, or empty

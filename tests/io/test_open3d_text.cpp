@@ -61,7 +61,28 @@ TEST(Open3dText, PtsWithCountLine) {
   EXPECT_EQ(cloud.scalars[0].name, "intensity");
   EXPECT_EQ(cloud.find_scalar("green")->values, std::vector<double>(2, 128.0));
   write_text(dir / "short.pts", "3\n1 2 3\n4 5 6\n");
-  expect_read_error(dir / "short.pts", "the count line declares 3 points, the file holds 2");
+  expect_read_error(dir / "short.pts",
+                    "line 1: the count line declares 3 points, its scan holds 2");
+}
+
+TEST(Open3dText, PtsOfSeveralScansAsCycloneExportsThem) {
+  // Each scan has its own count line; they were refused ("expected 3, 4, 6 or 7 values").
+  TempDir dir;
+  write_text(dir / "scans.pts", "2\n1 2 3 10 255 0 0\n4 5 6 11 0 255 0\n0\n1\n7 8 9 12 0 0 255\n");
+  const PointCloud cloud = io::read_point_cloud(dir / "scans.pts");
+  ASSERT_EQ(cloud.size(), 3u);
+  EXPECT_EQ(cloud.positions[2], Eigen::Vector3d(7, 8, 9));
+  EXPECT_EQ(cloud.find_scalar("intensity")->values, (std::vector<double>{10, 11, 12}));
+  EXPECT_EQ(cloud.find_scalar("blue")->values, (std::vector<double>{0, 0, 255}));
+  // Every scan must hold what its count line declares; the line named is that count line's.
+  write_text(dir / "long.pts", "1\n1 2 3\n2\n4 5 6\n7 8 9\n1 2 3\n");
+  expect_read_error(dir / "long.pts", "line 3: the count line declares 2 points, its scan holds 3");
+  write_text(dir / "first.pts", "2\n1 2 3\n1\n4 5 6\n");
+  expect_read_error(dir / "first.pts",
+                    "line 1: the count line declares 2 points, its scan holds 1");
+  // A count line only starts a scan in a file that starts with one.
+  write_text(dir / "late.pts", "1 2 3\n1\n4 5 6\n");
+  expect_read_error(dir / "late.pts", "line 2: expected 3 values as on line 1, found 1");
 }
 
 }  // namespace

@@ -60,6 +60,31 @@ TEST(TextReader, AcceptsCommasTabsCommentsAndCrlf) {
   EXPECT_EQ(cloud.positions[2], Eigen::Vector3d(7.5, 0.8, -9.25));
 }
 
+TEST(TextReader, ReadsSemicolonsAndDecimalCommas) {
+  // A spreadsheet's CSV in much of Europe: ';' between values, ',' the decimal point. It was
+  // "non-number '1,5;2;3,25'".
+  const PointCloud excel = read_text("excel.csv", "X;Y;Z\r\n1,5;2;-3,25\r\n4;5,125;6\r\n");
+  ASSERT_EQ(excel.size(), 2u);
+  EXPECT_EQ(excel.positions[0], Eigen::Vector3d(1.5, 2, -3.25));
+  EXPECT_EQ(excel.positions[1], Eigen::Vector3d(4, 5.125, 6));
+  // CloudCompare's semicolon export keeps the decimal point.
+  EXPECT_EQ(read_text("cc.txt", "//X;Y;Z;R;G;B\n1.5;2;3;255;0;0\n").positions[0],
+            Eigen::Vector3d(1.5, 2, 3));
+  // Tabs and decimal commas were read as six values: 1 5 2 25 3 0 became x y z and normals.
+  const PointCloud tabs = read_text("tabs.txt", "1,5\t2,25\t3\n4\t5\t6,5\n");
+  ASSERT_EQ(tabs.size(), 2u);
+  EXPECT_FALSE(tabs.has_normals());
+  EXPECT_EQ(tabs.positions[0], Eigen::Vector3d(1.5, 2.25, 3));
+  EXPECT_EQ(tabs.positions[1], Eigen::Vector3d(4, 5, 6.5));
+  // Commas that cannot be decimal points still separate.
+  EXPECT_EQ(read_text("ints.csv", "1,2,3\n").positions[0], Eigen::Vector3d(1, 2, 3));
+  EXPECT_EQ(read_text("spaced.csv", "1, 2, 3\n").positions[0], Eigen::Vector3d(1, 2, 3));
+  EXPECT_EQ(read_text("dots.csv", "1.5, 2,3\n").positions[0], Eigen::Vector3d(1.5, 2, 3));
+  // The first line with a comma decides for the file; a later line that disagrees is an error.
+  expect_text_error("mixed.txt", "1,5 2 3\n1,2,3\n", "line 2: expected 3 values as on line 1");
+  expect_text_error("twice.txt", "1,5;2;3\n1,5,5;2;3\n", "line 2: non-number '1,5,5'");
+}
+
 TEST(TextReader, SkipsACsvHeaderOnlyOnTheFirstDataLine) {
   const PointCloud plain = read_text("header.csv", "x,y,z\n1,2,3\n");
   ASSERT_EQ(plain.size(), 1u);
