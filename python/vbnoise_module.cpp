@@ -2,13 +2,17 @@
 // vbnoise::estimate_noise (or estimate_noise_selected for `classes`), read() and write() the
 // io readers and writers; method and option names are parsed by the library, so whatever it
 // accepts is accepted here, and the defaults are EstimateOptions{}'s.
+#include <pybind11/eval.h>
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 #include <pybind11/stl/filesystem.h>
 
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <limits>
+#include <map>
 #include <optional>
 #include <span>
 #include <string>
@@ -343,6 +347,52 @@ extern "C" PyObject* refuse_new_estimate(PyTypeObject*, PyObject*, PyObject*) {
   return nullptr;
 }
 
+/// vbnoise.IoError, an OSError; for a failed system call, a subclass that is also the builtin
+/// OSError subclass of its errno (FileNotFoundError, PermissionError, IsADirectoryError), so that
+/// `except FileNotFoundError` works as with open(). str() is the message, which names the path;
+/// errno and strerror are set as OSError's.
+void register_io_errors(py::module_& m) {
+  static py::handle io_error = py::exception<io::IoError>(m, "IoError", PyExc_OSError).release();
+  static std::map<int, py::handle> by_errno;
+  // OSError's str() would be "[Errno 2] No such file or directory" once errno is set: the
+  // message, which names the path and what failed, stays what str() gives.
+  py::setattr(io_error, "__str__", py::eval("lambda self: str(self.args[0]) if self.args else ''"));
+  const auto subclass = [&](const char* name, PyObject* builtin, std::initializer_list<int> codes) {
+    const std::string qualified = std::string("vbnoise.") + name;
+    py::object bases = py::make_tuple(py::handle(io_error), py::handle(builtin));
+    PyObject* type = PyErr_NewException(qualified.c_str(), bases.ptr(), nullptr);
+    if (type == nullptr) throw py::error_already_set();
+    m.add_object(name, py::handle(type));  // the module holds the reference
+    for (int code : codes) by_errno[code] = type;
+  };
+  subclass("FileNotFoundError", PyExc_FileNotFoundError, {ENOENT});
+  subclass("PermissionError", PyExc_PermissionError, {EACCES, EPERM});
+  subclass("IsADirectoryError", PyExc_IsADirectoryError, {EISDIR});
+  // The message holds the path's bytes as given: decoded with backslashreplace, a path that is
+  // not UTF-8 keeps its message (register_exception's translator gave an empty one).
+  py::register_exception_translator([](std::exception_ptr raised) {
+    try {
+      if (raised) std::rethrow_exception(raised);
+    } catch (const io::IoError& error) {
+      const std::string what = error.what();
+      py::object message = py::reinterpret_steal<py::object>(PyUnicode_DecodeUTF8(
+          what.data(), static_cast<py::ssize_t>(what.size()), "backslashreplace"));
+      const int code = error.error_number();
+      const auto found = by_errno.find(code);
+      const py::handle type = found == by_errno.end() ? io_error : found->second;
+      // One argument, so that str() is the message alone; errno and strerror are set after.
+      py::object instance =
+          py::reinterpret_steal<py::object>(PyObject_CallOneArg(type.ptr(), message.ptr()));
+      if (!instance) return;  // the call's own error stands
+      if (code != 0) {
+        instance.attr("errno") = code;
+        instance.attr("strerror") = std::strerror(code);
+      }
+      PyErr_SetObject(type.ptr(), instance.ptr());
+    }
+  });
+}
+
 }  // namespace
 }  // namespace vbnoise::python
 
@@ -351,19 +401,7 @@ PYBIND11_MODULE(vbnoise, m) {
   using namespace vbnoise::python;
   m.doc() = "Per-point noise of 3D point sets by variational Bayesian B-spline fits";
   m.attr("__version__") = VBNOISE_VERSION;
-  // IoError's message holds the path's bytes as given: decoded with backslashreplace, a path that
-  // is not UTF-8 keeps its message (register_exception's translator gave an empty one).
-  static py::handle io_error = py::exception<io::IoError>(m, "IoError", PyExc_OSError).release();
-  py::register_exception_translator([](std::exception_ptr raised) {
-    try {
-      if (raised) std::rethrow_exception(raised);
-    } catch (const io::IoError& error) {
-      const std::string what = error.what();
-      py::object message = py::reinterpret_steal<py::object>(PyUnicode_DecodeUTF8(
-          what.data(), static_cast<py::ssize_t>(what.size()), "backslashreplace"));
-      PyErr_SetObject(io_error.ptr(), message.ptr());
-    }
-  });
+  register_io_errors(m);
   PYBIND11_NUMPY_DTYPE(FitRow, centre, radius, point_count, sigma, m, c_kl, status);
 
   py::class_<PyEstimate> estimate_class(m, "Estimate", "The result of vbnoise.estimate()");

@@ -59,7 +59,10 @@ void append(const std::filesystem::path& path, std::string_view bytes, std::uint
       file != nullptr && std::fwrite(bytes.data(), 1, bytes.size(), file) == bytes.size();
   const bool closed = file != nullptr && std::fclose(file) == 0;
   if (!ok || !closed) {
-    throw io::IoError(fmt::format("{}: write error: {}", path.string(), std::strerror(errno)));
+    const int error_number = errno;
+    throw io::IoError(
+        fmt::format("{}: write error: {}", path.string(), std::strerror(error_number)),
+        error_number);
   }
   written += bytes.size();
 }
@@ -248,7 +251,10 @@ void write_doubles(int fd, const std::filesystem::path& path, std::uint64_t begi
   const auto bytes = static_cast<ssize_t>(values.size() * sizeof(double));
   if (::pwrite(fd, values.data(), values.size() * sizeof(double),
                static_cast<off_t>(begin * sizeof(double))) != bytes) {
-    throw io::IoError(fmt::format("{}: write error: {}", path.string(), std::strerror(errno)));
+    const int error_number = errno;
+    throw io::IoError(
+        fmt::format("{}: write error: {}", path.string(), std::strerror(error_number)),
+        error_number);
   }
 }
 
@@ -272,7 +278,10 @@ void scatter_doubles(int fd, const std::filesystem::path& path, std::span<const 
   for (std::size_t j = 0; j < ids.size(); ++j) {
     if (::pwrite(fd, &values[j], sizeof(double), static_cast<off_t>(ids[j] * sizeof(double))) !=
         static_cast<ssize_t>(sizeof(double))) {
-      throw io::IoError(fmt::format("{}: write error: {}", path.string(), std::strerror(errno)));
+      const int error_number = errno;
+      throw io::IoError(
+          fmt::format("{}: write error: {}", path.string(), std::strerror(error_number)),
+          error_number);
     }
   }
 }

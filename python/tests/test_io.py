@@ -1,4 +1,6 @@
 """vbnoise.read and vbnoise.write: every attribute the readers keep, in its type."""
+import errno
+
 import numpy as np
 import pytest
 
@@ -45,6 +47,22 @@ def test_errors(tmp_path):
         vbnoise.read(tmp_path / "missing.ply")
     with pytest.raises(OSError):
         vbnoise.read(tmp_path / "missing.las")
+    # As open() does: the builtin subclass of the errno, which is set; str() is the message.
+    with pytest.raises(FileNotFoundError) as missing:
+        vbnoise.read(tmp_path / "missing.xyz")
+    assert isinstance(missing.value, vbnoise.IoError)
+    assert missing.value.errno == errno.ENOENT
+    assert str(missing.value) == f"{tmp_path / 'missing.xyz'}: no such file"
+    (tmp_path / "folder.ply").mkdir()
+    with pytest.raises(IsADirectoryError):
+        vbnoise.read(tmp_path / "folder.ply")
+    with pytest.raises(FileNotFoundError):
+        vbnoise.write(tmp_path / "no" / "such" / "folder.ply", {"positions": np.zeros((3, 3))})
+    # A file whose content is at fault has no errno.
+    (tmp_path / "bad.xyz").write_text("1 2 three\n")
+    with pytest.raises(vbnoise.IoError, match="non-number") as bad:
+        vbnoise.read(tmp_path / "bad.xyz")
+    assert bad.value.errno is None and type(bad.value) is vbnoise.IoError
     with pytest.raises(ValueError, match="positions"):
         vbnoise.write(tmp_path / "x.ply", {"red": np.zeros(3)})
     with pytest.raises(ValueError, match="one value per point"):

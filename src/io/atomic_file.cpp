@@ -16,6 +16,7 @@ namespace vbnoise::io {
 
 using detail::create_temp_file;
 using detail::fail;
+using detail::fail_errno;
 using detail::output_target;
 using detail::OutputTarget;
 
@@ -23,9 +24,7 @@ void check_writable(const std::filesystem::path& path) {
   if (!path.has_filename()) fail(path, "cannot write: not a file name");
   const OutputTarget out = output_target(path);
   if (out.in_place) {
-    if (::access(out.path.c_str(), W_OK) != 0) {
-      fail(path, fmt::format("cannot write: {}", std::strerror(errno)));
-    }
+    if (::access(out.path.c_str(), W_OK) != 0) fail_errno(path, "cannot write", errno);
     return;
   }
   const std::filesystem::path& target = out.path;
@@ -75,8 +74,9 @@ std::FILE* create_temp_file(const std::filesystem::path& target, std::filesystem
     }
     if (errno != EEXIST) break;
   }
-  fail(target, fmt::format("cannot create a temporary file in {}: {}", folder.string(),
-                           std::strerror(errno)));
+  const int error_number = errno;
+  fail_errno(target, fmt::format("cannot create a temporary file in {}", folder.string()),
+             error_number);
 }
 
 OutputTarget output_target(const std::filesystem::path& target) {
@@ -103,7 +103,7 @@ AtomicFileWriter::AtomicFileWriter(const std::filesystem::path& target) : target
   replaced_ = out.path;
   if (out.in_place) {
     file_ = std::fopen(out.path.c_str(), "wb");
-    if (file_ == nullptr) fail(target, fmt::format("cannot write: {}", std::strerror(errno)));
+    if (file_ == nullptr) fail_errno(target, "cannot write", errno);
     return;  // temp_ stays empty: nothing to rename or remove
   }
   file_ = create_temp_file(out.path, temp_);
@@ -133,8 +133,7 @@ void AtomicFileWriter::commit() {
   const int close_errno = errno;
   file_ = nullptr;
   if (!written_ || !closed) {
-    fail(target_,
-         fmt::format("write error: {}", std::strerror(written_ ? close_errno : write_errno_)));
+    fail_errno(target_, "write error", written_ ? close_errno : write_errno_);
   }
   committed_ = temp_.empty();  // written in place: done
   if (committed_) return;

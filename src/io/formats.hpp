@@ -25,7 +25,12 @@ struct FieldInfo {
 // ---- shared helpers (io_common.cpp) ----
 
 /// Throws IoError "<path>: <message>".
-[[noreturn]] void fail(const std::filesystem::path& path, const std::string& message);
+[[noreturn]] void fail(const std::filesystem::path& path, const std::string& message,
+                       int error_number = 0);
+
+/// fail(path, "<what>: <strerror(error_number)>", error_number).
+[[noreturn]] void fail_errno(const std::filesystem::path& path, std::string_view what,
+                             int error_number);
 
 /// The whole file. Throws "no such file" / "cannot open" / "read error".
 std::string read_file_bytes(const std::filesystem::path& path);

@@ -16,8 +16,12 @@
 
 namespace vbnoise::io::detail {
 
-void fail(const std::filesystem::path& path, const std::string& message) {
-  throw IoError(path.string() + ": " + message);
+void fail(const std::filesystem::path& path, const std::string& message, int error_number) {
+  throw IoError(path.string() + ": " + message, error_number);
+}
+
+void fail_errno(const std::filesystem::path& path, std::string_view what, int error_number) {
+  fail(path, fmt::format("{}: {}", what, std::strerror(error_number)), error_number);
 }
 
 namespace {
@@ -51,10 +55,10 @@ void check_unchanged_size(const std::filesystem::path& path, std::FILE* file,
 std::string read_file_bytes(const std::filesystem::path& path) {
   std::error_code error;
   const auto status = std::filesystem::status(path, error);
-  if (status.type() == std::filesystem::file_type::not_found) fail(path, "no such file");
-  if (std::filesystem::is_directory(status)) fail(path, "cannot open: is a directory");
+  if (status.type() == std::filesystem::file_type::not_found) fail(path, "no such file", ENOENT);
+  if (std::filesystem::is_directory(status)) fail(path, "cannot open: is a directory", EISDIR);
   std::unique_ptr<std::FILE, FileCloser> file(std::fopen(path.c_str(), "rb"));
-  if (!file) fail(path, fmt::format("cannot open: {}", std::strerror(errno)));
+  if (!file) fail_errno(path, "cannot open", errno);
   // Read in chunks rather than trusting the size: pipes and /proc files report 0.
   std::string bytes;
   const std::uint64_t size = open_file_size(file.get());
@@ -76,7 +80,7 @@ std::string read_file_bytes(const std::filesystem::path& path) {
                            "it did not end",
                            read));
   }
-  if (std::ferror(file.get())) fail(path, "read error");
+  if (std::ferror(file.get())) fail(path, "read error", errno != 0 ? errno : EIO);
   check_unchanged_size(path, file.get(), size, bytes.size());
   return bytes;
 }

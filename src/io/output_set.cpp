@@ -6,6 +6,7 @@
 #include <sys/ioctl.h>
 #include <sys/stat.h>
 #include <unistd.h>
+#include <cerrno>
 
 #include <cstdio>
 #include <string>
@@ -77,14 +78,14 @@ void OutputSet::write(const std::filesystem::path& target,
     const std::string message = error.what();
     const std::string prefix = path.string() + ": ";
     if (path == target || message.rfind(prefix, 0) != 0) throw;
-    throw IoError(target.string() + ": " + message.substr(prefix.size()));
+    throw IoError(target.string() + ": " + message.substr(prefix.size()), error.error_number());
   }
 }
 
 void OutputSet::commit() {
   for (const Staged& staged : staged_) {
     if (const std::string why = replace_refusal(staged.replaced); !why.empty()) {
-      detail::fail(staged.target, "cannot replace the file: " + why);
+      detail::fail(staged.target, "cannot replace the file: " + why, EPERM);
     }
   }
   while (!staged_.empty()) {
@@ -92,7 +93,8 @@ void OutputSet::commit() {
     std::error_code error;
     std::filesystem::rename(staged.temp, staged.replaced, error);
     if (error)
-      detail::fail(staged.target, fmt::format("cannot replace the file: {}", error.message()));
+      detail::fail(staged.target, fmt::format("cannot replace the file: {}", error.message()),
+                   error.value());
     detail::forget_temporary(staged.temp);
     staged_.erase(staged_.begin());
   }

@@ -97,7 +97,7 @@ struct StreamSource {
     while (got < size) {
       const ssize_t n = ::pread(fd, out + got, size - got, static_cast<off_t>(offset + got));
       if (n < 0 && errno == EINTR) continue;
-      if (n < 0) fail(path, fmt::format("read error: {}", std::strerror(errno)));
+      if (n < 0) fail_errno(path, "read error", errno);
       if (n == 0) break;
       got += static_cast<std::size_t>(n);
     }
@@ -139,10 +139,10 @@ void open_file(StreamSource& source) {
   const std::filesystem::path& path = source.path;
   std::error_code error;
   const auto status = std::filesystem::status(path, error);
-  if (status.type() == std::filesystem::file_type::not_found) fail(path, "no such file");
-  if (std::filesystem::is_directory(status)) fail(path, "cannot open: is a directory");
+  if (status.type() == std::filesystem::file_type::not_found) fail(path, "no such file", ENOENT);
+  if (std::filesystem::is_directory(status)) fail(path, "cannot open: is a directory", EISDIR);
   source.fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  if (source.fd < 0) fail(path, fmt::format("cannot open: {}", std::strerror(errno)));
+  if (source.fd < 0) fail_errno(path, "cannot open", errno);
   struct stat info {};
   if (::fstat(source.fd, &info) != 0 || !S_ISREG(info.st_mode)) {
     not_streamable(path, "not a regular file");

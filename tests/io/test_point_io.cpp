@@ -1,6 +1,8 @@
 // The dispatcher: extensions, missing / unreadable / empty files, and what read_mesh accepts.
 #include <sys/stat.h>
 
+#include <cerrno>
+#include <functional>
 #include <thread>
 
 #include "io_test_util.hpp"
@@ -24,6 +26,29 @@ TEST(PointIo, FolderCannotBeOpened) {
   TempDir dir;
   std::filesystem::create_directory(dir / "folder.ply");
   expect_read_error(dir / "folder.ply", "cannot open");
+}
+
+/// The errno an IoError carries (Python raises FileNotFoundError and the like by it).
+int error_number_of(const std::function<void()>& action) {
+  try {
+    action();
+  } catch (const io::IoError& error) {
+    return error.error_number();
+  }
+  ADD_FAILURE() << "expected an IoError";
+  return -1;
+}
+
+TEST(PointIo, ASystemCallsFailureCarriesItsErrnoAndAFilesContentNone) {
+  TempDir dir;
+  EXPECT_EQ(error_number_of([&] { read_point_cloud(dir / "absent.ply"); }), ENOENT);
+  std::filesystem::create_directory(dir / "folder.xyz");
+  EXPECT_EQ(error_number_of([&] { read_point_cloud(dir / "folder.xyz"); }), EISDIR);
+  write_text(dir / "bad.xyz", "1 2 three\n");
+  EXPECT_EQ(error_number_of([&] { read_point_cloud(dir / "bad.xyz"); }), 0);
+  PointCloud cloud;
+  cloud.positions = {Eigen::Vector3d(1, 2, 3)};
+  EXPECT_EQ(error_number_of([&] { io::write_ply(dir / "no" / "folder.ply", cloud); }), ENOENT);
 }
 
 TEST(PointIo, EmptyFileContainsNoPoints) {

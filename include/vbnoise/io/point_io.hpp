@@ -14,9 +14,16 @@ namespace vbnoise::io {
 
 /// Thrown for unreadable, malformed or unsupported input and for failed writes. what() is one
 /// line that names the file and the problem, e.g. "bunny.ply: truncated binary body at vertex 17".
+/// error_number() is the errno of the system call that failed (ENOENT for a missing file, EACCES,
+/// EISDIR, ENOSPC ...), or 0 when the file's content is at fault.
 class IoError : public std::runtime_error {
  public:
-  using std::runtime_error::runtime_error;
+  explicit IoError(const std::string& message, int error_number = 0)
+      : std::runtime_error(message), error_number_(error_number) {}
+  int error_number() const noexcept { return error_number_; }
+
+ private:
+  int error_number_ = 0;
 };
 
 /// Reads a point set; the format follows the extension (case-insensitive):
@@ -26,7 +33,8 @@ class IoError : public std::runtime_error {
 ///                                 file order, values as double). List properties and other
 ///                                 elements are read past.
 ///   .xyz .txt .csv .pts .pwn .asc text, "x y z" or "x y z nx ny nz" per line, separated by
-///                                 blanks and/or commas; every data line has the same count, 3 or
+///                                 blanks, commas and/or semicolons (decimal commas read, see
+///                                 src/io/text.cpp); every data line has the same count, 3 or
 ///                                 6. Blank lines and lines starting with '#' or '//' are
 ///                                 comments. The first non-comment line is skipped when none of
 ///                                 its values is a number (a CSV header such as "x,y,z"). A
