@@ -220,6 +220,12 @@ TEST(MpiEstimate, OneTileIsTheUntiledRun) {
   TempDir dir;
   io::write_ply(dir / "in.ply", scene(5000, 9));
   expect_identical(dir, (dir / "in.ply").string(), ".ply", {"--tile-size", "none"}, {2});
+  const CliResult mpi = run_mpi(2, {"estimate", (dir / "in.ply").string(), "-o",
+                                    (dir / "out.ply").string(), "--tile-size", "none"});
+  ASSERT_EQ(mpi.exit_code, 0) << mpi.err;
+  EXPECT_NE(mpi.out.find("\ntiles:              1 (the whole cloud, on rank 0)\n"),
+            std::string::npos)
+      << mpi.out;
 }
 
 TEST(MpiEstimate, SummaryAndJsonAreTheSingleProcesses) {
@@ -253,6 +259,10 @@ TEST(MpiEstimate, SummaryAndJsonAreTheSingleProcesses) {
       return text.substr(0, text.find("time (s):"));
     };
     EXPECT_EQ(without_times(mpi.out), without_times(single.out)) << "P = " << p;
+    // Then how the cloud was cut, as the out-of-core run says it.
+    EXPECT_NE(mpi.out.find("\ntiles:              "), std::string::npos) << mpi.out;
+    EXPECT_NE(mpi.out.find(" over " + std::to_string(p) + " ranks, "), std::string::npos)
+        << mpi.out;
   }
 }
 

@@ -280,6 +280,7 @@ DistributedEstimate estimate_distributed(const LocalPoints& local, std::uint64_t
 
   DistributedEstimate result;
   result.tiles = table.keys.size();
+  result.tile_size = run.grid.cell * double(run.grid.cells_per_tile);
   std::vector<OwnTile> own;
   std::vector<std::size_t> own_slot(table.keys.size(), 0), everything(table.keys.size());
   for (std::size_t t = 0; t < table.keys.size(); ++t) {

@@ -37,6 +37,7 @@ struct DistributedEstimate {
                                 // no particular order; with one tile, all of them on rank 0
   std::size_t tiles = 0;        // tiles with at least one core point (every rank)
   std::size_t widened = 0;      // halo doublings over all tiles (every rank)
+  double tile_size = 0.0;       // side of a tile's core, input units; 0 with one tile
 };
 
 /// The tiled estimate of the cloud whose shares the ranks hold: `count` points in all, with

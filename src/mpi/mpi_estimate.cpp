@@ -235,6 +235,13 @@ void run(const cli::EstimateArgs& args, const EstimateOptions& options, const Ti
   });
   if (root && !args.quiet) {
     fmt::print("{}", summary_text(whole, figures, context));
+    // As vbnoise estimate's out-of-core line: how the cloud was cut, which never changes sigma.
+    if (estimate.tiles > 1) {
+      fmt::print("tiles:              {} of {:.6g} over {} ranks, {} halos widened\n",
+                 estimate.tiles, estimate.tile_size, ranks(), estimate.widened);
+    } else {
+      fmt::print("tiles:              1 (the whole cloud, on rank 0)\n");
+    }
     std::fflush(stdout);
   }
 }
