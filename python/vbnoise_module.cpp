@@ -116,25 +116,17 @@ NoiseEstimate run_released(EstimateOptions& options, const py::object& progress,
   return estimate;
 }
 
-/// The CLI's --tile-size: "auto" (tiles of about 2e6 points, as TileOptions' default), "none"
-/// (never tiled) or a positive length in input units.
+/// The CLI's --tile-size, by its rule (parse_tile_size): "auto" (tiles of about 2e6 points, as
+/// TileOptions' default), "none" (never tiled) or a positive length in input units.
 TileOptions tile_options(const py::object& tile_size) {
   constexpr const char* kWhat = "tile_size takes a positive length, 'auto' or 'none'";
   TileOptions tiles;
-  if (py::isinstance<py::str>(tile_size)) {
-    const std::string text = tile_size.cast<std::string>();
-    if (text == "none") {
-      tiles.tile_size = std::numeric_limits<double>::infinity();
-    } else if (text != "auto") {
-      throw py::value_error(std::string(kWhat) + ", not '" + text + "'");
-    }
-    return tiles;
-  }
-  if (!py::isinstance<py::int_>(tile_size) && !py::isinstance<py::float_>(tile_size)) {
+  const bool text = py::isinstance<py::str>(tile_size);
+  if (!text && !py::isinstance<py::int_>(tile_size) && !py::isinstance<py::float_>(tile_size)) {
     throw py::type_error(kWhat);
   }
-  tiles.tile_size = tile_size.cast<double>();
-  if (!(std::isfinite(tiles.tile_size) && tiles.tile_size > 0.0)) {
+  if (text ? !parse_tile_size(tile_size.cast<std::string>(), tiles)
+           : !set_tile_size(tile_size.cast<double>(), tiles)) {
     throw py::value_error(std::string(kWhat) + ", not " + py::repr(tile_size).cast<std::string>());
   }
   return tiles;

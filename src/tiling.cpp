@@ -1,7 +1,9 @@
 #include "vbnoise/tiling.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <numbers>
 #include <stdexcept>
@@ -152,6 +154,23 @@ NoiseEstimate estimate_noise_tiled(std::span<const Eigen::Vector3d> positions,
   std::sort(result.fits.begin(), result.fits.end(),
             [](const FitRecord& a, const FitRecord& b) { return a.centre < b.centre; });
   return result;
+}
+
+bool parse_tile_size(std::string_view text, TileOptions& tiles) {
+  if (text == "auto" || text == "none") {
+    tiles.tile_size = text == "auto" ? 0.0 : std::numeric_limits<double>::infinity();
+    return true;
+  }
+  double size = 0.0;
+  const char* end = text.data() + text.size();
+  const auto [at, error] = std::from_chars(text.data(), end, size);
+  return error == std::errc() && at == end && set_tile_size(size, tiles);
+}
+
+bool set_tile_size(double size, TileOptions& tiles) {
+  if (!(size > 0.0) || !std::isfinite(size)) return false;
+  tiles.tile_size = size;
+  return true;
 }
 
 }  // namespace vbnoise

@@ -5,6 +5,7 @@
 #include <Eigen/Core>
 #include <cstddef>
 #include <span>
+#include <string_view>
 
 #include "vbnoise/estimate.hpp"
 #include "vbnoise/tile_fits.hpp"
@@ -19,6 +20,14 @@ struct TileOptions {
                                         // from the box); doubled while a computation of the
                                         // core reaches past it
 };
+
+/// Sets tiles.tile_size from the text that the CLI's --tile-size and Python's tile_size take:
+/// "auto" (0, the default), "none" (infinity: never tiled) or a positive finite length in input
+/// units. Returns false, tiles unchanged, for any other text.
+bool parse_tile_size(std::string_view text, TileOptions& tiles);
+
+/// The same for a length: false, tiles unchanged, unless it is positive and finite.
+bool set_tile_size(double size, TileOptions& tiles);
 
 /// What a tiled run did.
 struct TilingReport {

@@ -1,6 +1,5 @@
 #include "estimate_args.hpp"
 
-#include <charconv>
 #include <cmath>
 #include <stdexcept>
 
@@ -107,16 +106,8 @@ std::string parse_estimate_args(const EstimateArgs& args, EstimateOptions& optio
     return "unknown --selection '" + args.selection + "'";
   }
   tiles = {};
-  if (args.tile_size == "none") {
-    tiles.tile_size = std::numeric_limits<double>::infinity();
-  } else if (args.tile_size != "auto") {
-    double size = 0.0;
-    const char* end = args.tile_size.data() + args.tile_size.size();
-    const auto [at, error] = std::from_chars(args.tile_size.data(), end, size);
-    if (error != std::errc() || at != end || !(size > 0.0) || !std::isfinite(size)) {
-      return "--tile-size takes a positive length, auto or none, not '" + args.tile_size + "'";
-    }
-    tiles.tile_size = size;
+  if (!parse_tile_size(args.tile_size, tiles)) {
+    return "--tile-size takes a positive length, auto or none, not '" + args.tile_size + "'";
   }
   // The library's own checks (a peer's least k, a quadric's least neighbours), before the
   // input is read: a bad command line, exit 2.
