@@ -8,6 +8,7 @@ set(VBNOISE_IO_SOURCES
   src/io/ply.cpp
   src/io/ply_writer.cpp
   src/io/text.cpp
+  src/io/text_fields.cpp
   src/io/off.cpp
   src/io/las.cpp
   src/io/las_format.cpp

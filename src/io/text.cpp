@@ -1,21 +1,31 @@
 // Text point sets (.xyz .txt .csv .pts .pwn .asc): one point per line, "x y z" or
-// "x y z nx ny nz", values separated by blanks, commas and/or semicolons (runs of separators count
-// as one). Decimal commas, as spreadsheets write them in much of Europe, are read too: the first
-// non-comment line that holds a comma decides, once for the file, that commas are decimal points
-// when that line also holds a semicolon ("1,5;2;3,25") or when its blank-separated values each
-// hold at most one comma, always between digits, and the line no '.' ("1,5\t2\t3,25").
-// Blank lines and lines whose first non-blank characters are '#' or '//' are comments. The first
-// non-comment line is skipped when none of its values is a number (a CSV header "x,y,z").
-// A header that names x, y and z columns (that line, or a "//" comment just before the data, as
-// CloudCompare writes "//X,Y,Z,R,G,B") says what each column is, in any order and number:
-// x y z, nx ny nz (the normals, all three), r g b or red green blue (uchar colours), and any
-// other name a float64 scalar of that name. Every data line must have the column count of the
-// first one (or of the header); anything else is an error naming the line. Open3D's text formats,
-// as Open3D writes them: .xyzn (x y z nx ny nz), .xyzrgb (x y z r g b, colours in [0, 1], kept as
-// uchar red green blue like Open3D's PLY writer) and .pts (a first line with the point count,
-// checked; then x y z, x y z i, or x y z i r g b with uchar colours, as Leica PTS; 6 values are x y
-// z nx ny nz as before). A .pts of several scans, as Leica Cyclone exports them, has a count line
-// before each scan; the scans are read one after another.
+// "x y z nx ny nz". Blank lines and lines whose first non-blank characters are '#' or '//' are
+// comments; a UTF-8 byte order mark is skipped, UTF-16 is refused.
+//
+// Separators (src/io/text_fields.hpp), decided once for the file by its first data line that
+// holds a ';' or a ',':
+// - a ';' makes ';' the only separator, blanks around values trimmed, and ',' a decimal point
+//   (a spreadsheet's CSV in much of Europe: "1,5;2;3,25");
+// - else commas are decimal points when every comma lies between two digits, no blank-separated
+//   value holds two, there are at least two such values and no '.' ("1,5<TAB>2<TAB>3,25");
+// - else blanks and commas separate (runs count as one). A value that holds a '.' and a comma
+//   between digits ("1.234,56<TAB>7") is an error: thousands grouping is not read.
+//
+// Headers: the first non-comment line is a header when none of its values is a number (a CSV
+// header "x,y,z"), and so is a "//" comment just before the data (CloudCompare's
+// "//X,Y,Z,R,G,B") when it has as many names as the data has values. A header is split as the
+// first data line is (so that "Gps Time" is one name); names are lower-cased and unquoted, inner
+// blanks made '_'. A header that names x, y and z says what each column is, in any order and
+// number: x y z, nx ny nz (the normals, all three), r g b or red green blue (uchar colours), and
+// any other name a float64 scalar of that name. Every data line must have the column count of
+// the first one (or of the header); anything else is an error naming the line.
+//
+// A first data line holding one integer alone is the point count, checked. Open3D's text
+// formats, as Open3D writes them: .xyzn (x y z nx ny nz), .xyzrgb (x y z r g b, colours in
+// [0, 1], kept as uchar red green blue like Open3D's PLY writer) and .pts (x y z, x y z i, or
+// x y z i r g b with uchar colours, as Leica PTS; 6 values are x y z nx ny nz as before). A .pts
+// of several scans, as Leica Cyclone exports them, has a count line before each scan; the scans
+// are read one after another.
 #include <fmt/format.h>
 #include <algorithm>
 #include <array>
@@ -24,67 +34,16 @@
 #include <vector>
 
 #include "formats.hpp"
+#include "text_fields.hpp"
 
 namespace vbnoise::io::detail {
 namespace {
-
-/// Whether commas separate values or are decimal points (decided once per file).
-enum class Commas { undecided, separate, decimal };
-
-bool is_separator(char c, Commas commas) {
-  return is_blank(c) || c == ';' || (c == ',' && commas != Commas::decimal);
-}
-
-bool is_digit(char c) {
-  return c >= '0' && c <= '9';
-}
-
-/// How the commas of `line` read (see the file comment); undecided when it holds none.
-Commas commas_of(std::string_view line) {
-  if (line.find(',') == std::string_view::npos) return Commas::undecided;
-  if (line.find(';') != std::string_view::npos) return Commas::decimal;
-  if (line.find('.') != std::string_view::npos) return Commas::separate;
-  std::vector<std::string_view> values;
-  split_blanks(line, values);
-  if (values.size() < 2) return Commas::separate;  // "1,2,3"
-  for (std::string_view value : values) {
-    const std::size_t at = value.find(',');
-    if (at == std::string_view::npos) continue;
-    const bool between_digits =
-        at > 0 && at + 1 < value.size() && is_digit(value[at - 1]) && is_digit(value[at + 1]);
-    if (!between_digits || value.find(',', at + 1) != std::string_view::npos) {
-      return Commas::separate;  // "1, 2, 3" or "1,2 3,4,5"
-    }
-  }
-  return Commas::decimal;
-}
-
-/// parse_double, with a decimal comma read as a point.
-bool parse_value(std::string_view token, Commas commas, double& value) {
-  if (commas != Commas::decimal || token.find(',') == std::string_view::npos) {
-    return parse_double(token, value);
-  }
-  std::string dotted(token);
-  std::replace(dotted.begin(), dotted.end(), ',', '.');
-  return parse_double(dotted, value);
-}
 
 bool is_comment_or_blank(std::string_view line) {
   std::size_t i = 0;
   while (i < line.size() && is_blank(line[i])) ++i;
   const std::string_view rest = line.substr(i);
   return rest.empty() || rest.starts_with('#') || rest.starts_with("//");
-}
-
-void split_fields(std::string_view line, Commas commas, std::vector<std::string_view>& fields) {
-  fields.clear();
-  std::size_t i = 0;
-  while (i < line.size()) {
-    while (i < line.size() && is_separator(line[i], commas)) ++i;
-    const std::size_t start = i;
-    while (i < line.size() && !is_separator(line[i], commas)) ++i;
-    if (i > start) fields.push_back(line.substr(start, i - start));
-  }
 }
 
 /// What the columns of a text file mean, by its extension.
@@ -145,11 +104,15 @@ struct NamedColumn {
   std::size_t index;  // the axis (position, normal), colour channel, or scalar
 };
 
-/// A header's name, as compared: lower case, without quotes.
+/// A header's name, as compared and written: lower case, without quotes, inner blanks made '_'
+/// (a PLY property name holds no blank).
 std::string column_name(std::string_view field) {
   std::string name = to_lower(field);
   std::erase(name, '"');
   std::erase(name, '\'');
+  for (char& c : name) {
+    if (is_blank(c)) c = '_';
+  }
   return name;
 }
 
@@ -160,14 +123,6 @@ int axis_of(const std::string& name, const std::array<const char*, 3>& names) {
   return -1;
 }
 
-bool none_numeric(const std::vector<std::string_view>& fields, Commas commas) {
-  double ignored;
-  for (std::string_view field : fields) {
-    if (parse_value(field, commas, ignored)) return false;
-  }
-  return true;
-}
-
 class TextReader {
  public:
   TextReader(const std::filesystem::path& path, std::string_view bytes)
@@ -175,74 +130,110 @@ class TextReader {
 
   PointCloud read() {
     std::string_view line;
-    bool first_data_line = true;
-    std::vector<std::string> comment_header;  // the last "//" comment before the data
+    bool first_line = true;  // the first non-comment line is not read yet
     while (lines_.next(line)) {
       if (is_comment_or_blank(line)) {
-        if (first_data_line) remember_comment_header(line, comment_header);
+        if (first_line) remember_comment_header(line);
         continue;
       }
-      if (commas_ == Commas::undecided) commas_ = commas_of(line);
-      split_fields(line, commas_, fields_);
-      if (fields_.empty()) continue;  // a line of commas only
-      if (first_data_line) {
-        first_data_line = false;
-        if (none_numeric(fields_, commas_)) {  // CSV header
-          take_header({fields_.begin(), fields_.end()});
+      if (first_line) {
+        first_line = false;
+        if (all_names(line)) {  // CSV header
+          header_ = {line, lines_.line_number(), false};
           continue;
         }
-        if (comment_header.size() == fields_.size()) take_header(comment_header);
       }
-      // A count line starts a .pts, and each further scan of one that starts with it.
+      decide_separators(line);
+      split_fields(line, separators_, fields_);
+      if (fields_.empty()) continue;  // a line of commas only
+      // A count line starts the file, and each further scan of a .pts that starts with one.
       std::size_t count = 0;
-      if (layout_ == TextLayout::pts && (has_count_ || cloud_.positions.empty()) &&
-          is_count_line(fields_, count)) {
+      const bool count_allowed = has_count_ ? layout_ == TextLayout::pts : cloud_.positions.empty();
+      if (count_allowed && is_count_line(fields_, count)) {
         start_scan(count);
         continue;
       }
-      add_point();
+      if (!header_taken_) take_header_for(line);
+      add_point(line);
     }
     if (cloud_.positions.empty()) fail(path_, "contains no points");
-    end_scan();
+    end_scan("the end of the file");
     move_columns();
     return std::move(cloud_);
   }
 
  private:
+  /// A header line, or the text of a "//" comment just before the data.
+  struct Header {
+    std::string_view text;
+    std::size_t line = 0;
+    bool comment = false;
+  };
+
   [[noreturn]] void fail_line(const std::string& message) const {
     fail(path_, fmt::format("line {}: {}", lines_.line_number(), message));
   }
 
-  /// A .pts count line: the scan before it must hold what its own count line declared.
+  /// The separators, from the first data line that shows them.
+  void decide_separators(std::string_view line) {
+    if (separators_ != Separators::undecided) return;
+    std::string_view ambiguous;
+    separators_ = separators_of(line, ambiguous);
+    if (!ambiguous.empty()) {
+      fail_line(fmt::format(
+          "cannot tell decimal commas from separators in {}: write the values with decimal "
+          "points, or separate them with ';' (thousands grouping is not read)",
+          quote_token(ambiguous)));
+    }
+    if (separators_ != Separators::undecided) separators_line_ = lines_.line_number();
+  }
+
+  /// What a column-count error says of the commas of its line: how the file reads them.
+  std::string comma_note(std::string_view line) const {
+    if (line.find(',') == std::string_view::npos || separators_line_ == 0) return "";
+    return fmt::format(" (commas {} in this file, as line {} decided)",
+                       decimal_commas(separators_) ? "are decimal points" : "separate values",
+                       separators_line_);
+  }
+
+  /// A count line: the scan before it must hold what its own count line declared.
   void start_scan(std::size_t count) {
-    end_scan();
+    end_scan(fmt::format("the count line on line {}", lines_.line_number()));
     has_count_ = true;
     declared_ = count;
     scan_start_ = cloud_.positions.size();
     count_line_ = lines_.line_number();
   }
 
-  void end_scan() const {
+  void end_scan(const std::string& until) const {
     const std::size_t held = cloud_.positions.size() - scan_start_;
     if (!has_count_ || held == declared_) return;
-    fail(path_, fmt::format("line {}: the count line declares {} points, its scan holds {}",
-                            count_line_, declared_, held));
+    fail(path_, fmt::format("line {}: the count line declares {} points, found {} up to {}",
+                            count_line_, declared_, held, until));
   }
 
-  /// A "//" comment whose fields are all names: a header, if the data's first line agrees.
-  static void remember_comment_header(std::string_view line, std::vector<std::string>& header) {
+  /// A "//" comment whose values are all names: a header, if the data's first line agrees.
+  void remember_comment_header(std::string_view line) {
     const std::size_t at = line.find("//");
     if (at == std::string_view::npos) return;
-    std::vector<std::string_view> fields;
-    split_fields(line.substr(at + 2), Commas::undecided, fields);
-    if (fields.empty() || !none_numeric(fields, Commas::undecided)) return;
-    header.assign(fields.begin(), fields.end());
+    const std::string_view text = line.substr(at + 2);
+    if (all_names(text)) header_ = {text, lines_.line_number(), true};
+  }
+
+  /// The header, if any, split as the first data `line` is: a header line always (it maps the
+  /// columns when it names x, y and z), a comment when it has as many names as `line` values.
+  void take_header_for(std::string_view line) {
+    header_taken_ = true;
+    if (header_.text.empty()) return;
+    const std::vector<std::string> names =
+        header_names(header_.text, line, separators_, fields_.size());
+    if (!header_.comment || names.size() == fields_.size()) take_header(names);
   }
 
   /// Maps the columns by a header's names, when it names x, y and z; else the header is only
   /// skipped, as before.
   void take_header(const std::vector<std::string>& fields) {
-    if (layout_ != TextLayout::generic) return;
+    if (layout_ != TextLayout::generic && layout_ != TextLayout::pts) return;
     std::vector<std::string> names;
     for (const std::string& field : fields) names.push_back(column_name(field));
     constexpr std::array<const char*, 3> kPosition = {"x", "y", "z"};
@@ -260,7 +251,8 @@ class TextReader {
     for (std::size_t c = 0; c < names.size(); ++c) {
       for (std::size_t d = 0; d < c; ++d) {
         if (names[d] == names[c]) {
-          fail_line(fmt::format("the header names the column {} twice", quote_token(fields[c])));
+          fail(path_, fmt::format("line {}: the header names the column {} twice", header_.line,
+                                  quote_token(fields[c])));
         }
       }
     }
@@ -281,7 +273,7 @@ class TextReader {
       }
     }
     columns_ = names.size();
-    columns_line_ = lines_.line_number();
+    columns_line_ = header_.line;
   }
 
   /// A data line of a file whose header named its columns.
@@ -291,7 +283,7 @@ class TextReader {
     bool coloured = false;
     for (std::size_t c = 0; c < columns_; ++c) {
       double value = 0.0;
-      if (!parse_value(fields_[c], commas_, value)) {
+      if (!parse_value(fields_[c], separators_, value)) {
         fail_line(fmt::format("non-number {}", quote_token(fields_[c])));
       }
       const NamedColumn& column = named_[c];
@@ -320,26 +312,27 @@ class TextReader {
     for (int c = 0; c < 3 && coloured; ++c) colours_[c].push_back(colour[c]);
   }
 
-  void check_column_count() {
+  void check_column_count(std::string_view line) {
     if (columns_ == 0) {
       const std::vector<std::size_t> allowed = allowed_columns(layout_);
       if (std::find(allowed.begin(), allowed.end(), fields_.size()) == allowed.end()) {
-        fail_line(fmt::format("expected {}, found {}", columns_text(layout_), fields_.size()));
+        fail_line(fmt::format("expected {}, found {}{}", columns_text(layout_), fields_.size(),
+                              comma_note(line)));
       }
       columns_ = fields_.size();
       columns_line_ = lines_.line_number();
     } else if (fields_.size() != columns_) {
-      fail_line(fmt::format("expected {} values as on line {}, found {}", columns_, columns_line_,
-                            fields_.size()));
+      fail_line(fmt::format("expected {} values as on line {}, found {}{}", columns_, columns_line_,
+                            fields_.size(), comma_note(line)));
     }
   }
 
-  void add_point() {
-    check_column_count();
+  void add_point(std::string_view line) {
+    check_column_count(line);
     if (!named_.empty()) return add_named_point();
     std::array<double, 7> values{};
     for (std::size_t i = 0; i < columns_; ++i) {
-      if (!parse_value(fields_[i], commas_, values[i])) {
+      if (!parse_value(fields_[i], separators_, values[i])) {
         fail_line(fmt::format("non-number {}", quote_token(fields_[i])));
       }
     }
@@ -383,7 +376,10 @@ class TextReader {
   std::size_t columns_ = 0;
   std::size_t columns_line_ = 0;
   TextLayout layout_;
-  Commas commas_ = Commas::undecided;
+  Separators separators_ = Separators::undecided;
+  std::size_t separators_line_ = 0;  // the line that decided them, or 0
+  Header header_;
+  bool header_taken_ = false;   // the header was matched against the first data line
   bool has_count_ = false;      // a .pts count line was read
   std::size_t declared_ = 0;    // the count the last one declares
   std::size_t scan_start_ = 0;  // the index of its scan's first point
@@ -398,6 +394,9 @@ class TextReader {
 }  // namespace
 
 PointCloud read_text_point_cloud(const std::filesystem::path& path, std::string_view bytes) {
+  if (bytes.starts_with("\xFF\xFE") || bytes.starts_with("\xFE\xFF")) {
+    fail(path, "UTF-16 text (it starts with a byte order mark FF FE or FE FF): save it as UTF-8");
+  }
   // The byte order mark that Windows tools put first: "non-number '\xef\xbb\xbf0.0'" otherwise.
   if (bytes.starts_with("\xEF\xBB\xBF")) bytes.remove_prefix(3);
   return TextReader(path, bytes).read();

@@ -62,7 +62,7 @@ TEST(Open3dText, PtsWithCountLine) {
   EXPECT_EQ(cloud.find_scalar("green")->values, std::vector<double>(2, 128.0));
   write_text(dir / "short.pts", "3\n1 2 3\n4 5 6\n");
   expect_read_error(dir / "short.pts",
-                    "line 1: the count line declares 3 points, its scan holds 2");
+                    "line 1: the count line declares 3 points, found 2 up to the end of the file");
 }
 
 TEST(Open3dText, PtsOfSeveralScansAsCycloneExportsThem) {
@@ -76,10 +76,17 @@ TEST(Open3dText, PtsOfSeveralScansAsCycloneExportsThem) {
   EXPECT_EQ(cloud.find_scalar("blue")->values, (std::vector<double>{0, 0, 255}));
   // Every scan must hold what its count line declares; the line named is that count line's.
   write_text(dir / "long.pts", "1\n1 2 3\n2\n4 5 6\n7 8 9\n1 2 3\n");
-  expect_read_error(dir / "long.pts", "line 3: the count line declares 2 points, its scan holds 3");
+  expect_read_error(dir / "long.pts",
+                    "line 3: the count line declares 2 points, found 3 up to the end of the file");
   write_text(dir / "first.pts", "2\n1 2 3\n1\n4 5 6\n");
-  expect_read_error(dir / "first.pts",
-                    "line 1: the count line declares 2 points, its scan holds 1");
+  expect_read_error(
+      dir / "first.pts",
+      "line 1: the count line declares 2 points, found 1 up to the count line on line 3");
+  // An integer alone inside a scan starts another: the error names both count lines.
+  write_text(dir / "mid.pts", "3\n1 2 3\n4\n7 8 9\n");
+  expect_read_error(dir / "mid.pts",
+                    "line 1: the count line declares 3 points, found 1 up to the count line on "
+                    "line 3");
   // A count line only starts a scan in a file that starts with one.
   write_text(dir / "late.pts", "1 2 3\n1\n4 5 6\n");
   expect_read_error(dir / "late.pts", "line 2: expected 3 values as on line 1, found 1");

@@ -83,6 +83,64 @@ TEST(TextReader, ReadsSemicolonsAndDecimalCommas) {
   // The first line with a comma decides for the file; a later line that disagrees is an error.
   expect_text_error("mixed.txt", "1,5 2 3\n1,2,3\n", "line 2: expected 3 values as on line 1");
   expect_text_error("twice.txt", "1,5;2;3\n1,5,5;2;3\n", "line 2: non-number '1,5,5'");
+  // A column-count error says how the file reads its commas.
+  expect_text_error("note.txt", "1.5,2,3\n1,5 2 3\n",
+                    "line 2: expected 3 values as on line 1, found 4 (commas separate values in "
+                    "this file, as line 1 decided)");
+  // A '.' and a decimal-looking comma in one value: thousands grouping, or a point and a
+  // separator? It was read as a point and a normal, 1.234 56 987 65 12 34.
+  expect_text_error("grouped.txt", "1.234,56\t987,65\t12,34\n",
+                    "line 1: cannot tell decimal commas from separators in '1.234,56'");
+  // With ';' only ';' separates: a French grouping blank is no separator.
+  expect_text_error("french.pts", "1\n1 234,5;2;3\n", "line 2: non-number '1 234,5'");
+}
+
+TEST(TextReader, AHeaderIsSplitAsTheDataIs) {
+  // CloudCompare keeps blanks in field names: "Gps Time" is one column of six. Split at blanks
+  // too, the header had seven names and was dropped, and the last three values became normals.
+  const PointCloud cc = read_text("cc.txt",
+                                  "//X;Y;Z;Intensity;Gps Time;Classification\n"
+                                  "1.50000000;2.00000000;3.00000000;100.000000;12345.500000;2\n");
+  ASSERT_EQ(cc.size(), 1u);
+  EXPECT_FALSE(cc.has_normals());
+  EXPECT_EQ(cc.positions[0], Eigen::Vector3d(1.5, 2, 3));
+  ASSERT_NE(cc.find_scalar("gps_time"), nullptr);  // a PLY property name holds no blank
+  EXPECT_EQ(cc.find_scalar("gps_time")->values[0], 12345.5);
+  EXPECT_EQ(cc.find_scalar("classification")->values[0], 2.0);
+  const PointCloud tabs = read_text("tabs.txt", "//X\tY\tZ\tScalar field\n1.5\t2\t3\t0.25\n");
+  ASSERT_NE(tabs.find_scalar("scalar_field"), nullptr);
+  EXPECT_EQ(tabs.find_scalar("scalar_field")->values[0], 0.25);
+  // A header line never decides the separators: its ';' is a name's here.
+  const PointCloud named = read_text("named.csv", "x,y,z,dist;m\n1.5,2,3,4\n");
+  ASSERT_NE(named.find_scalar("dist;m"), nullptr);
+  EXPECT_EQ(named.positions[0], Eigen::Vector3d(1.5, 2, 3));
+  // A comma header over semicolon data still maps the columns.
+  EXPECT_EQ(read_text("mixed.csv", "z,y,x\n1,5;2;3\n").positions[0], Eigen::Vector3d(3, 2, 1.5));
+}
+
+TEST(TextReader, AFirstLineCountIsReadAndAHeaderBeforeItKept) {
+  // CloudCompare's "point count" option writes the count after its header.
+  const PointCloud counted =
+      read_text("count.txt", "//X,Y,Z,R,G,B\n2\n1,2,3,255,0,0\n4,5,6,0,0,9\n");
+  ASSERT_EQ(counted.size(), 2u);
+  EXPECT_FALSE(counted.has_normals());
+  EXPECT_EQ(counted.find_scalar("blue")->values, (std::vector<double>{0, 9}));
+  expect_text_error("short.txt", "3\n1 2 3\n", "line 1: the count line declares 3 points");
+  // In a .pts too the header names the columns (R, G, B were read as normals).
+  const PointCloud pts = read_text("named.pts", "//X,Y,Z,R,G,B\n1\n1.5,2,3,255,0,0\n");
+  EXPECT_FALSE(pts.has_normals());
+  EXPECT_EQ(pts.find_scalar("red")->values, (std::vector<double>{255}));
+  // Only a .pts has a count line before each of several scans.
+  expect_text_error("scans.txt", "1\n1 2 3\n1\n4 5 6\n", "line 3: expected 3 values");
+}
+
+TEST(TextReaderErrors, Utf16IsRefusedByName) {
+  expect_text_error("utf16.txt",
+                    std::string("\xFF\xFE"
+                                "1\0 \0"
+                                "2\0",
+                                8),
+                    "UTF-16 text");
 }
 
 TEST(TextReader, SkipsACsvHeaderOnlyOnTheFirstDataLine) {

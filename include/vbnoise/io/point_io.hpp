@@ -33,11 +33,12 @@ class IoError : public std::runtime_error {
 ///                                 file order, values as double). List properties and other
 ///                                 elements are read past.
 ///   .xyz .txt .csv .pts .pwn .asc text, "x y z" or "x y z nx ny nz" per line, separated by
-///                                 blanks, commas and/or semicolons (decimal commas read, see
-///                                 src/io/text.cpp); every data line has the same count, 3 or
-///                                 6. Blank lines and lines starting with '#' or '//' are
-///                                 comments. The first non-comment line is skipped when none of
-///                                 its values is a number (a CSV header such as "x,y,z"). A
+///                                 blanks and/or commas, or semicolons with decimal commas
+///                                 (src/io/text.cpp says which); every data line has the same
+///                                 count, 3 or 6. Blank lines and lines starting with '#' or
+///                                 '//' are comments; a first line with one integer is the point
+///                                 count (checked). The first non-comment line is skipped when none
+///                                 of its values is a number (a CSV header such as "x,y,z"). A
 ///                                 header naming x, y and z (that line, or a "//" comment just
 ///                                 before the data with as many names as columns) maps the
 ///                                 columns by name, any number in any order: nx ny nz normals,

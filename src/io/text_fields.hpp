@@ -1,0 +1,51 @@
+// The values of a text point set's lines: which characters separate them (blanks, commas,
+// semicolons), whether commas are decimal points, and how a header's names split. Decided once
+// per file by its first data line that holds a ';' or a ',' (see src/io/text.cpp).
+#pragma once
+
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace vbnoise::io::detail {
+
+/// What separates the values of a data line.
+enum class Separators {
+  undecided,          // no data line has held a ';' or a ',' yet: blanks and commas
+  blanks_and_commas,  // "1.5,2,3", "1.5, 2, 3", "1.5 2 3"
+  blanks,             // "1,5<TAB>2<TAB>3,25": commas are decimal points
+  semicolons,         // "1,5;2;3,25": commas are decimal points, blanks around values trimmed
+};
+
+/// Whether commas are decimal points under `separators`.
+bool decimal_commas(Separators separators);
+
+/// The separators that data `line` shows:
+/// - semicolons when it holds a ';';
+/// - undecided when it holds no ','; else
+/// - blanks when every comma lies between two digits, no blank-separated value holds two, there
+///   are at least two such values and no '.';
+/// - else blanks_and_commas.
+/// `ambiguous` is set to a value that holds a '.' and a comma between digits ("1.234,56": a
+/// thousands grouping, or a point and a separator?), which the caller refuses; else left as is.
+Separators separators_of(std::string_view line, std::string_view& ambiguous);
+
+/// The values of `line` under `separators`, blanks trimmed; runs of separators count as one.
+void split_fields(std::string_view line, Separators separators,
+                  std::vector<std::string_view>& fields);
+
+/// parse_double, with a decimal comma read as a point under decimal `separators`.
+bool parse_value(std::string_view token, Separators separators, double& value);
+
+/// The names of `header` (a header line, or a "//" comment's text), split as data line `data`
+/// shows: at its ';', else at its tabs, else at its commas when they separate, so that
+/// "Gps Time" stays one name. When that does not give `columns` names: at blanks, commas and
+/// semicolons.
+std::vector<std::string> header_names(std::string_view header, std::string_view data,
+                                      Separators separators, std::size_t columns);
+
+/// Whether every value of `line`, split at blanks, commas and semicolons, is a non-number (a
+/// header such as "x,y,z" or "X;Y;Z"); false for a line with no value.
+bool all_names(std::string_view line);
+
+}  // namespace vbnoise::io::detail
