@@ -339,48 +339,81 @@ extern "C" PyObject* refuse_new_estimate(PyTypeObject*, PyObject*, PyObject*) {
   return nullptr;
 }
 
+/// Sets the Python error for `error`, of exception class `type`. The message holds the path's
+/// bytes as given: decoded with backslashreplace, a path that is not UTF-8 keeps its message
+/// (register_exception's translator gave an empty one); filename is decoded as os.fsdecode does.
+void raise_io_error(const io::IoError& error, py::handle type) {
+  const std::string what = error.what();
+  PyObject* message =
+      PyUnicode_DecodeUTF8(what.data(), static_cast<py::ssize_t>(what.size()), "backslashreplace");
+  if (message == nullptr) return;  // out of memory: that error stands
+  // One argument, so that str() is the message alone; errno and the rest are set after.
+  py::object instance = py::reinterpret_steal<py::object>(PyObject_CallOneArg(type.ptr(), message));
+  Py_DECREF(message);
+  if (!instance) return;
+  try {
+    if (const int code = error.error_number(); code != 0) {
+      instance.attr("errno") = code;
+      instance.attr("strerror") = std::strerror(code);
+    }
+    if (!error.path().empty()) {
+      const std::string& path = error.path().native();
+      instance.attr("filename") = py::reinterpret_steal<py::object>(
+          PyUnicode_DecodeFSDefaultAndSize(path.data(), static_cast<py::ssize_t>(path.size())));
+    }
+  } catch (py::error_already_set& failed) {
+    failed.restore();
+    return;
+  }
+  PyErr_SetObject(type.ptr(), instance.ptr());
+}
+
+/// IoError's str() and pickling, in Python: str() is the message, which names the path and what
+/// failed (OSError's would be "[Errno 2] No such file or directory" once errno is set); a pickle
+/// or copy keeps errno, strerror and filename (OSError's __reduce__ knows only the arguments).
+constexpr const char* kIoErrorMethods = R"(
+def _io_error_str(self):
+    return str(self.args[0]) if len(self.args) == 1 else OSError.__str__(self)
+
+def _io_error_reduce(self):
+    return (_io_error_rebuild, (type(self), self.args, self.errno, self.strerror, self.filename))
+
+def _io_error_rebuild(cls, args, errno, strerror, filename):
+    error = cls(*args)
+    error.errno, error.strerror, error.filename = errno, strerror, filename
+    return error
+)";
+
 /// vbnoise.IoError, an OSError; for a failed system call, a subclass that is also the builtin
-/// OSError subclass of its errno (FileNotFoundError, PermissionError, IsADirectoryError), so that
-/// `except FileNotFoundError` works as with open(). str() is the message, which names the path;
-/// errno and strerror are set as OSError's.
+/// OSError subclass of its errno (FileNotFoundError, PermissionError, IsADirectoryError,
+/// NotADirectoryError), so that `except FileNotFoundError` works as with open(). errno,
+/// strerror and filename are set as OSError's.
 void register_io_errors(py::module_& m) {
   static py::handle io_error = py::exception<io::IoError>(m, "IoError", PyExc_OSError).release();
   static std::map<int, py::handle> by_errno;
-  // OSError's str() would be "[Errno 2] No such file or directory" once errno is set: the
-  // message, which names the path and what failed, stays what str() gives.
-  py::setattr(io_error, "__str__", py::eval("lambda self: str(self.args[0]) if self.args else ''"));
+  py::exec(kIoErrorMethods, m.attr("__dict__"));
+  py::setattr(io_error, "__str__", m.attr("_io_error_str"));
+  py::setattr(io_error, "__reduce__", m.attr("_io_error_reduce"));
   const auto subclass = [&](const char* name, PyObject* builtin, std::initializer_list<int> codes) {
     const std::string qualified = std::string("vbnoise.") + name;
     py::object bases = py::make_tuple(py::handle(io_error), py::handle(builtin));
     PyObject* type = PyErr_NewException(qualified.c_str(), bases.ptr(), nullptr);
     if (type == nullptr) throw py::error_already_set();
-    m.add_object(name, py::handle(type));  // the module holds the reference
+    // Our reference is kept for by_errno; add_object takes one of its own for the module.
+    m.add_object(name, py::handle(type));
     for (int code : codes) by_errno[code] = type;
   };
   subclass("FileNotFoundError", PyExc_FileNotFoundError, {ENOENT});
   subclass("PermissionError", PyExc_PermissionError, {EACCES, EPERM});
   subclass("IsADirectoryError", PyExc_IsADirectoryError, {EISDIR});
-  // The message holds the path's bytes as given: decoded with backslashreplace, a path that is
-  // not UTF-8 keeps its message (register_exception's translator gave an empty one).
+  subclass("NotADirectoryError", PyExc_NotADirectoryError, {ENOTDIR});
   py::register_exception_translator([](std::exception_ptr raised) {
     try {
       if (raised) std::rethrow_exception(raised);
     } catch (const io::IoError& error) {
-      const std::string what = error.what();
-      py::object message = py::reinterpret_steal<py::object>(PyUnicode_DecodeUTF8(
-          what.data(), static_cast<py::ssize_t>(what.size()), "backslashreplace"));
-      const int code = error.error_number();
-      const auto found = by_errno.find(code);
-      const py::handle type = found == by_errno.end() ? io_error : found->second;
-      // One argument, so that str() is the message alone; errno and strerror are set after.
-      py::object instance =
-          py::reinterpret_steal<py::object>(PyObject_CallOneArg(type.ptr(), message.ptr()));
-      if (!instance) return;  // the call's own error stands
-      if (code != 0) {
-        instance.attr("errno") = code;
-        instance.attr("strerror") = std::strerror(code);
-      }
-      PyErr_SetObject(type.ptr(), instance.ptr());
+      raise_io_error(error, by_errno.contains(error.error_number())
+                                ? by_errno.at(error.error_number())
+                                : io_error);
     }
   });
 }

@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -51,6 +52,14 @@ class TempFolder {
   std::filesystem::path path_;
 };
 
+/// A failed write: `error_number` is its errno (ENOSPC for a short write, which sets none: a
+/// full disk).
+[[noreturn]] void throw_write_error(const std::filesystem::path& path, int error_number) {
+  if (error_number == 0) error_number = EIO;
+  throw io::IoError(fmt::format("{}: write error: {}", path.string(), std::strerror(error_number)),
+                    error_number);
+}
+
 /// Appends `bytes` to `path`; counts the bytes written.
 void append(const std::filesystem::path& path, std::string_view bytes, std::uint64_t& written) {
   if (bytes.empty()) return;
@@ -58,12 +67,7 @@ void append(const std::filesystem::path& path, std::string_view bytes, std::uint
   const bool ok =
       file != nullptr && std::fwrite(bytes.data(), 1, bytes.size(), file) == bytes.size();
   const bool closed = file != nullptr && std::fclose(file) == 0;
-  if (!ok || !closed) {
-    const int error_number = errno;
-    throw io::IoError(
-        fmt::format("{}: write error: {}", path.string(), std::strerror(error_number)),
-        error_number);
-  }
+  if (!ok || !closed) throw_write_error(path, errno);
   written += bytes.size();
 }
 
@@ -249,13 +253,9 @@ void read_doubles(int fd, const std::filesystem::path& path, std::uint64_t begin
 void write_doubles(int fd, const std::filesystem::path& path, std::uint64_t begin,
                    std::span<const double> values) {
   const auto bytes = static_cast<ssize_t>(values.size() * sizeof(double));
-  if (::pwrite(fd, values.data(), values.size() * sizeof(double),
-               static_cast<off_t>(begin * sizeof(double))) != bytes) {
-    const int error_number = errno;
-    throw io::IoError(
-        fmt::format("{}: write error: {}", path.string(), std::strerror(error_number)),
-        error_number);
-  }
+  const ssize_t done = ::pwrite(fd, values.data(), values.size() * sizeof(double),
+                                static_cast<off_t>(begin * sizeof(double)));
+  if (done != bytes) throw_write_error(path, done < 0 ? errno : ENOSPC);
 }
 
 /// The fit records of a file of them (none when it was never written), `chunk` at a time.
@@ -276,12 +276,10 @@ void visit_records(const std::filesystem::path& path, std::size_t chunk, const F
 void scatter_doubles(int fd, const std::filesystem::path& path, std::span<const std::uint64_t> ids,
                      std::span<const double> values) {
   for (std::size_t j = 0; j < ids.size(); ++j) {
-    if (::pwrite(fd, &values[j], sizeof(double), static_cast<off_t>(ids[j] * sizeof(double))) !=
-        static_cast<ssize_t>(sizeof(double))) {
-      const int error_number = errno;
-      throw io::IoError(
-          fmt::format("{}: write error: {}", path.string(), std::strerror(error_number)),
-          error_number);
+    const ssize_t done =
+        ::pwrite(fd, &values[j], sizeof(double), static_cast<off_t>(ids[j] * sizeof(double)));
+    if (done != static_cast<ssize_t>(sizeof(double))) {
+      throw_write_error(path, done < 0 ? errno : ENOSPC);
     }
   }
 }

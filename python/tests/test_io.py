@@ -1,5 +1,7 @@
 """vbnoise.read and vbnoise.write: every attribute the readers keep, in its type."""
+import copy
 import errno
+import pickle
 
 import numpy as np
 import pytest
@@ -53,9 +55,23 @@ def test_errors(tmp_path):
     assert isinstance(missing.value, vbnoise.IoError)
     assert missing.value.errno == errno.ENOENT
     assert str(missing.value) == f"{tmp_path / 'missing.xyz'}: no such file"
+    assert missing.value.filename == str(tmp_path / "missing.xyz")
+    # A pickle (a process pool's result) or a copy keeps errno, strerror and filename.
+    for again in (pickle.loads(pickle.dumps(missing.value)), copy.deepcopy(missing.value)):
+        assert type(again) is type(missing.value)
+        assert (again.errno, again.strerror, again.filename, str(again)) == (
+            missing.value.errno, missing.value.strerror, missing.value.filename,
+            str(missing.value))
+    (tmp_path / "file.txt").write_text("")
+    with pytest.raises(NotADirectoryError):
+        vbnoise.read(tmp_path / "file.txt" / "x.xyz")
+    # Built by a user as OSError is, it reads as OSError does.
+    assert str(vbnoise.IoError(2, "No such file", "f.ply")) == "[Errno 2] No such file: 'f.ply'"
     (tmp_path / "folder.ply").mkdir()
     with pytest.raises(IsADirectoryError):
         vbnoise.read(tmp_path / "folder.ply")
+    with pytest.raises(IsADirectoryError):
+        vbnoise.write(tmp_path / "folder.ply", {"positions": np.zeros((3, 3))})
     with pytest.raises(FileNotFoundError):
         vbnoise.write(tmp_path / "no" / "such" / "folder.ply", {"positions": np.zeros((3, 3))})
     # A file whose content is at fault has no errno.

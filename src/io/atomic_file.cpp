@@ -33,12 +33,12 @@ void check_writable(const std::filesystem::path& path) {
   std::error_code error;
   const auto status = std::filesystem::status(folder, error);
   if (status.type() == std::filesystem::file_type::not_found) {
-    fail(target, fmt::format("the output folder {} does not exist", folder.string()));
+    fail(target, fmt::format("the output folder {} does not exist", folder.string()), ENOENT);
   }
   if (!std::filesystem::is_directory(status)) {
-    fail(target, fmt::format("the output folder {} is not a folder", folder.string()));
+    fail(target, fmt::format("the output folder {} is not a folder", folder.string()), ENOTDIR);
   }
-  if (std::filesystem::is_directory(target, error)) fail(path, "cannot write: is a folder");
+  if (std::filesystem::is_directory(target, error)) fail(path, "cannot write: is a folder", EISDIR);
   // Creating the temporary is the only test that permissions, read-only mounts and root agree on.
   std::filesystem::path temp;
   std::fclose(create_temp_file(target, temp));
@@ -139,7 +139,9 @@ void AtomicFileWriter::commit() {
   if (committed_) return;
   std::error_code error;
   std::filesystem::rename(temp_, replaced_, error);
-  if (error) fail(target_, fmt::format("cannot replace the file: {}", error.message()));
+  if (error) {
+    fail(target_, fmt::format("cannot replace the file: {}", error.message()), error.value());
+  }
   forget_temporary(temp_);
   committed_ = true;
 }

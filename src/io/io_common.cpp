@@ -17,7 +17,7 @@
 namespace vbnoise::io::detail {
 
 void fail(const std::filesystem::path& path, const std::string& message, int error_number) {
-  throw IoError(path.string() + ": " + message, error_number);
+  throw IoError(path.string() + ": " + message, error_number, path);
 }
 
 void fail_errno(const std::filesystem::path& path, std::string_view what, int error_number) {
@@ -55,7 +55,9 @@ void check_unchanged_size(const std::filesystem::path& path, std::FILE* file,
 std::string read_file_bytes(const std::filesystem::path& path) {
   std::error_code error;
   const auto status = std::filesystem::status(path, error);
-  if (status.type() == std::filesystem::file_type::not_found) fail(path, "no such file", ENOENT);
+  if (status.type() == std::filesystem::file_type::not_found) {
+    fail(path, "no such file", error ? error.value() : ENOENT);  // ENOTDIR: "file.txt/a.ply"
+  }
   if (std::filesystem::is_directory(status)) fail(path, "cannot open: is a directory", EISDIR);
   std::unique_ptr<std::FILE, FileCloser> file(std::fopen(path.c_str(), "rb"));
   if (!file) fail_errno(path, "cannot open", errno);

@@ -78,7 +78,8 @@ void OutputSet::write(const std::filesystem::path& target,
     const std::string message = error.what();
     const std::string prefix = path.string() + ": ";
     if (path == target || message.rfind(prefix, 0) != 0) throw;
-    throw IoError(target.string() + ": " + message.substr(prefix.size()), error.error_number());
+    throw IoError(target.string() + ": " + message.substr(prefix.size()), error.error_number(),
+                  target);
   }
 }
 

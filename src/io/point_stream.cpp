@@ -139,7 +139,9 @@ void open_file(StreamSource& source) {
   const std::filesystem::path& path = source.path;
   std::error_code error;
   const auto status = std::filesystem::status(path, error);
-  if (status.type() == std::filesystem::file_type::not_found) fail(path, "no such file", ENOENT);
+  if (status.type() == std::filesystem::file_type::not_found) {
+    fail(path, "no such file", error ? error.value() : ENOENT);  // ENOTDIR: "file.txt/a.ply"
+  }
   if (std::filesystem::is_directory(status)) fail(path, "cannot open: is a directory", EISDIR);
   source.fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
   if (source.fd < 0) fail_errno(path, "cannot open", errno);

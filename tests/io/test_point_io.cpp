@@ -49,6 +49,16 @@ TEST(PointIo, ASystemCallsFailureCarriesItsErrnoAndAFilesContentNone) {
   PointCloud cloud;
   cloud.positions = {Eigen::Vector3d(1, 2, 3)};
   EXPECT_EQ(error_number_of([&] { io::write_ply(dir / "no" / "folder.ply", cloud); }), ENOENT);
+  // A part of the path that is a file, as open() says; writing over a folder.
+  EXPECT_EQ(error_number_of([&] { read_point_cloud(dir / "bad.xyz" / "x.ply"); }), ENOTDIR);
+  EXPECT_EQ(error_number_of([&] { io::write_ply(dir / "folder.xyz", cloud); }), EISDIR);
+  // The error names its file for a caller that wants it alone (Python's filename).
+  try {
+    read_point_cloud(dir / "bad.xyz");
+    ADD_FAILURE() << "expected an IoError";
+  } catch (const io::IoError& error) {
+    EXPECT_EQ(error.path(), dir / "bad.xyz");
+  }
 }
 
 TEST(PointIo, EmptyFileContainsNoPoints) {

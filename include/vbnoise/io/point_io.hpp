@@ -15,15 +15,19 @@ namespace vbnoise::io {
 /// Thrown for unreadable, malformed or unsupported input and for failed writes. what() is one
 /// line that names the file and the problem, e.g. "bunny.ply: truncated binary body at vertex 17".
 /// error_number() is the errno of the system call that failed (ENOENT for a missing file, EACCES,
-/// EISDIR, ENOSPC ...), or 0 when the file's content is at fault.
+/// EISDIR, ENOSPC ...), or 0 when the file's content is at fault. path() is the file named first
+/// in what(), where the thrower knows it (every reader and writer does), else empty.
 class IoError : public std::runtime_error {
  public:
-  explicit IoError(const std::string& message, int error_number = 0)
-      : std::runtime_error(message), error_number_(error_number) {}
+  explicit IoError(const std::string& message, int error_number = 0,
+                   std::filesystem::path path = {})
+      : std::runtime_error(message), error_number_(error_number), path_(std::move(path)) {}
   int error_number() const noexcept { return error_number_; }
+  const std::filesystem::path& path() const noexcept { return path_; }
 
  private:
   int error_number_ = 0;
+  std::filesystem::path path_;
 };
 
 /// Reads a point set; the format follows the extension (case-insensitive):
