@@ -143,6 +143,7 @@ def row(model, set_name, method, estimate, comparison, clean_d):
     if comparison is not None:
         rms = comparison["displacement_rms"]
         r.update(rms=rms / clean_d if rms is not None else None, bias=comparison["bias"],
+                 rms_bias=comparison.get("rms_bias"),
                  pearson=comparison["pearson"], spearman=comparison["spearman"],
                  medrel=comparison["median_relative_error"],
                  rmse=comparison["rmse_over_d"] * ratio,
@@ -222,8 +223,8 @@ def set_table(results, set_name):
 
 
 def d_table(results, set_name="D"):
-    header = ["model", "method", "normals", "mean (var)", "realised RMS", "bias", "Pearson",
-              "Spearman", "median rel. error", "RMSE"]
+    header = ["model", "method", "normals", "mean (var)", "realised RMS", "bias of the RMS",
+              "Pearson", "Spearman", "median rel. error", "RMSE"]
     rows = []
     for model in model_order(results, [set_name]):
         rs = pick(results, model=model, set=set_name)
@@ -231,7 +232,7 @@ def d_table(results, set_name="D"):
         best_m = min(r["medrel"] for r in rs)
         for r in rs:
             rows.append([r["label"], r["method"], r["normals"], f"{r['mean']:.3f} ({r['var']:.4f})",
-                         fmt(r["rms"]), pct(r["bias"]),
+                         fmt(r["rms"]), pct(r["rms_bias"]),
                          f"**{fmt(r['pearson'])}**" if r["pearson"] == best_p else fmt(r["pearson"]),
                          fmt(r["spearman"]),
                          f"**{fmt(r['medrel'])}**" if r["medrel"] == best_m else fmt(r["medrel"]),
@@ -493,7 +494,9 @@ def document(results, bunny, cmp, checks, have_data, data, seconds, reuse):
   *noisy* points. Every mean, variance, RMS and RMSE below is converted to units of the
   **clean d**.
 - **Realised RMS** is the RMS of the displacements actually applied (after cancelling the
-  largest 1%); **bias** = mean per-point estimate / realised RMS − 1 (`vbnoise compare`).
+  largest 1%); **bias** = mean per-point estimate / realised RMS − 1 (`vbnoise compare`); for
+  set D, whose noise varies, the **bias of the RMS** = RMS of the estimate / realised RMS − 1
+  instead (the mean of an estimate that follows the noise reads below the RMS there).
 - **Pearson, Spearman** correlate estimate and truth per point (set D); **median rel. error** is
   the median of |estimate − truth| / truth; **RMSE** the RMS of estimate − truth.
 - **Bold** marks the best method of a row (lowest mean at set 0, lowest |bias|, highest

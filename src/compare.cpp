@@ -100,9 +100,12 @@ void set_moments_over_d(const Pairs& pairs, double d, ComparisonMetrics& m) {
 }
 
 void set_bias(const Pairs& pairs, bool has_displacement, ComparisonMetrics& m) {
+  if (pairs.estimate.empty()) return;
   if (has_displacement) m.displacement_rms = root_mean_square(pairs.displacement);
   const double reference = has_displacement ? *m.displacement_rms : m.mean_truth;
-  if (reference > 0.0 && !pairs.estimate.empty()) m.bias = m.mean_estimate / reference - 1.0;
+  if (reference > 0.0) m.bias = m.mean_estimate / reference - 1.0;
+  const double rms_reference = has_displacement ? reference : root_mean_square(pairs.truth);
+  if (rms_reference > 0.0) m.rms_bias = root_mean_square(pairs.estimate) / rms_reference - 1.0;
 }
 
 /// True when every value equals the first (exactly: round-off in a mean must not make a

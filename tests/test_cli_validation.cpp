@@ -290,6 +290,9 @@ TEST(CliValidation, CompareEstimateWithTheTruth) {
   EXPECT_GT(json["spearman"].get<double>(), 0.5);
   EXPECT_LT(std::abs(json["bias"].get<double>()), 0.3);
   EXPECT_EQ(json["bias_reference"], "displacement_rms");
+  // For a ramp the bias of the RMS reads above the bias of the mean (RMS > mean).
+  EXPECT_GT(json["rms_bias"].get<double>(), json["bias"].get<double>());
+  EXPECT_THAT(result.out, HasSubstr("bias of the RMS:"));
 }
 
 TEST(CliValidation, CompareConstantTruthHasNoCorrelation) {
@@ -331,6 +334,17 @@ TEST(CliValidation, CompareRefusesMismatches) {
                     (dir / "missing" / "m.json").string()});
   EXPECT_EQ(result.exit_code, 1);
   EXPECT_FALSE(std::filesystem::exists(dir / "missing"));
+  // Every pair has a NaN (only outliers, whose truth is NaN): nothing to compare. It printed a
+  // perfect-looking RMSE of 0 and exit 0.
+  const auto outliers = dir / "outliers.ply";
+  ASSERT_EQ(run_cli({"generate", "-o", outliers.string(), "--points", "200", "--outliers", "1"})
+                .exit_code,
+            0);
+  result = run_cli({"compare", outliers.string(), outliers.string(), "--estimate-field",
+                    "scalar_outlier", "--json", (dir / "none.json").string()});
+  EXPECT_EQ(result.exit_code, 1);
+  EXPECT_THAT(result.err, HasSubstr("no point has a finite scalar_outlier and scalar_true_sigma"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "none.json"));
 }
 
 TEST(CliValidation, RenderWritesPngs) {

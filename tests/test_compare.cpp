@@ -139,6 +139,36 @@ TEST(Compare, BiasAgainstTheDisplacementRms) {
   EXPECT_NEAR(*m.median_relative_error, (1.0 / 3 + 0.5) / 2, 1e-15);
 }
 
+TEST(Compare, ThePerfectEstimateOfARampHasNoBiasOfTheRms) {
+  // A noise rising from 0 to 4 over the points, read exactly: the mean of the estimate is below
+  // the RMS of the noise (Jensen), so bias reads low; the bias of the RMS is 0.
+  std::vector<double> truth(1001);
+  for (std::size_t i = 0; i < truth.size(); ++i) truth[i] = 4.0 * double(i) / 1000.0;
+  const ComparisonMetrics m = compare_estimate(truth, truth, 1.0);
+  ASSERT_TRUE(m.bias && m.rms_bias);
+  EXPECT_DOUBLE_EQ(*m.bias, 0.0);  // against the mean truth, without displacements
+  EXPECT_NEAR(*m.rms_bias, 0.0, 1e-15);
+  // With displacements whose RMS is the truth's: bias -13.4%.
+  const ComparisonMetrics d = compare_estimate(truth, truth, 1.0, truth);
+  // mean(t^2) = 16 * sum(i^2) / (1000^2 * 1001) = 16 * 2001 / 6000.
+  EXPECT_NEAR(*d.bias, 2.0 / std::sqrt(16.0 * 2001.0 / 6000.0) - 1.0, 1e-12);
+  EXPECT_NEAR(*d.rms_bias, 0.0, 1e-15);
+  // A constant 10% high: both read +10%.
+  std::vector<double> high(truth);
+  for (double& v : high) v *= 1.1;
+  EXPECT_NEAR(*compare_estimate(high, truth, 1.0, truth).rms_bias, 0.1, 1e-12);
+}
+
+TEST(Compare, NoFinitePairHasNoBias) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const ComparisonMetrics m = compare_estimate(
+      std::vector<double>{nan, nan}, std::vector<double>{1, 2}, 1.0, std::vector<double>{1, -1});
+  EXPECT_EQ(m.points, 0u);
+  EXPECT_FALSE(m.bias);
+  EXPECT_FALSE(m.rms_bias);
+  EXPECT_FALSE(m.displacement_rms);
+}
+
 TEST(Compare, MomentsOverD) {
   const ComparisonMetrics m =
       compare_estimate(std::vector<double>{1, 3}, std::vector<double>{1, 1}, 2.0);

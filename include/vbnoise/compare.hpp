@@ -28,8 +28,12 @@ struct ComparisonMetrics {
   double mean_truth = 0.0;                 // input units
   std::optional<double> displacement_rms;  // RMS of the applied displacements, input units
   /// mean(estimate) / reference - 1, where the reference is the displacement RMS when
-  /// displacements are given, else the mean truth. Empty when the reference is 0.
+  /// displacements are given, else the mean truth. Empty when the reference is 0. For a noise
+  /// that varies over the points (a ramp) a perfect estimate reads low here (RMS > mean).
   std::optional<double> bias;
+  /// RMS(estimate) / reference - 1, the reference the displacement RMS, else the truth's RMS:
+  /// 0 for a perfect estimate of a noise that varies over the points too. Empty as bias.
+  std::optional<double> rms_bias;
   std::optional<double> pearson;   // empty when either side is constant or fewer than 2 pairs
   std::optional<double> spearman;  // Pearson of the average ranks (ties share their mean rank)
   /// median over points with truth > 0 of |estimate - truth| / truth; empty when there are none.

@@ -79,6 +79,7 @@ nlohmann::ordered_json metrics_json(const CompareArgs& args, const ComparisonMet
           {"displacement_rms", optional_json(m.displacement_rms)},
           {"bias", optional_json(m.bias)},
           {"bias_reference", m.displacement_rms ? "displacement_rms" : "mean_truth"},
+          {"rms_bias", optional_json(m.rms_bias)},
           {"pearson", optional_json(m.pearson)},
           {"spearman", optional_json(m.spearman)},
           {"median_relative_error", optional_json(m.median_relative_error)},
@@ -115,13 +116,15 @@ std::string metrics_text(const CompareArgs& args, const ComparisonMetrics& m) {
       "estimate/d:         mean {:.4f}  variance {:.4f}\n"
       "displacement RMS:   {}\n"
       "bias:               {} (mean estimate / {} - 1)\n"
+      "bias of the RMS:    {} (RMS of the estimate / {} - 1: for a noise that varies)\n"
       "pearson:            {}\n"
       "spearman:           {}\n"
       "median rel. error:  {} (median of |estimate - truth| / truth)\n"
       "RMSE/d:             {:.4f}\n",
       args.estimate, args.estimate_field, args.truth, args.truth_field, m.points, m.skipped,
       m.mean_spacing, m.mean_estimate_over_d, m.variance_estimate_over_d, displacement_text(m),
-      optional_text(m.bias, "{:+.4f}"), reference, correlation_text(m.pearson),
+      optional_text(m.bias, "{:+.4f}"), reference, optional_text(m.rms_bias, "{:+.4f}"),
+      m.displacement_rms ? "displacement RMS" : "RMS truth", correlation_text(m.pearson),
       correlation_text(m.spearman), optional_text(m.median_relative_error, "{:.4f}"),
       m.rmse_over_d);
   return text + profile_text(m);
@@ -169,6 +172,12 @@ int run_compare(const CompareArgs& args) {
       compare_estimate(estimated, true_sigma, d,
                        displacement != nullptr ? std::span<const double>(displacement->values)
                                                : std::span<const double>());
+  if (metrics.points == 0) {
+    throw io::IoError(
+        fmt::format("{} and {}: no point has a finite {} and {}{}: nothing to compare",
+                    args.estimate, args.truth, args.estimate_field, args.truth_field,
+                    displacement != nullptr ? " and displacement" : ""));
+  }
   if (!args.json.empty())
     io::write_file_atomically(args.json, {metrics_json(args, metrics).dump(2), "\n"});
   fmt::print("{}", metrics_text(args, metrics));
