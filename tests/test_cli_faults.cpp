@@ -374,6 +374,41 @@ TEST(CliFaults, ASecondSignalRemovesTheTemporaryBesideTheOutput) {
   EXPECT_EQ(entries(dir.path()), (std::vector<std::string>{"in.ply", "run.err", "run.out"}));
 }
 
+TEST(CliFaults, ASignalToACommandWithoutProgressReportsRemovesItsTemporary) {
+  // These commands have no progress reports to stop at: a signal ends them at once, and their
+  // writer's temporary beside -o (23 MB for 2 million points) was left behind. The run is
+  // stopped while the temporary exists, signalled, and continued; should the write have ended
+  // between the look and the stop, it is tried again.
+  TempDir dir;
+  const auto noisy = dir / "big.ply";
+  for (int attempt = 0; attempt < 3; ++attempt) {
+    for (const auto& name : entries(dir.path())) std::filesystem::remove(dir / name);
+    Background run({"generate", "-o", noisy.string(), "--points", "1000000"}, dir.path(), "run");
+    const auto staged = [&] {
+      for (const auto& name : entries(dir.path())) {
+        if (name.starts_with(".big.ply.tmp-")) return true;
+      }
+      return false;
+    };
+    const auto give_up = Clock::now() + std::chrono::seconds(120);
+    while (!staged() && !std::filesystem::exists(noisy) && Clock::now() < give_up) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    kill(run.pid(), SIGSTOP);
+    if (!staged()) {  // written already: try again
+      kill(run.pid(), SIGKILL);
+      run.wait();
+      continue;
+    }
+    kill(run.pid(), SIGTERM);
+    kill(run.pid(), SIGCONT);
+    EXPECT_EQ(run.wait(), 128 + SIGTERM);
+    EXPECT_EQ(entries(dir.path()), (std::vector<std::string>{"run.err", "run.out"}));
+    return;
+  }
+  GTEST_SKIP() << "the write ended before the run could be stopped, three times";
+}
+
 // ---------------------------------------------------------------- concurrent writers
 
 TEST(CliFaults, TwoRunsWritingOneOutputLeaveOneWholeOutput) {

@@ -26,7 +26,35 @@ TEST(CliFit, NoSubcommandOrUnknownOptionIsAUsageError) {
   EXPECT_EQ(run_cli({}).exit_code, 2);
   EXPECT_EQ(run_cli({"fit", "--no-such-option"}).exit_code, 2);
   EXPECT_EQ(run_cli({"fit", "--demo", "--selection", "best"}).exit_code, 2);
-  EXPECT_EQ(run_cli({"fit"}).exit_code, 2);  // neither FILE nor --demo
+  EXPECT_EQ(run_cli({"fit"}).exit_code, 2);                          // neither FILE nor --demo
+  EXPECT_EQ(run_cli({"fit", "--demo", "--r", "nan"}).exit_code, 2);  // it meant the default
+  EXPECT_EQ(run_cli({"fit", "--demo", "--r", "0"}).exit_code, 2);
+  TempDir dir;
+  write_text(dir / "p.xyz", "0 0 0\n");
+  EXPECT_EQ(run_cli({"fit", (dir / "p.xyz").string(), "--demo"}).exit_code, 2);  // FILE ignored
+}
+
+TEST(CliFit, PointsOutsideTheSquareAreLeftOut) {
+  // They were clamped onto the square's border and fitted there: --r 1e-9 read sigma 0.16 of a
+  // 0.05 noise, status ok.
+  TempDir dir;
+  std::string text;
+  for (const Eigen::Vector3d& p : wavy_surface_samples(130, 0.05, 3)) {
+    text += fmt::format("{:.17g} {:.17g} {:.17g}\n", p.x(), p.y(), p.z());
+  }
+  text += "5 5 3\n-5 0 -3\n";  // far outside [-1, 1]^2, far off the surface
+  write_text(dir / "surface.xyz", text);
+  const CliResult result = run_cli({"fit", (dir / "surface.xyz").string(), "--r", "1"});
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  EXPECT_THAT(result.out, HasSubstr("points: 130 (2 outside [-r, r]^2 left out)"));
+  // The same sigma as the 130 points alone give.
+  write_text(dir / "inside.xyz", text.substr(0, text.find("5 5 3")));
+  const CliResult inside = run_cli({"fit", (dir / "inside.xyz").string(), "--r", "1"});
+  const auto sigma_of = [](const std::string& out) { return out.substr(out.find("sigma: ")); };
+  EXPECT_EQ(sigma_of(result.out), sigma_of(inside.out));
+  const CliResult none = run_cli({"fit", (dir / "surface.xyz").string(), "--r", "1e-9"});
+  EXPECT_EQ(none.exit_code, 1);
+  EXPECT_THAT(none.out, HasSubstr("status: too_few_points"));
 }
 
 TEST(CliFit, DemoPrintsEveryTriedLatticeAndSelectsSix) {

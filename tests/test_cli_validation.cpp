@@ -200,6 +200,12 @@ TEST(CliValidation, BadCommandLines) {
       {"render", input.string(), "-o", (dir / "x.jpg").string()},
       {"render", input.string(), "-o", (dir / "x.png").string(), "--range", "2:1"},
       {"compare", input.string()},
+      // NaN passed CLI11's ranges: a NaN --cancel crashed, a NaN --outliers meant 0.
+      {"generate", "-o", (dir / "x.ply").string(), "--cancel", "nan"},
+      {"perturb", input.string(), "-o", (dir / "x.ply").string(), "--cancel", "nan"},
+      {"perturb", input.string(), "-o", (dir / "x.ply").string(), "--outliers", "nan"},
+      {"generate", "-o", (dir / "x.ply").string(), "--outliers", "inf"},
+      {"generate", "-o", (dir / "x.ply").string(), "--points", "1"},  // no d to measure
   };
   for (const auto& args : usages) {
     const CliResult result = run_cli(args);

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "commands.hpp"
+#include "finite_range.hpp"
 #include "vbnoise/box.hpp"
 #include "vbnoise/estimate.hpp"
 #include "vbnoise/io/point_io.hpp"
@@ -37,8 +38,20 @@ double footprint_radius(const std::vector<Eigen::Vector3d>& points) {
   return radius;
 }
 
-void print_fit(const HeightFieldFit& fit, std::size_t count, double radius) {
-  fmt::print("points: {}\nr: {:.6g}\n", count, radius);
+/// The points inside the square [-r, r]^2: the B-spline basis clamps any other onto the square's
+/// border, where it would be fitted as if it lay there.
+std::vector<Eigen::Vector3d> inside_square(const std::vector<Eigen::Vector3d>& points, double r) {
+  std::vector<Eigen::Vector3d> inside;
+  for (const Eigen::Vector3d& p : points) {
+    if (std::abs(p.x()) <= r && std::abs(p.y()) <= r) inside.push_back(p);
+  }
+  return inside;
+}
+
+void print_fit(const HeightFieldFit& fit, std::size_t count, std::size_t outside, double radius) {
+  fmt::print("points: {}", count);
+  if (outside > 0) fmt::print(" ({} outside [-r, r]^2 left out)", outside);
+  fmt::print("\nr: {:.6g}\n", radius);
   fmt::print("{:>4}  {:>14}  {:>16}  {:>10}  {}\n", "m", "sigma", "C_KL", "iterations", "selected");
   for (const LatticeTrial& trial : fit.trials) {
     fmt::print("{:>4}  {:>14.6g}  {:>16.8g}  {:>10}  {}\n", trial.m, trial.sigma, trial.c_kl,
@@ -76,8 +89,9 @@ int run_fit(const FitArgs& args) {
   }
   const double default_radius = args.demo ? 1.0 : footprint_radius(points);  // demo: [-1, 1]^2
   const double radius = args.radius > 0.0 ? args.radius : default_radius;
-  const HeightFieldFit fit = fit_height_field(points, radius, options);
-  print_fit(fit, points.size(), radius);
+  const std::vector<Eigen::Vector3d> inside = inside_square(points, radius);
+  const HeightFieldFit fit = fit_height_field(inside, radius, options);
+  print_fit(fit, inside.size(), points.size() - inside.size(), radius);
   if (fit.status != FitStatus::ok) {
     fmt::print(stderr, "vbnoise fit: error: {}: no estimate ({})\n",
                args.demo ? "demo" : args.input, to_string(fit.status));
@@ -92,13 +106,17 @@ Command add_fit_command(CLI::App& app) {
   auto args = std::make_shared<FitArgs>();
   CLI::App* fit = app.add_subcommand(
       "fit", "Fit one VB B-spline height field to an 'x y z' file already in a local frame");
-  fit->add_option("FILE", args->input, "Points x y z (text, PLY, ...), z along the normal");
+  CLI::Option* file =
+      fit->add_option("FILE", args->input, "Points x y z (text, PLY, ...), z along the normal");
   fit->add_option("--r", args->radius,
-                  "Half side of the square domain [-r, r]^2 (default: max |x|, |y|)")
-      ->check(CLI::PositiveNumber);
-  fit->add_option("--selection", args->selection, "Lattice selection: first-increase | exhaustive")
+                  "Half side of the square domain [-r, r]^2; points outside it are left out "
+                  "(default: max |x|, |y|)")
+      ->check(positive_finite());
+  fit->add_option("--selection", args->selection,
+                  "Lattice selection: first-increase | exhaustive (default first-increase)")
       ->check(CLI::IsMember({"first-increase", "exhaustive"}));
-  fit->add_flag("--demo", args->demo, "Fit a generated wavy surface with known noise 0.05");
+  fit->add_flag("--demo", args->demo, "Fit a generated wavy surface with known noise 0.05")
+      ->excludes(file);
   return {fit, [args] { return run_fit(*args); }};
 }
 

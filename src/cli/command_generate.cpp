@@ -58,8 +58,9 @@ Command add_generate_command(CLI::App& app) {
   cmd->add_option("-o,--output", args->output,
                   "Output PLY with scalar_true_sigma and scalar_displacement")
       ->required();
-  cmd->add_option("--points", args->points, "Number of points (default 20000)")
-      ->check(CLI::Range(1, 100000000));
+  // At least 2: d, the unit of the noise, is a distance between points.
+  cmd->add_option("--points", args->points, "Number of points, 2 or more (default 20000)")
+      ->check(CLI::Range(2, 100000000));
   add_noise_options(*cmd, args->noise);
   return {cmd, [args] { return run_generate(*args); }};
 }

@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "distinct_paths.hpp"
+#include "finite_range.hpp"
 
 namespace vbnoise::cli {
 
@@ -44,16 +45,16 @@ void add_estimate_options(CLI::App& cmd, EstimateArgs& args) {
       ->check(CLI::Range(1, 2));
   cmd.add_option("--diff-weight-radius", args.diff_weight_radius,
                  "diff: support of the bell that weighs a fit's points, units of r (default 4)")
-      ->check(CLI::Range(kMinWeightRadius, kMaxBellRadius));
+      ->check(finite_range(kMinWeightRadius, kMaxBellRadius));
   cmd.add_option("--diff-merge-radius", args.diff_merge_radius,
                  "diff: support of the bell that merges a fit into its points, units of r "
                  "(default 2.83; vb's is 1)")
-      ->check(CLI::Range(1.0, kMaxBellRadius));
+      ->check(finite_range(1.0, kMaxBellRadius));
   cmd.add_option("--diff-sheet-split", args.diff_sheet_split,
                  "diff: keep only the centre's wall of a thin shell when the heights about "
                  "their quadric split in two groups leaving less than this share of their sum "
                  "of squares within them (default 0.25; 0 never splits)")
-      ->check(CLI::Range(0.0, kMaxSheetSplit));
+      ->check(finite_range(0.0, kMaxSheetSplit));
   cmd.add_option("--fits", args.fits_csv, "Write one CSV row per local fit");
   cmd.add_option("--json", args.json, "Write the summary as JSON");
   cmd.add_option("--classes", args.classes,

@@ -38,17 +38,30 @@ std::string describe(int signal) {
 
 Interrupted::Interrupted(int signal) : std::runtime_error(describe(signal)), signal_(signal) {}
 
-void install_interrupt_handlers() {
+namespace {
+
+/// `handler` for SIGINT and SIGTERM, both blocked while it runs.
+void install(void (*handler)(int), int flags) {
   struct sigaction action {};
-  action.sa_handler = record_signal;
-  // Both blocked while it runs: a second signal waits until it has installed stop_at_once.
+  action.sa_handler = handler;
   sigemptyset(&action.sa_mask);
   sigaddset(&action.sa_mask, SIGINT);
   sigaddset(&action.sa_mask, SIGTERM);
-  // Reads and writes in progress go on and finish whole; record_signal resets both handlers.
-  action.sa_flags = SA_RESTART;
+  action.sa_flags = flags;
   sigaction(SIGINT, &action, nullptr);
   sigaction(SIGTERM, &action, nullptr);
+}
+
+}  // namespace
+
+void install_interrupt_handlers() {
+  // Both blocked while it runs: a second signal waits until it has installed stop_at_once.
+  // Reads and writes in progress go on and finish whole; record_signal resets both handlers.
+  install(record_signal, SA_RESTART);
+}
+
+void install_stop_handlers() {
+  install(stop_at_once, 0);
 }
 
 int received_signal() {

@@ -23,6 +23,12 @@ class Interrupted : public std::runtime_error {
 /// Routes SIGINT and SIGTERM to the recording handler for this process's lifetime.
 void install_interrupt_handlers();
 
+/// For the commands with no progress reports to stop at (generate, perturb, compare, render,
+/// fit): SIGINT and SIGTERM remove the temporaries beside the outputs and end the process at once
+/// by the signal's default action, as a second signal does. main installs them for every command;
+/// estimate replaces them with install_interrupt_handlers().
+void install_stop_handlers();
+
 /// The signal received since install_interrupt_handlers(), or 0.
 int received_signal();
 

@@ -50,6 +50,9 @@ int main(int argc, char** argv) {
     // --help and --version end here with code 0; every real parse error is a usage error.
     return app.exit(error) == 0 ? vbnoise::cli::kExitOk : vbnoise::cli::kExitUsage;
   }
+  // A signal removes the temporaries beside the outputs and ends the run; estimate installs its
+  // own handlers, which stop at its next progress report.
+  vbnoise::cli::install_stop_handlers();
   for (const vbnoise::cli::Command& command : commands) {
     if (command.app->parsed()) return run_reporting_errors(command);
   }

@@ -1,4 +1,5 @@
 #include "noise_levels.hpp"
+#include "finite_range.hpp"
 
 #include <fmt/core.h>
 
@@ -60,14 +61,14 @@ void add_noise_options(CLI::App& command, NoiseOptions& options) {
   command
       .add_option("--cancel", options.cancel,
                   "Fraction of the largest displacements set to zero (default 0.01)")
-      ->check(CLI::Range(0.0, 1.0));
+      ->check(finite_range(0.0, 1.0));
   command.add_option("--seed", options.seed, "Random seed (default 1)");
   command.add_flag("--normals", options.normals, "Also write the clean surface normals");
   command
       .add_option("--outliers", options.outliers,
                   "Fraction of the points replaced by outliers uniform in the bounding box, "
                   "marked by scalar_outlier = 1 (default 0)")
-      ->check(CLI::Range(0.0, 1.0));
+      ->check(finite_range(0.0, 1.0));
 }
 
 NoiseLevels noise_levels(const NoiseOptions& options) {

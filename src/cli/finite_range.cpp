@@ -1,0 +1,44 @@
+#include "finite_range.hpp"
+
+#include <fmt/format.h>
+
+#include <charconv>
+#include <cmath>
+#include <string>
+
+namespace vbnoise::cli {
+namespace {
+
+/// The value of `text` when it is a finite number whole, else NaN.
+double finite_value(const std::string& text) {
+  double value = 0.0;
+  const char* first = text.data() + (text.starts_with('+') ? 1 : 0);
+  const char* last = text.data() + text.size();
+  const auto [end, error] = std::from_chars(first, last, value);
+  if (error != std::errc() || end != last || !std::isfinite(value)) return std::nan("");
+  return value;
+}
+
+}  // namespace
+
+CLI::Validator finite_range(double lo, double hi) {
+  const std::string description = fmt::format("FINITE in [{:g}, {:g}]", lo, hi);
+  return CLI::Validator(
+      [lo, hi](std::string& text) -> std::string {
+        const double value = finite_value(text);
+        if (value >= lo && value <= hi) return {};
+        return fmt::format("Value {} is not a finite number in [{:g}, {:g}]", text, lo, hi);
+      },
+      description);
+}
+
+CLI::Validator positive_finite() {
+  return CLI::Validator(
+      [](std::string& text) -> std::string {
+        if (finite_value(text) > 0.0) return {};
+        return fmt::format("Value {} is not a finite number above 0", text);
+      },
+      "FINITE > 0");
+}
+
+}  // namespace vbnoise::cli
