@@ -107,6 +107,7 @@ add_executable(vbnoise_cli
   src/cli/command_render.cpp
   src/cli/distinct_paths.cpp
   src/cli/finite_range.cpp
+  src/cli/input_checks.cpp
 )
 set_target_properties(vbnoise_cli PROPERTIES OUTPUT_NAME vbnoise)
 target_link_libraries(vbnoise_cli PRIVATE vbnoise CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json

@@ -88,10 +88,11 @@ Layout layout_for(const RenderOptions& options) {
 }
 
 void check_size(const RenderOptions& options) {
-  const auto valid = [](int pixels) { return pixels >= 16 && pixels <= 16384; };
+  const auto valid = [](int pixels) { return pixels >= kMinImageSide && pixels <= kMaxImageSide; };
   if (!valid(options.width) || !valid(options.height)) {
-    throw std::invalid_argument(fmt::format("image size {} x {}: each side must be in [16, 16384]",
-                                            options.width, options.height));
+    throw std::invalid_argument(fmt::format("image size {} x {}: each side must be in [{}, {}]",
+                                            options.width, options.height, kMinImageSide,
+                                            kMaxImageSide));
   }
 }
 
@@ -102,8 +103,9 @@ std::string format_label(double value) {
 /// Position of `value` in the range, in [0, 1] (0.5 for an empty range), NaN kept.
 double range_fraction(double value, const std::array<double, 2>& range) {
   if (std::isnan(value)) return value;
-  const double span = range[1] - range[0];
-  return span > 0.0 ? std::clamp((value - range[0]) / span, 0.0, 1.0) : 0.5;
+  // In halves: a range of -1e308 to 1e308 spans more than a double holds.
+  const double half_span = range[1] / 2 - range[0] / 2;
+  return half_span > 0.0 ? std::clamp((value / 2 - range[0] / 2) / half_span, 0.0, 1.0) : 0.5;
 }
 
 // --- the point splat -------------------------------------------------------------------------
@@ -225,10 +227,10 @@ void draw_colour_bar(RgbImage& image, const Layout& l, const std::array<double, 
 std::vector<std::size_t> bin_counts(std::span<const double> values,
                                     const std::array<double, 2>& range, int bins) {
   std::vector<std::size_t> counts(bins, 0);
-  const double span = range[1] - range[0];
+  const double half_span = range[1] / 2 - range[0] / 2;  // in halves, as range_fraction
   for (double v : values) {
     if (!std::isfinite(v) || v < range[0] || v > range[1]) continue;
-    const double position = span > 0.0 ? (v - range[0]) / span * bins : 0.0;
+    const double position = half_span > 0.0 ? (v / 2 - range[0] / 2) / half_span * bins : 0.0;
     ++counts[std::clamp(static_cast<int>(position), 0, bins - 1)];
   }
   return counts;

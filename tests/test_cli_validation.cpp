@@ -385,11 +385,31 @@ TEST(CliValidation, RenderFailuresLeaveNoFile) {
   result = run_cli({"render", noisy.string(), "-o", (dir / "missing" / "a.png").string(), "--by",
                     "scalar_true_sigma"});
   EXPECT_EQ(result.exit_code, 1);
-  EXPECT_THAT(result.err, HasSubstr("cannot create"));
+  EXPECT_THAT(result.err, HasSubstr("missing does not exist"));
   result = run_cli(
       {"perturb", (dir / "icosphere.off").string(), "-o", (dir / "missing" / "n.ply").string()});
   EXPECT_EQ(result.exit_code, 1);
   EXPECT_FALSE(std::filesystem::exists(dir / "missing"));
+  // The output folder is checked before the input is read (a missing input here), as estimate
+  // checks it: it was found only after the work.
+  for (const std::vector<std::string>& args :
+       {std::vector<std::string>{"perturb", (dir / "absent.off").string(), "-o",
+                                 (dir / "missing" / "n.ply").string()},
+        {"render", (dir / "absent.ply").string(), "-o", (dir / "missing" / "a.png").string()},
+        {"compare", (dir / "absent.ply").string(), noisy.string(), "--json",
+         (dir / "missing" / "m.json").string()},
+        {"generate", "-o", (dir / "missing" / "g.ply").string()}}) {
+    result = run_cli(args);
+    EXPECT_EQ(result.exit_code, 1) << args[0];
+    EXPECT_THAT(result.err,
+                HasSubstr("the output folder " + (dir / "missing").string() + " does not exist"))
+        << args[0];
+  }
+  // Coordinates out of estimate's range get its error, not "the points coincide (d = 0)".
+  write_text(dir / "huge.xyz", "0 0 0 0 0 1\n1e200 0 0 0 0 1\n0 1e200 0 0 0 1\n");
+  result = run_cli({"perturb", (dir / "huge.xyz").string(), "-o", (dir / "h.ply").string()});
+  EXPECT_EQ(result.exit_code, 1);
+  EXPECT_THAT(result.err, HasSubstr("huge.xyz: the points span 1e+200 units, more than"));
 }
 
 TEST(CliValidation, PerturbSharedMeshes) {

@@ -107,6 +107,18 @@ TEST(Render, RangeClampsTheColours) {
             (std::set<Rgb>{colour_map(0.0), colour_map(0.5), colour_map(1.0)}));
 }
 
+TEST(Render, ARangeWiderThanADoubleHoldsStillColours) {
+  // -1e308 to 1e308: HI - LO overflows to infinity, and every point took the lowest colour.
+  const std::vector<Eigen::Vector3d> positions = {{0, 0, 0}, {1, 0, 0}, {2, 0, 0}};
+  RenderOptions options = small_image();
+  options.view = ViewDirection::y;
+  options.range_lo = -1e308;
+  options.range_hi = 1e308;
+  const RgbImage image = render_points(positions, std::vector<double>{-1e308, 0.0, 1e308}, options);
+  EXPECT_EQ(drawn_colours(image, 0, 320),
+            (std::set<Rgb>{colour_map(0.0), colour_map(0.5), colour_map(1.0)}));
+}
+
 TEST(Render, IsoViewDrawsEveryPoint) {
   std::vector<Eigen::Vector3d> positions;
   std::vector<double> values;
@@ -145,6 +157,8 @@ TEST(Render, DrawText) {
 TEST(Render, BadArguments) {
   RenderOptions options = small_image();
   options.width = 8;
+  EXPECT_THROW(render_points({}, {}, options), std::invalid_argument);
+  options.width = kMinImageSide - 1;  // the plot beside the colour bar would be a pixel wide
   EXPECT_THROW(render_points({}, {}, options), std::invalid_argument);
   EXPECT_THROW(
       render_points(std::vector<Eigen::Vector3d>(2), std::vector<double>(1), small_image()),

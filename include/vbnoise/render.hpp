@@ -35,9 +35,14 @@ struct RgbImage {
 /// and y up, `iso` looks along -(1, 1, 1) with z up.
 enum class ViewDirection { x, y, z, iso };
 
+/// The image sides accepted, pixels: below 200 the plot left beside the colour bar's panel and
+/// margins (about 100 pixels) is too narrow to show anything, and the histogram's labels overlap.
+constexpr int kMinImageSide = 200;
+constexpr int kMaxImageSide = 16384;
+
 /// What to draw and how big. Values outside [range_lo, range_hi] take the end colours.
 struct RenderOptions {
-  int width = 1200, height = 900;           // image size in pixels, each in [16, 16384]
+  int width = 1200, height = 900;           // image size in pixels, each in [kMinImageSide, 16384]
   ViewDirection view = ViewDirection::iso;  // camera direction (render_points only)
   std::optional<double> range_lo;           // colour / histogram range, value units; default:
   std::optional<double> range_hi;           // the finite minimum and maximum of the values

@@ -9,6 +9,7 @@
 
 #include "commands.hpp"
 #include "distinct_paths.hpp"
+#include "input_checks.hpp"
 #include "vbnoise/box.hpp"
 #include "vbnoise/compare.hpp"
 #include "vbnoise/io/point_io.hpp"
@@ -39,6 +40,7 @@ const std::vector<double>& field_values(const std::string& path, const PointClou
 }
 
 double estimate_spacing(const std::string& path, const PointCloud& cloud) {
+  check_coordinates(path, cloud.positions);
   const PointIndex index(cloud.positions);
   const double d = mean_nearest_neighbour_distance(index);
   if (!(d > 0.0)) throw io::IoError(path + ": d = 0 (fewer than 2 points, or all coincide)");
@@ -155,6 +157,7 @@ int run_compare(const CompareArgs& args) {
       return kExitUsage;
     }
   }
+  if (!args.json.empty()) io::check_writable(args.json);  // before the inputs are read
   const PointCloud estimate = io::read_point_cloud(args.estimate);
   const PointCloud truth = io::read_point_cloud(args.truth);
   if (estimate.size() != truth.size()) {

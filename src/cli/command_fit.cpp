@@ -10,6 +10,7 @@
 
 #include "commands.hpp"
 #include "finite_range.hpp"
+#include "input_checks.hpp"
 #include "vbnoise/box.hpp"
 #include "vbnoise/estimate.hpp"
 #include "vbnoise/io/point_io.hpp"
@@ -80,12 +81,7 @@ int run_fit(const FitArgs& args) {
     return kExitUsage;
   } else {
     points = io::read_point_cloud(args.input).positions;
-    const Box box = bounding_box(points);
-    try {
-      check_extent(box.lo, box.hi);  // estimate's limit: squared distances must stay finite
-    } catch (const std::invalid_argument& error) {
-      throw io::IoError(args.input + ": " + error.what());
-    }
+    check_coordinates(args.input, points);  // estimate's limit: squared distances stay finite
   }
   const double default_radius = args.demo ? 1.0 : footprint_radius(points);  // demo: [-1, 1]^2
   const double radius = args.radius > 0.0 ? args.radius : default_radius;

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "commands.hpp"
+#include "distinct_paths.hpp"
 #include "noise_levels.hpp"
 #include "vbnoise/io/point_io.hpp"
 #include "vbnoise/point_index.hpp"
@@ -24,13 +25,12 @@ struct GenerateArgs {
 };
 
 int run_generate(const GenerateArgs& args) {
-  std::string extension = std::filesystem::path(args.output).extension().string();
-  for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  if (extension != ".ply") {
+  if (lower_extension(args.output) != ".ply") {
     fmt::print(stderr, "vbnoise generate: error: -o must name a .ply file, not '{}'\n",
                args.output);
     return kExitUsage;
   }
+  io::check_writable(args.output);  // before the points are made
   const std::uint64_t seed = args.noise.seed;
   const SurfaceSamples clean = args.shape == "sphere" ? sphere_samples(args.points, 1.0, seed)
                                                       : torus_samples(args.points, 1.0, 0.4, seed);

@@ -13,6 +13,7 @@
 
 #include "commands.hpp"
 #include "distinct_paths.hpp"
+#include "input_checks.hpp"
 #include "noise_levels.hpp"
 #include "vbnoise/io/point_io.hpp"
 #include "vbnoise/mesh_sampling.hpp"
@@ -98,6 +99,8 @@ SurfaceSamples sampled_triangles(const std::string& path, const TriangleMesh& me
 CleanSurface read_clean_surface(const PerturbArgs& args) {
   if (is_mesh_file(args.input)) {
     const TriangleMesh mesh = io::read_mesh(args.input);
+    // Before the normals: a 1e200 mesh's triangles would read as of no area.
+    check_coordinates(args.input, mesh.vertices.positions);
     if (!mesh.triangles.empty() && args.sample > 0) {
       return {sampled_triangles(args.input, mesh, args.sample, args.noise.seed),
               fmt::format("samples of the {} triangles of", mesh.triangles.size())};
@@ -113,12 +116,14 @@ CleanSurface read_clean_surface(const PerturbArgs& args) {
           "points (given normals) of"};
 }
 
-/// d of the clean points; fewer than 2 points or all points coinciding are errors.
+/// d of the clean points; fewer than 2 points, coordinates out of estimate's range, or all
+/// points coinciding are errors.
 double clean_spacing(const std::string& path, const SurfaceSamples& clean) {
   if (clean.positions.size() < 2) {
     throw io::IoError(fmt::format("{}: {} point(s): at least 2 are needed to measure d", path,
                                   clean.positions.size()));
   }
+  check_coordinates(path, clean.positions);
   const PointIndex index(clean.positions);
   const double d = mean_nearest_neighbour_distance(index);
   if (!(d > 0.0)) throw io::IoError(path + ": the points coincide (d = 0)");
@@ -135,6 +140,7 @@ int run_perturb(const PerturbArgs& args) {
     fmt::print(stderr, "vbnoise perturb: error: {}\n", error);
     return kExitUsage;
   }
+  io::check_writable(args.output);  // before the input is read, as estimate does
   const CleanSurface clean = read_clean_surface(args);
   const double d = clean_spacing(args.input, clean.samples);
   const PointCloud noisy =

@@ -11,6 +11,7 @@
 
 #include "commands.hpp"
 #include "distinct_paths.hpp"
+#include "input_checks.hpp"
 #include "vbnoise/io/point_io.hpp"
 #include "vbnoise/render.hpp"
 
@@ -81,14 +82,8 @@ const std::vector<double>& field_values(const std::string& path, const PointClou
   throw io::IoError(fmt::format("{}: field '{}' has no finite value", path, field));
 }
 
-bool has_png_extension(const std::string& path) {
-  std::string extension = std::filesystem::path(path).extension().string();
-  for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return extension == ".png";
-}
-
 int run_render(const RenderArgs& args) {
-  if (!has_png_extension(args.output)) {
+  if (lower_extension(args.output) != ".png") {
     fmt::print(stderr, "vbnoise render: error: -o must name a .png file, not '{}'\n", args.output);
     return kExitUsage;
   }
@@ -97,7 +92,9 @@ int run_render(const RenderArgs& args) {
     fmt::print(stderr, "vbnoise render: error: {}\n", error);
     return kExitUsage;
   }
+  io::check_writable(args.output);  // before the input is read, as estimate does
   const PointCloud cloud = io::read_point_cloud(args.input);
+  if (!args.histogram) check_coordinates(args.input, cloud.positions);  // a view's splat sizes
   const std::vector<double>& values = field_values(args.input, cloud, args.field);
   const RenderOptions options = render_options(args);
   const RgbImage image = args.histogram ? render_histogram(values, options)
@@ -120,10 +117,10 @@ Command add_render_command(CLI::App& app) {
       ->required();
   cmd->add_option("-o,--output", args->output, "Output PNG")->required();
   cmd->add_option("--by", args->field, "Scalar field to colour by (default scalar_sigma)");
-  cmd->add_option("--width", args->width, "Image width in pixels (default 1200)")
-      ->check(CLI::Range(16, 16384));
-  cmd->add_option("--height", args->height, "Image height in pixels (default 900)")
-      ->check(CLI::Range(16, 16384));
+  cmd->add_option("--width", args->width, "Image width in pixels, 200 or more (default 1200)")
+      ->check(CLI::Range(kMinImageSide, kMaxImageSide));
+  cmd->add_option("--height", args->height, "Image height in pixels, 200 or more (default 900)")
+      ->check(CLI::Range(kMinImageSide, kMaxImageSide));
   cmd->add_option("--view", args->view, "Look along x | y | z | iso (default iso)")
       ->check(CLI::IsMember({"x", "y", "z", "iso"}));
   cmd->add_option("--range", args->range, "LO:HI colour range in field units (default min:max)")
