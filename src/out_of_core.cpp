@@ -14,6 +14,7 @@
 #include <stdexcept>
 
 #include "vbnoise/io/point_io.hpp"
+#include "vbnoise/io/temporaries.hpp"
 
 namespace vbnoise {
 
@@ -32,7 +33,11 @@ class TempFolder {
     for (int attempt = 0; attempt < 100; ++attempt) {
       path_ = parent / fmt::format("vbnoise-tiles-{}-{:08x}", ::getpid(), device());
       std::error_code error;
+      // Held before it exists, so that a fatal signal's handler removes it however soon the
+      // signal comes.
+      io::hold_temporary_folder(path_);
       if (std::filesystem::create_directory(path_, error)) return;
+      io::release_temporary_folder(path_);
       if (error && error != std::errc::file_exists) {
         throw io::IoError(
             fmt::format("{}: cannot make the tile folder: {}", parent.string(), error.message()));
@@ -41,6 +46,7 @@ class TempFolder {
     throw io::IoError(parent.string() + ": cannot make a fresh tile folder");
   }
   ~TempFolder() {
+    io::release_temporary_folder(path_);
     std::error_code ignored;
     std::filesystem::remove_all(path_, ignored);
   }

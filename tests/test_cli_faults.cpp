@@ -372,6 +372,8 @@ TEST(CliFaults, ASecondSignalRemovesTheTemporaryBesideTheOutput) {
   EXPECT_EQ(run.wait(), 128 + SIGTERM);
   EXPECT_THAT(run.err(), Not(HasSubstr("nothing written"))) << "stopped, not killed";
   EXPECT_EQ(entries(dir.path()), (std::vector<std::string>{"in.ply", "run.err", "run.out"}));
+  // And the tile folder, with its files (it was left, with its tiles).
+  EXPECT_EQ(entries(tiles.path()), std::vector<std::string>{});
 }
 
 TEST(CliFaults, ASignalToACommandWithoutProgressReportsRemovesItsTemporary) {

@@ -2,8 +2,8 @@
 // notices it at its next progress report (estimate_noise's callback returns false), removes
 // nothing it has not finished, and exits 128 + the signal number (130, 143). Outputs are written
 // by rename, so a signal arriving during a write lets the write finish or fail whole. A second
-// signal removes the temporaries beside the outputs (io::remove_temporaries_now) and gets the
-// default action (immediate termination).
+// signal removes the temporaries beside the outputs and an out-of-core run's tile folder
+// (io::remove_temporaries_now) and gets the default action (immediate termination).
 #pragma once
 
 #include <stdexcept>

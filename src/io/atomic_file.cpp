@@ -66,15 +66,17 @@ std::FILE* create_temp_file(const std::filesystem::path& target, std::filesystem
   std::random_device entropy;
   const std::filesystem::path folder =
       target.has_parent_path() ? target.parent_path() : std::filesystem::path(".");
+  int error_number = 0;
   for (int attempt = 0; attempt < 64; ++attempt) {
     temp = folder / fmt::format(".{}.tmp-{:08x}{}", target.filename().string(), entropy(), suffix);
-    if (std::FILE* file = std::fopen(temp.c_str(), "wbx")) {
-      remember_temporary(temp);  // removed by a fatal signal's handler from here on
-      return file;
-    }
-    if (errno != EEXIST) break;
+    // Recorded before it exists, so that a fatal signal's handler removes it however soon the
+    // signal comes (recorded after, a signal between the two left it).
+    remember_temporary(temp);
+    if (std::FILE* file = std::fopen(temp.c_str(), "wbx")) return file;
+    error_number = errno;
+    forget_temporary(temp);
+    if (error_number != EEXIST) break;
   }
-  const int error_number = errno;
   fail_errno(target, fmt::format("cannot create a temporary file in {}", folder.string()),
              error_number);
 }

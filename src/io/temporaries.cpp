@@ -1,6 +1,8 @@
 // The record of the temporaries held now: fixed slots that a signal handler can read.
 #include "vbnoise/io/temporaries.hpp"
 
+#include <dirent.h>
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <array>
@@ -24,27 +26,26 @@ struct Slot {
 };
 
 std::array<Slot, kSlots> g_slots;
+std::array<Slot, 8> g_folders;  // flat folders of temporaries (out-of-core tile folders)
 
-}  // namespace
-
-namespace detail {
-
-void remember_temporary(const std::filesystem::path& temp) {
-  const std::string& path = temp.native();
+template <std::size_t N>
+void hold(std::array<Slot, N>& slots, const std::filesystem::path& held) {
+  const std::string& path = held.native();
   if (path.size() >= kPathBytes) return;
-  for (Slot& slot : g_slots) {
+  for (Slot& slot : slots) {
     int expected = kFree;
     if (!slot.state.compare_exchange_strong(expected, kFilling)) continue;
     std::memcpy(slot.path, path.c_str(), path.size() + 1);
     slot.state.store(kHeld, std::memory_order_release);
     return;
   }
-  // More than kSlots at once: this one is not removed on a signal (its writer still removes it).
+  // More than N at once: this one is not removed on a signal (its owner still removes it).
 }
 
-void forget_temporary(const std::filesystem::path& temp) {
-  const std::string& path = temp.native();
-  for (Slot& slot : g_slots) {
+template <std::size_t N>
+void release(std::array<Slot, N>& slots, const std::filesystem::path& held) {
+  const std::string& path = held.native();
+  for (Slot& slot : slots) {
     if (slot.state.load(std::memory_order_acquire) != kHeld) continue;
     if (std::strcmp(slot.path, path.c_str()) != 0) continue;
     int expected = kHeld;
@@ -53,11 +54,59 @@ void forget_temporary(const std::filesystem::path& temp) {
   }
 }
 
+/// Unlinks every entry of the flat folder `path`, then the folder, with system calls only
+/// (getdents64 on a descriptor: opendir allocates, which a signal handler must not).
+void remove_folder_now(const char* path) noexcept {
+  const int folder = ::open(path, O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (folder < 0) return;
+  alignas(8) static char entries[8192];   // one handler runs at a time: both signals blocked
+  for (int pass = 0; pass < 4; ++pass) {  // a listing can miss entries unlinked under it
+    bool any = false;
+    ::lseek(folder, 0, SEEK_SET);
+    ssize_t got;
+    while ((got = ::getdents64(folder, entries, sizeof entries)) > 0) {
+      for (ssize_t at = 0; at < got;) {
+        const auto* entry = reinterpret_cast<const dirent64*>(entries + at);
+        at += entry->d_reclen;
+        const char* name = entry->d_name;
+        if (name[0] == '.' && (name[1] == 0 || (name[1] == '.' && name[2] == 0))) continue;
+        any = ::unlinkat(folder, name, 0) == 0 || any;
+      }
+    }
+    if (!any) break;
+  }
+  ::close(folder);
+  ::rmdir(path);
+}
+
+}  // namespace
+
+void hold_temporary_folder(const std::filesystem::path& folder) {
+  hold(g_folders, folder);
+}
+
+void release_temporary_folder(const std::filesystem::path& folder) {
+  release(g_folders, folder);
+}
+
+namespace detail {
+
+void remember_temporary(const std::filesystem::path& temp) {
+  hold(g_slots, temp);
+}
+
+void forget_temporary(const std::filesystem::path& temp) {
+  release(g_slots, temp);
+}
+
 }  // namespace detail
 
 void remove_temporaries_now() noexcept {
   for (Slot& slot : g_slots) {
     if (slot.state.load(std::memory_order_acquire) == kHeld) ::unlink(slot.path);
+  }
+  for (Slot& slot : g_folders) {
+    if (slot.state.load(std::memory_order_acquire) == kHeld) remove_folder_now(slot.path);
   }
 }
 

@@ -166,5 +166,29 @@ TEST(AtomicOutput, TheTemporariesHeldNowAreRemovedForAFatalSignal) {
   EXPECT_EQ(read_file(dir / "c.json"), "{}\n");
 }
 
+TEST(AtomicOutput, AHeldFolderOfTemporariesIsRemovedWholeForAFatalSignal) {
+  // An out-of-core run's tile folder: 300 files, more than one listing buffer holds.
+  TempDir dir;
+  const auto tiles = dir / "vbnoise-tiles-1";
+  std::filesystem::create_directory(tiles);
+  for (int i = 0; i < 300; ++i) {
+    write_text(tiles / ("tile_" + std::to_string(i) + "_with_a_long_name_to_fill_the_listing"),
+               "x");
+  }
+  io::hold_temporary_folder(tiles);
+  write_text(dir / "kept.ply", "an output in place");
+  io::remove_temporaries_now();
+  EXPECT_FALSE(std::filesystem::exists(tiles));
+  EXPECT_TRUE(std::filesystem::exists(dir / "kept.ply"));
+  io::release_temporary_folder(tiles);  // as its owner does, had the process lived on
+  // Released, a folder is never touched.
+  std::filesystem::create_directory(tiles);
+  write_text(tiles / "mine", "x");
+  io::hold_temporary_folder(tiles);
+  io::release_temporary_folder(tiles);
+  io::remove_temporaries_now();
+  EXPECT_TRUE(std::filesystem::exists(tiles / "mine"));
+}
+
 }  // namespace
 }  // namespace vbnoise::test
