@@ -25,6 +25,9 @@ TEST(CliFit, VersionAndHelpExitZero) {
 TEST(CliFit, NoSubcommandOrUnknownOptionIsAUsageError) {
   EXPECT_EQ(run_cli({}).exit_code, 2);
   EXPECT_EQ(run_cli({"fit", "--no-such-option"}).exit_code, 2);
+  const CliResult unknown = run_cli({"estmate", "in.ply"});  // "A subcommand is required"
+  EXPECT_EQ(unknown.exit_code, 2);
+  EXPECT_THAT(unknown.err, HasSubstr("unknown command 'estmate' (commands: fit, estimate,"));
   EXPECT_EQ(run_cli({"fit", "--demo", "--selection", "best"}).exit_code, 2);
   EXPECT_EQ(run_cli({"fit"}).exit_code, 2);                          // neither FILE nor --demo
   EXPECT_EQ(run_cli({"fit", "--demo", "--r", "nan"}).exit_code, 2);  // it meant the default

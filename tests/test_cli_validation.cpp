@@ -206,6 +206,9 @@ TEST(CliValidation, BadCommandLines) {
       {"perturb", input.string(), "-o", (dir / "x.ply").string(), "--outliers", "nan"},
       {"generate", "-o", (dir / "x.ply").string(), "--outliers", "inf"},
       {"generate", "-o", (dir / "x.ply").string(), "--points", "1"},  // no d to measure
+      // Options that were silently without effect.
+      {"perturb", input.string(), "-o", (dir / "x.ply").string(), "--axis", "z"},  // no --ramp
+      {"render", input.string(), "-o", (dir / "x.png").string(), "--bins", "10"},
   };
   for (const auto& args : usages) {
     const CliResult result = run_cli(args);

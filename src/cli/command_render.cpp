@@ -125,8 +125,11 @@ Command add_render_command(CLI::App& app) {
       ->check(CLI::IsMember({"x", "y", "z", "iso"}));
   cmd->add_option("--range", args->range, "LO:HI colour range in field units (default min:max)")
       ->check(CLI::Validator(check_range, "LO:HI"));
-  cmd->add_flag("--histogram", args->histogram, "Draw the field's histogram instead");
-  cmd->add_option("--bins", args->bins, "Histogram bars (default 40)")->check(CLI::Range(1, 4096));
+  CLI::Option* histogram =
+      cmd->add_flag("--histogram", args->histogram, "Draw the field's histogram instead");
+  cmd->add_option("--bins", args->bins, "Histogram bars (default 40; with --histogram)")
+      ->check(CLI::Range(1, 4096))
+      ->needs(histogram);  // else silently without effect
   return {cmd, [args] { return run_render(*args); }};
 }
 

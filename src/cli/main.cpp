@@ -4,6 +4,7 @@
 #include <csignal>
 #include <exception>
 #include <new>
+#include <string>
 #include <vector>
 
 #include "commands.hpp"
@@ -44,6 +45,18 @@ int main(int argc, char** argv) {
       vbnoise::cli::add_generate_command(app), vbnoise::cli::add_perturb_command(app),
       vbnoise::cli::add_compare_command(app),  vbnoise::cli::add_render_command(app),
   };
+  // CLI11 says "A subcommand is required" of `vbnoise estmate`: name the word and the commands.
+  std::string names;
+  bool known = false;
+  for (const vbnoise::cli::Command& command : commands) {
+    names += (names.empty() ? "" : ", ") + command.app->get_name();
+    known = known || (argc > 1 && command.app->get_name() == argv[1]);
+  }
+  if (argc > 1 && argv[1][0] != '-' && !known) {
+    fmt::print(stderr, "vbnoise: unknown command '{}' (commands: {}; see --help)\n", argv[1],
+               names);
+    return vbnoise::cli::kExitUsage;
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {

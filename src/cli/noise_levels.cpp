@@ -53,11 +53,14 @@ void add_noise_options(CLI::App& command, NoiseOptions& options) {
                                        "Noise standard deviation in units of d "
                                        "(default 1)")
                            ->check(CLI::Validator(check_sigma, "SIGMA"));
-  command.add_option("--ramp", options.ramp, "LO:HI noise in units of d, rising along --axis")
-      ->check(CLI::Validator(check_ramp, "LO:HI"))
-      ->excludes(sigma);
-  command.add_option("--axis", options.axis, "Axis of the ramp: x | y | z (default x)")
-      ->check(CLI::IsMember({"x", "y", "z"}));
+  CLI::Option* ramp =
+      command.add_option("--ramp", options.ramp, "LO:HI noise in units of d, rising along --axis")
+          ->check(CLI::Validator(check_ramp, "LO:HI"))
+          ->excludes(sigma);
+  command
+      .add_option("--axis", options.axis, "Axis of the ramp: x | y | z (default x; with --ramp)")
+      ->check(CLI::IsMember({"x", "y", "z"}))
+      ->needs(ramp);  // else silently without effect
   command
       .add_option("--cancel", options.cancel,
                   "Fraction of the largest displacements set to zero (default 0.01)")
