@@ -28,12 +28,15 @@ bool is_reserved_name(const std::string& name, bool normals) {
   return std::find(kReserved.begin(), end, name) != end;
 }
 
-/// A PLY property name is one header token: non-empty, printable, no blanks.
-bool is_valid_name(const std::string& name) {
-  return !name.empty() && std::all_of(name.begin(), name.end(), [](char c) {
+/// A PLY property name is one header token: printable ASCII, no blanks. A LAS extra-bytes name
+/// such as "Reflectance (dB)" is written "Reflectance_(dB)", as CloudCompare writes it.
+std::string ply_property_name(const std::string& name) {
+  std::string token = name;
+  for (char& c : token) {
     const auto byte = static_cast<unsigned char>(c);
-    return byte > 0x20 && byte < 0x7f;
-  });
+    if (byte <= 0x20 || byte >= 0x7f) c = '_';
+  }
+  return token;
 }
 
 std::string_view type_name(ScalarType type) {
@@ -132,15 +135,13 @@ std::string make_body(const PointCloud& cloud, const PlyRecordLayout& layout) {
 
 void check_ply_scalar_name(const std::filesystem::path& path, const std::vector<FieldInfo>& scalars,
                            std::size_t i, bool normals) {
-  const std::string& name = scalars[i].name;
-  if (!is_valid_name(name)) {
-    fail(path, fmt::format("cannot write: invalid scalar field name {}", quote_token(name)));
-  }
+  const std::string name = ply_property_name(scalars[i].name);
+  if (name.empty()) fail(path, "cannot write: a scalar field has no name");
   if (is_reserved_name(name, normals)) {
     fail(path, fmt::format("cannot write: scalar field name {} is reserved", name));
   }
   for (std::size_t j = 0; j < i; ++j) {
-    if (scalars[j].name == name) {
+    if (ply_property_name(scalars[j].name) == name) {
       fail(path, fmt::format("cannot write: duplicate scalar field {}", name));
     }
   }
@@ -152,7 +153,7 @@ std::string ply_header(const PlyRecordLayout& layout, std::uint64_t count) {
   header += "property double x\nproperty double y\nproperty double z\n";
   if (layout.normals) header += "property float nx\nproperty float ny\nproperty float nz\n";
   for (const FieldInfo& field : layout.scalars) {
-    header += fmt::format("property {} {}\n", type_name(field.type), field.name);
+    header += fmt::format("property {} {}\n", type_name(field.type), ply_property_name(field.name));
   }
   return header + "end_header\n";
 }

@@ -155,13 +155,13 @@ TEST(WritePly, ValidatesBeforeWriting) {
   scalars.scalars[1].values.push_back(4);
   expect_refused(scalars, "scalar field label has 4 values for 3 points");
 
-  PointCloud blank = sample_cloud(false, true);
-  blank.scalars[0].name = "two words";
-  expect_refused(blank, "invalid scalar field name 'two words'");
-
   PointCloud empty_name = sample_cloud(false, true);
   empty_name.scalars[0].name = "";
-  expect_refused(empty_name, "invalid scalar field name ''");
+  expect_refused(empty_name, "cannot write: a scalar field has no name");
+  PointCloud clash = sample_cloud(false, true);  // the same names once written
+  clash.scalars[0].name = "a b";
+  clash.scalars[1].name = "a_b";
+  expect_refused(clash, "duplicate scalar field a_b");
 
   PointCloud reserved = sample_cloud(true, true);  // nx is the normals' name
   reserved.scalars[0].name = "nx";
@@ -177,6 +177,20 @@ TEST(WritePly, ValidatesBeforeWriting) {
   PointCloud nan = sample_cloud(false, false);
   nan.positions[1].y() = std::numeric_limits<double>::quiet_NaN();
   expect_refused(nan, "non-finite coordinate at point 1");
+}
+
+TEST(WritePly, ANameWithBlanksIsWrittenWithUnderscores) {
+  // A LAS extra-bytes name such as "Reflectance (dB)" made the PLY output fail; CloudCompare
+  // writes such names with '_'.
+  PointCloud cloud = sample_cloud(false, true);
+  cloud.scalars[0].name = "Reflectance (dB)";
+  cloud.scalars[1].name = "Gain\xc2\xb0";
+  TempDir dir;
+  write_ply(dir / "named.ply", cloud);
+  const PointCloud back = io::read_point_cloud(dir / "named.ply");
+  ASSERT_NE(back.find_scalar("Reflectance_(dB)"), nullptr);
+  EXPECT_EQ(back.find_scalar("Reflectance_(dB)")->values.size(), 3u);
+  EXPECT_NE(back.find_scalar("Gain__"), nullptr);
 }
 
 TEST(WritePly, RoundTripsARealisticCloud) {
