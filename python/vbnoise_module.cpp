@@ -122,11 +122,12 @@ TileOptions tile_options(const py::object& tile_size) {
   constexpr const char* kWhat = "tile_size takes a positive length, 'auto' or 'none'";
   TileOptions tiles;
   const bool text = py::isinstance<py::str>(tile_size);
-  if (!text && !py::isinstance<py::int_>(tile_size) && !py::isinstance<py::float_>(tile_size)) {
-    throw py::type_error(kWhat);
-  }
+  // Any real number, numpy's float32 and int64 scalars included; not a bool.
+  const bool number = PyNumber_Check(tile_size.ptr()) && !PyBool_Check(tile_size.ptr()) &&
+                      !PyComplex_Check(tile_size.ptr());
+  if (!text && !number) throw py::type_error(kWhat);
   if (text ? !parse_tile_size(tile_size.cast<std::string>(), tiles)
-           : !set_tile_size(tile_size.cast<double>(), tiles)) {
+           : !set_tile_size(py::float_(tile_size).cast<double>(), tiles)) {
     throw py::value_error(std::string(kWhat) + ", not " + py::repr(tile_size).cast<std::string>());
   }
   return tiles;

@@ -200,6 +200,8 @@ def test_tile_size_is_the_clis(tmp_path, cli, sphere):
     assert np.array_equal(vbnoise.estimate(sphere, k=40, tile_size=0.5).sigma, untiled)
     # The CLI's text, by the same rule.
     assert np.array_equal(vbnoise.estimate(sphere, k=40, tile_size="0.5").sigma, untiled)
+    assert np.array_equal(vbnoise.estimate(sphere, k=40, tile_size=np.float32(0.5)).sigma,
+                          untiled)
     vbnoise.write(tmp_path / "in.ply", {"positions": sphere})
     cli("estimate", tmp_path / "in.ply", "-o", tmp_path / "out.ply", "--method", "vb", "--k", "40",
         "--tile-size", "0.5", "--quiet")
@@ -209,6 +211,6 @@ def test_tile_size_is_the_clis(tmp_path, cli, sphere):
     assert not np.array_equal(tiled_vb, vbnoise.estimate(sphere, k=40, method="vb").sigma)
     for bad, error in [(0, ValueError), (-1.0, ValueError), (np.inf, ValueError),
                        ("big", ValueError), ("-1", ValueError), ("nan", ValueError),
-                       ([1], TypeError)]:
+                       ([1], TypeError), (True, TypeError), (1j, TypeError)]:
         with pytest.raises(error, match="tile_size takes a positive length"):
             vbnoise.estimate(sphere, k=40, tile_size=bad)
