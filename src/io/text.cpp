@@ -133,7 +133,7 @@ class TextReader {
     bool first_line = true;  // the first non-comment line is not read yet
     while (lines_.next(line)) {
       if (is_comment_or_blank(line)) {
-        if (first_line) remember_comment_header(line);
+        if (!header_taken_) remember_comment_header(line);
         continue;
       }
       if (first_line) {
@@ -212,32 +212,56 @@ class TextReader {
                             count_line_, declared_, held, until));
   }
 
-  /// A "//" comment whose values are all names: a header, if the data's first line agrees.
+  /// The last "//" or "#" comment before the first point (CloudCompare's "//X,Y,Z,R,G,B",
+  /// numpy.savetxt's "# x y z r g b"), unless a header line came first: a header, if the first
+  /// point line agrees (take_header_for).
   void remember_comment_header(std::string_view line) {
-    const std::size_t at = line.find("//");
-    if (at == std::string_view::npos) return;
-    const std::string_view text = line.substr(at + 2);
-    if (all_names(text)) header_ = {text, lines_.line_number(), true};
+    if (!header_.text.empty()) return;  // a header line came first
+    std::size_t at = 0;
+    while (at < line.size() && is_blank(line[at])) ++at;
+    if (at == line.size()) return;  // a blank line
+    at += line.substr(at).starts_with("//") ? 2 : 1;
+    comments_.push_back({line.substr(at), lines_.line_number(), true});
   }
 
-  /// The header, if any, split as the first data `line` is: a header line always (it maps the
-  /// columns when it names x, y and z), a comment when it has as many names as `line` values.
+  /// The header, if any, split as the first point `line` is: a header line always (it maps the
+  /// columns when it names them), a comment when it has as many names as `line` has values, none
+  /// of them a number.
   void take_header_for(std::string_view line) {
     header_taken_ = true;
-    if (header_.text.empty()) return;
-    const std::vector<std::string> names =
-        header_names(header_.text, line, separators_, fields_.size());
-    if (!header_.comment || names.size() == fields_.size()) take_header(names);
+    if (!header_.text.empty()) {
+      take_header(header_names(header_.text, line, separators_, fields_.size()));
+      return;
+    }
+    // The last comment that agrees: "//X,Y,Z,R,G,B" under "# exported by ..." still counts.
+    for (auto comment = comments_.rbegin(); comment != comments_.rend(); ++comment) {
+      const std::vector<std::string> names =
+          header_names(comment->text, line, separators_, fields_.size());
+      double ignored;
+      const bool all_names = std::none_of(names.begin(), names.end(), [&](const std::string& n) {
+        return parse_double(n, ignored);
+      });
+      if (names.size() != fields_.size() || !all_names) continue;  // a comment
+      header_ = *comment;
+      take_header(names);
+      return;
+    }
   }
 
-  /// Maps the columns by a header's names, when it names x, y and z; else the header is only
-  /// skipped, as before.
+  /// Maps the columns by a header's names: when it names x, y and z, or (as
+  /// "Easting,Northing,Elevation,R,G,B" does) names all three of the normals or colours and
+  /// every column, the first three columns being the position then. Else the header is only
+  /// skipped.
   void take_header(const std::vector<std::string>& fields) {
     if (layout_ != TextLayout::generic && layout_ != TextLayout::pts) return;
     std::vector<std::string> names;
     for (const std::string& field : fields) names.push_back(column_name(field));
     constexpr std::array<const char*, 3> kPosition = {"x", "y", "z"};
-    constexpr std::array<const char*, 3> kNormal = {"nx", "ny", "nz"};
+    // CloudCompare's Nx, PDAL's NormalX, PCL's normal_x.
+    constexpr std::array<std::array<const char*, 3>, 3> kNormals = {
+        {{"nx", "ny", "nz"},
+         {"normalx", "normaly", "normalz"},
+         {"normal_x", "normal_y", "normal_z"}}};
     constexpr std::array<const char*, 3> kShort = {"r", "g", "b"};
     constexpr std::array<const char*, 3> kColour = {"red", "green", "blue"};
     const auto count = [&](const std::array<const char*, 3>& set) {
@@ -245,9 +269,16 @@ class TextReader {
       for (const std::string& name : names) found += axis_of(name, set) >= 0 ? 1 : 0;
       return found;
     };
-    for (const char* axis : kPosition) {
-      if (std::find(names.begin(), names.end(), axis) == names.end()) return;  // no x, y or z
+    const auto* normal_names = &kNormals[0];
+    for (const auto& set : kNormals) {
+      if (count(set) == 3) normal_names = &set;
     }
+    const bool normals = count(*normal_names) == 3;
+    const bool colours = count(kShort) == 3 || count(kColour) == 3;
+    const bool named_xyz = std::all_of(kPosition.begin(), kPosition.end(), [&](const char* axis) {
+      return std::find(names.begin(), names.end(), axis) != names.end();
+    });
+    if (!named_xyz && (!(normals || colours) || names.size() != fields_.size())) return;
     for (std::size_t c = 0; c < names.size(); ++c) {
       for (std::size_t d = 0; d < c; ++d) {
         if (names[d] == names[c]) {
@@ -256,14 +287,12 @@ class TextReader {
         }
       }
     }
-    const bool normals = count(kNormal) == 3;
-    const bool colours = count(kShort) == 3 || count(kColour) == 3;
     for (std::size_t c = 0; c < names.size(); ++c) {
       const std::string& name = names[c];
-      int axis = axis_of(name, kPosition);
+      int axis = named_xyz ? axis_of(name, kPosition) : c < 3 ? int(c) : -1;
       if (axis >= 0) {
         named_.push_back({NamedColumn::Kind::position, std::size_t(axis)});
-      } else if (normals && (axis = axis_of(name, kNormal)) >= 0) {
+      } else if (normals && (axis = axis_of(name, *normal_names)) >= 0) {
         named_.push_back({NamedColumn::Kind::normal, std::size_t(axis)});
       } else if (colours && (axis = std::max(axis_of(name, kShort), axis_of(name, kColour))) >= 0) {
         named_.push_back({NamedColumn::Kind::colour, std::size_t(axis)});
@@ -341,8 +370,8 @@ class TextReader {
     cloud_.positions.push_back(position);
     if (columns_ == 6 && layout_ != TextLayout::xyzrgb) {
       cloud_.normals.emplace_back(values[3], values[4], values[5]);
-    } else if (columns_ == 6) {  // Open3D's colours in [0, 1], as uchar like its PLY writer
-      for (int c = 0; c < 3; ++c) colours_[c].push_back(std::round(255.0 * values[3 + c]));
+    } else if (columns_ == 6) {  // Open3D's colours in [0, 1]: made uchar in move_columns
+      for (int c = 0; c < 3; ++c) colours_[c].push_back(values[3 + c]);
     } else if (columns_ >= 4) {  // .pts: intensity, then uchar colours
       intensity_.push_back(values[3]);
       for (int c = 0; c < 3 && columns_ == 7; ++c) colours_[c].push_back(values[4 + c]);
@@ -355,17 +384,25 @@ class TextReader {
       cloud_.scalars.push_back({"intensity", std::move(intensity_), ScalarType::float32});
     }
     constexpr std::array<const char*, 3> kNames = {"red", "green", "blue"};
-    // Colours are uchar, as Leica's and CloudCompare's 0-255; named colours of other values
-    // (in [0, 1]) stay as they are, float32.
-    const auto uchar = [](const std::vector<double>& values) {
-      return std::all_of(values.begin(), values.end(),
-                         [](double v) { return v >= 0.0 && v <= 255.0 && v == std::floor(v); });
+    const auto all = [&](auto test) {
+      return std::all_of(colours_.begin(), colours_.end(), [&](const std::vector<double>& values) {
+        return std::all_of(values.begin(), values.end(), test);
+      });
     };
-    const bool bytes = uchar(colours_[0]) && uchar(colours_[1]) && uchar(colours_[2]);
+    // Open3D's .xyzrgb colours in [0, 1] become uchar like its PLY writer's; a file of 0-255
+    // colours under that name is taken as it is (multiplied, they wrapped as bytes).
+    if (layout_ == TextLayout::xyzrgb && all([](double v) { return v >= 0.0 && v <= 1.0; })) {
+      for (std::vector<double>& values : colours_) {
+        for (double& v : values) v = std::round(255.0 * v);
+      }
+    }
+    // Colours are uchar when they are 0-255 integers, as Leica's and CloudCompare's; any others
+    // (in [0, 1], 16-bit, negative) stay as they are, float32.
+    const bool bytes = all([](double v) { return v >= 0.0 && v <= 255.0 && v == std::floor(v); });
     for (int c = 0; c < 3; ++c) {
       if (colours_[c].empty()) continue;
-      cloud_.scalars.push_back({kNames[c], std::move(colours_[c]),
-                                bytes || named_.empty() ? ScalarType::uint8 : ScalarType::float32});
+      cloud_.scalars.push_back(
+          {kNames[c], std::move(colours_[c]), bytes ? ScalarType::uint8 : ScalarType::float32});
     }
     for (ScalarField& field : named_scalars_) cloud_.scalars.push_back(std::move(field));
   }
@@ -378,12 +415,13 @@ class TextReader {
   TextLayout layout_;
   Separators separators_ = Separators::undecided;
   std::size_t separators_line_ = 0;  // the line that decided them, or 0
-  Header header_;
-  bool header_taken_ = false;   // the header was matched against the first data line
-  bool has_count_ = false;      // a .pts count line was read
-  std::size_t declared_ = 0;    // the count the last one declares
-  std::size_t scan_start_ = 0;  // the index of its scan's first point
-  std::size_t count_line_ = 0;  // its line number
+  Header header_;                    // the header line, or the comment taken as the header
+  std::vector<Header> comments_;     // the comments before the first point, header candidates
+  bool header_taken_ = false;        // the header was matched against the first data line
+  bool has_count_ = false;           // a .pts count line was read
+  std::size_t declared_ = 0;         // the count the last one declares
+  std::size_t scan_start_ = 0;       // the index of its scan's first point
+  std::size_t count_line_ = 0;       // its line number
   std::vector<double> intensity_;
   std::array<std::vector<double>, 3> colours_;
   std::vector<NamedColumn> named_;          // by the header's names, or empty
@@ -396,6 +434,13 @@ class TextReader {
 PointCloud read_text_point_cloud(const std::filesystem::path& path, std::string_view bytes) {
   if (bytes.starts_with("\xFF\xFE") || bytes.starts_with("\xFE\xFF")) {
     fail(path, "UTF-16 text (it starts with a byte order mark FF FE or FE FF): save it as UTF-8");
+  }
+  // Classic Mac OS ends lines with CR alone: "1 2 3\r4 5 6\r" was one point with a normal.
+  std::string lines;
+  if (bytes.find('\n') == std::string_view::npos && bytes.find('\r') != std::string_view::npos) {
+    lines.assign(bytes);
+    std::replace(lines.begin(), lines.end(), '\r', '\n');
+    bytes = lines;
   }
   // The byte order mark that Windows tools put first: "non-number '\xef\xbb\xbf0.0'" otherwise.
   if (bytes.starts_with("\xEF\xBB\xBF")) bytes.remove_prefix(3);

@@ -65,18 +65,24 @@ Separators separators_of(std::string_view line, std::string_view& ambiguous) {
   std::vector<std::string_view> values;
   split_blanks(line, values);
   if (values.size() < 2) return Separators::blanks_and_commas;  // "1,2,3", "1.5,2,3"
+  bool inside = true;  // every comma lies between two digits, inside a blank-separated value
   bool decimal = line.find('.') == std::string_view::npos;
   for (std::string_view value : values) {
-    const std::size_t at = value.find(',');
-    if (at == std::string_view::npos) continue;
-    if (comma_between_digits(value, at) && value.find('.') != std::string_view::npos) {
-      ambiguous = value;
+    for (std::size_t at = value.find(','); at != std::string_view::npos;
+         at = value.find(',', at + 1)) {
+      inside = inside && comma_between_digits(value, at);
     }
-    if (!comma_between_digits(value, at) || value.find(',', at + 1) != std::string_view::npos) {
-      decimal = false;  // "1, 2, 3" or "1,2 3,4,5"
-    }
+    decimal = decimal && std::count(value.begin(), value.end(), ',') <= 1;
   }
-  return decimal ? Separators::blanks : Separators::blanks_and_commas;
+  // "1, 2, 3" and a padded CSV "   1.5,12.25,   3": a comma beside a blank separates.
+  if (!inside) return Separators::blanks_and_commas;
+  if (decimal) return Separators::blanks;  // "1,5<TAB>2<TAB>3,25"
+  // "1.234,56<TAB>7" or "5,123,456<TAB>7": grouping, or a point and a separator?
+  for (std::string_view value : values) {
+    if (value.find(',') != std::string_view::npos) ambiguous = value;
+    if (!ambiguous.empty()) break;
+  }
+  return Separators::blanks_and_commas;
 }
 
 void split_fields(std::string_view line, Separators separators,
@@ -108,7 +114,9 @@ std::vector<std::string> header_names(std::string_view header, std::string_view 
   } else if (data.find(',') != std::string_view::npos && !decimal_commas(separators)) {
     at(',');
   }
-  if (fields.size() != columns) split_at(header, is_any_separator, fields);
+  // A header without the data's separator ("x y z" over "1,2,3"): at any separator. One that has
+  // it keeps its split, so that a name short is a count error, not names shifted.
+  if (fields.size() <= 1 && columns > 1) split_at(header, is_any_separator, fields);
   return {fields.begin(), fields.end()};
 }
 

@@ -23,11 +23,12 @@ bool decimal_commas(Separators separators);
 /// The separators that data `line` shows:
 /// - semicolons when it holds a ';';
 /// - undecided when it holds no ','; else
-/// - blanks when every comma lies between two digits, no blank-separated value holds two, there
-///   are at least two such values and no '.';
-/// - else blanks_and_commas.
-/// `ambiguous` is set to a value that holds a '.' and a comma between digits ("1.234,56": a
-/// thousands grouping, or a point and a separator?), which the caller refuses; else left as is.
+/// - blanks_and_commas when it has fewer than two blank-separated values, or a comma beside a
+///   blank or a non-digit ("1, 2, 3", a padded CSV);
+/// - else (every comma between two digits, inside a blank-separated value) blanks when no value
+///   holds two commas and the line no '.' ("1,5<TAB>2<TAB>3,25");
+/// - else the line is ambiguous ("1.234,56<TAB>7", "5,123,456<TAB>7": a thousands grouping, or a
+///   point and a separator?): `ambiguous` is set to such a value, which the caller refuses.
 Separators separators_of(std::string_view line, std::string_view& ambiguous);
 
 /// The values of `line` under `separators`, blanks trimmed; runs of separators count as one.
@@ -37,10 +38,9 @@ void split_fields(std::string_view line, Separators separators,
 /// parse_double, with a decimal comma read as a point under decimal `separators`.
 bool parse_value(std::string_view token, Separators separators, double& value);
 
-/// The names of `header` (a header line, or a "//" comment's text), split as data line `data`
-/// shows: at its ';', else at its tabs, else at its commas when they separate, so that
-/// "Gps Time" stays one name. When that does not give `columns` names: at blanks, commas and
-/// semicolons.
+/// The names of `header` (a header line, or a comment's text), split as data line `data` shows:
+/// at its ';', else at its tabs, else at its commas when they separate, so that "Gps Time" stays
+/// one name. When the header holds none of that separator: at blanks, commas and semicolons.
 std::vector<std::string> header_names(std::string_view header, std::string_view data,
                                       Separators separators, std::size_t columns);
 

@@ -118,6 +118,76 @@ TEST(TextReader, AHeaderIsSplitAsTheDataIs) {
   EXPECT_EQ(read_text("mixed.csv", "z,y,x\n1,5;2;3\n").positions[0], Eigen::Vector3d(3, 2, 1.5));
 }
 
+TEST(TextReader, GroupingIsRefusedAndPaddedCsvRead) {
+  // Excel's tab-delimited save of grouped UTM coordinates: cut at the grouping commas, each line
+  // was six values, a point and a normal.
+  expect_text_error("utm.txt", "512,345\t5,123,456\t123\n",
+                    "line 1: cannot tell decimal commas from separators in '512,345'");
+  // A fixed-width CSV pads its values with blanks: its commas separate (it was refused).
+  EXPECT_EQ(read_text("padded.csv", "   1.500,12345.678,   3.500\n").positions[0],
+            Eigen::Vector3d(1.5, 12345.678, 3.5));
+  EXPECT_EQ(read_text("spaced.csv", "1.500, 2.500,3.500\n").positions[0],
+            Eigen::Vector3d(1.5, 2.5, 3.5));
+}
+
+TEST(TextReader, HeadersAsToolsWriteThem) {
+  // numpy.savetxt(header=...) writes "# x y z r g b": the colours were read as normals.
+  const PointCloud numpy = read_text("numpy.txt", "# x y z r g b\n1.5 2.5 3.5 255 0 10\n");
+  EXPECT_FALSE(numpy.has_normals());
+  EXPECT_EQ(numpy.find_scalar("blue")->values, (std::vector<double>{10}));
+  // A name holding a number ("Band 1"), and a prose comment after the header.
+  const PointCloud bands = read_text("bands.txt",
+                                     "//X,Y,Z,Band 1,Band 2,Band 3\n# exported by a tool\n"
+                                     "1.5,2.5,3.5,10,20,30\n");
+  ASSERT_NE(bands.find_scalar("band_2"), nullptr);
+  EXPECT_EQ(bands.find_scalar("band_2")->values, (std::vector<double>{20}));
+  // A count line before the header comment (CloudCompare's point count option).
+  EXPECT_NE(read_text("counted.txt", "1\n//X,Y,Z,R,G,B\n1,2,3,255,0,0\n").find_scalar("red"),
+            nullptr);
+  // Positions named otherwise: the first three columns, when the header names colours or
+  // normals and every column (they were x y z nx ny nz by position: colours as normals).
+  const PointCloud utm = read_text("utm.csv", "Easting,Northing,Elevation,R,G,B\n1,2,3,4,5,6\n");
+  EXPECT_EQ(utm.positions[0], Eigen::Vector3d(1, 2, 3));
+  EXPECT_FALSE(utm.has_normals());
+  EXPECT_EQ(utm.find_scalar("green")->values, (std::vector<double>{5}));
+  const PointCloud units = read_text("units.csv", "X (m),Y (m),Z (m),Nx,Ny,Nz\n1,2,3,0,0,1\n");
+  ASSERT_TRUE(units.has_normals());
+  EXPECT_EQ(units.normals[0], Eigen::Vector3d(0, 0, 1));
+  // PDAL's and PCL's names of the normals.
+  EXPECT_TRUE(read_text("pdal.csv",
+                        "\"X\",\"Y\",\"Z\",\"NormalX\",\"NormalY\",\"NormalZ\"\n"
+                        "1,2,3,0,1,0\n")
+                  .has_normals());
+  EXPECT_TRUE(
+      read_text("pcl.txt", "x y z normal_x normal_y normal_z\n1 2 3 0 1 0\n").has_normals());
+  // A header one name short is a count error: it was split again at its blanks, and the names
+  // shifted ("gps" and "time" for two columns).
+  expect_text_error("short.csv", "x,y,z,Gps Time\n1,2,3,4,5\n",
+                    "line 2: expected 4 values as on line 1, found 5");
+  // A header of other names still leaves the columns by position.
+  EXPECT_TRUE(read_text("abc.csv", "a,b,c,d,e,f\n1,2,3,0,0,1\n").has_normals());
+}
+
+TEST(TextReader, ColoursOutOfByteRangeAreNotBytes) {
+  // 0-255 colours in an Open3D .xyzrgb (which wants [0, 1]) were multiplied by 255 and wrapped.
+  const PointCloud wide = read_text("wide.xyzrgb", "1 2 3 255 0 128\n");
+  EXPECT_EQ(wide.find_scalar("red")->values, (std::vector<double>{255}));
+  EXPECT_EQ(wide.find_scalar("blue")->type, ScalarType::uint8);
+  EXPECT_EQ(read_text("unit.xyzrgb", "1 2 3 1 0 0.5\n").find_scalar("blue")->values,
+            (std::vector<double>{128}));
+  // 16-bit or negative colours stay as they are, float32 (they were clamped or wrapped).
+  const PointCloud pts = read_text("odd.pts", "1\n1 2 3 -100 65535 256 -1\n");
+  EXPECT_EQ(pts.find_scalar("green")->type, ScalarType::float32);
+  EXPECT_EQ(pts.find_scalar("green")->values, (std::vector<double>{256}));
+}
+
+TEST(TextReader, ClassicMacLineEnds) {
+  // CR alone: it was one line, a point and a normal.
+  const PointCloud cr = read_text("mac.xyz", "1 2 3\r4 5 6\r");
+  ASSERT_EQ(cr.size(), 2u);
+  EXPECT_FALSE(cr.has_normals());
+}
+
 TEST(TextReader, AFirstLineCountIsReadAndAHeaderBeforeItKept) {
   // CloudCompare's "point count" option writes the count after its header.
   const PointCloud counted =
