@@ -12,13 +12,14 @@
 //   between digits ("1.234,56<TAB>7") is an error: thousands grouping is not read.
 //
 // Headers: the first non-comment line is a header when none of its values is a number (a CSV
-// header "x,y,z"), and so is a "//" comment just before the data (CloudCompare's
-// "//X,Y,Z,R,G,B") when it has as many names as the data has values. A header is split as the
-// first data line is (so that "Gps Time" is one name); names are lower-cased and unquoted, inner
-// blanks made '_'. A header that names x, y and z says what each column is, in any order and
-// number: x y z, nx ny nz (the normals, all three), r g b or red green blue (uchar colours), and
-// any other name a float64 scalar of that name. Every data line must have the column count of
-// the first one (or of the header); anything else is an error naming the line.
+// header "x,y,z"); else the last "//" or "#" comment before the first point (CloudCompare's
+// "//X,Y,Z,R,G,B", numpy's "# x y z r g b") that has as many names as the data has values, none a
+// number. A header is split as the first data line is (so that "Gps Time" is one name); names are
+// lower-cased and unquoted, inner blanks made '_'. A header that names x, y and z (or the normals
+// or colours and every column: then the first three columns are x y z) says what each column is:
+// nx ny nz (or normalx ..., normal_x ...) the normals, r g b or red green blue colours (uchar
+// when 0-255 integers), any other name a float64 scalar of that name. Every data line must have
+// the column count of the first one (or of the header); anything else is an error naming the line.
 //
 // A first data line holding one integer alone is the point count, checked. Open3D's text
 // formats, as Open3D writes them: .xyzn (x y z nx ny nz), .xyzrgb (x y z r g b, colours in
