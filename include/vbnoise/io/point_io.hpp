@@ -43,7 +43,7 @@ class IoError : public std::runtime_error {
 ///                                 '//' are comments; a first line with one integer is the point
 ///                                 count (checked). The first non-comment line is skipped when none
 ///                                 of its values is a number (a CSV header such as "x,y,z"). A
-///                                 header naming x, y and z (that line, or a "//" comment just
+///                                 header naming x, y and z (that line, or a "//" or "#" comment
 ///                                 before the data with as many names as columns) maps the
 ///                                 columns by name, any number in any order: nx ny nz normals,
 ///                                 r g b / red green blue colours (uchar when 0-255 integers),
