@@ -54,29 +54,41 @@ void release(std::array<Slot, N>& slots, const std::filesystem::path& held) {
   }
 }
 
-/// Unlinks every entry of the flat folder `path`, then the folder, with system calls only
-/// (getdents64 on a descriptor: opendir allocates, which a signal handler must not).
-void remove_folder_now(const char* path) noexcept {
-  const int folder = ::open(path, O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (folder < 0) return;
-  alignas(8) static char entries[8192];   // one handler runs at a time: both signals blocked
-  for (int pass = 0; pass < 4; ++pass) {  // a listing can miss entries unlinked under it
-    bool any = false;
-    ::lseek(folder, 0, SEEK_SET);
-    ssize_t got;
-    while ((got = ::getdents64(folder, entries, sizeof entries)) > 0) {
-      for (ssize_t at = 0; at < got;) {
-        const auto* entry = reinterpret_cast<const dirent64*>(entries + at);
-        at += entry->d_reclen;
-        const char* name = entry->d_name;
-        if (name[0] == '.' && (name[1] == 0 || (name[1] == '.' && name[2] == 0))) continue;
-        any = ::unlinkat(folder, name, 0) == 0 || any;
-      }
+/// Unlinks every entry of the flat folder `fd` (one listing pass); true if any went.
+bool unlink_entries(int folder) noexcept {
+  alignas(8) static char entries[8192];  // one handler runs at a time: both signals blocked
+  bool any = false;
+  ::lseek(folder, 0, SEEK_SET);
+  ssize_t got;
+  while ((got = ::getdents64(folder, entries, sizeof entries)) > 0) {
+    for (ssize_t at = 0; at < got;) {
+      const auto* entry = reinterpret_cast<const dirent64*>(entries + at);
+      at += entry->d_reclen;
+      const char* name = entry->d_name;
+      if (name[0] == '.' && (name[1] == 0 || (name[1] == '.' && name[2] == 0))) continue;
+      any = ::unlinkat(folder, name, 0) == 0 || any;
     }
-    if (!any) break;
+  }
+  return any;
+}
+
+/// Removes the flat folder `path` and its files, with system calls only (getdents64 on a
+/// descriptor: opendir allocates, which a signal handler must not). The process's other threads
+/// run on meanwhile and may create files in it by path, so it is first renamed away: then no new
+/// file can enter it by its old path, and the passes end when rmdir succeeds.
+void remove_folder_now(const char* path) noexcept {
+  static char gone[kPathBytes + 8];
+  const std::size_t length = std::strlen(path);
+  std::memcpy(gone, path, length);
+  std::memcpy(gone + length, ".gone", 6);
+  const char* folder_path = ::rename(path, gone) == 0 ? gone : path;
+  const int folder = ::open(folder_path, O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (folder < 0) return;
+  for (int pass = 0; pass < 64; ++pass) {
+    unlink_entries(folder);
+    if (::rmdir(folder_path) == 0) break;
   }
   ::close(folder);
-  ::rmdir(path);
 }
 
 }  // namespace
