@@ -46,9 +46,11 @@ class TempFolder {
     throw io::IoError(parent.string() + ": cannot make a fresh tile folder");
   }
   ~TempFolder() {
-    io::release_temporary_folder(path_);
+    // Held while its files are removed (seconds for 60,000 tiles): a second signal then finishes
+    // the removal; released first, the folder was left half removed.
     std::error_code ignored;
     std::filesystem::remove_all(path_, ignored);
+    io::release_temporary_folder(path_);
   }
   TempFolder(const TempFolder&) = delete;
   TempFolder& operator=(const TempFolder&) = delete;
