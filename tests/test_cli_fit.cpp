@@ -38,8 +38,8 @@ TEST(CliFit, NoSubcommandOrUnknownOptionIsAUsageError) {
 }
 
 TEST(CliFit, PointsOutsideTheSquareAreLeftOut) {
-  // They were clamped onto the square's border and fitted there: --r 1e-9 read sigma 0.16 of a
-  // 0.05 noise, status ok.
+  // They were clamped onto the square's border and fitted there: on a review's 300-point patch
+  // of 0.03 noise, --r 1e-9 read sigma 0.157, status ok.
   TempDir dir;
   std::string text;
   for (const Eigen::Vector3d& p : wavy_surface_samples(130, 0.05, 3)) {
