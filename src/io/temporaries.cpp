@@ -56,7 +56,7 @@ void release(std::array<Slot, N>& slots, const std::filesystem::path& held) {
 
 /// Unlinks every entry of the flat folder `fd` (one listing pass); true if any went.
 bool unlink_entries(int folder) noexcept {
-  alignas(8) static char entries[8192];  // one handler runs at a time: both signals blocked
+  alignas(8) static char entries[8192];  // one caller at a time: remove_temporaries_now
   bool any = false;
   ::lseek(folder, 0, SEEK_SET);
   ssize_t got;
@@ -82,7 +82,7 @@ void remove_folder_now(const char* path) noexcept {
   std::memcpy(gone, path, length);
   std::memcpy(gone + length, ".gone", 6);
   const char* folder_path = ::rename(path, gone) == 0 ? gone : path;
-  const int folder = ::open(folder_path, O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  const int folder = ::open(folder_path, O_RDONLY | O_DIRECTORY | O_NOFOLLOW | O_CLOEXEC);
   if (folder < 0) return;
   for (int pass = 0; pass < 64; ++pass) {
     unlink_entries(folder);
@@ -114,12 +114,17 @@ void forget_temporary(const std::filesystem::path& temp) {
 }  // namespace detail
 
 void remove_temporaries_now() noexcept {
+  // Handlers can run at once on several threads (a signal mask is per thread), and the folder
+  // listing has one static buffer: a caller that finds another at work leaves it to that one.
+  static std::atomic<bool> cleaning{false};
+  if (cleaning.exchange(true, std::memory_order_acq_rel)) return;
   for (Slot& slot : g_slots) {
     if (slot.state.load(std::memory_order_acquire) == kHeld) ::unlink(slot.path);
   }
   for (Slot& slot : g_folders) {
     if (slot.state.load(std::memory_order_acquire) == kHeld) remove_folder_now(slot.path);
   }
+  cleaning.store(false, std::memory_order_release);
 }
 
 }  // namespace vbnoise::io
