@@ -54,10 +54,9 @@ void release(std::array<Slot, N>& slots, const std::filesystem::path& held) {
   }
 }
 
-/// Unlinks every entry of the flat folder `fd` (one listing pass); true if any went.
-bool unlink_entries(int folder) noexcept {
+/// Unlinks every entry of the flat folder `folder` (one listing pass).
+void unlink_entries(int folder) noexcept {
   alignas(8) static char entries[8192];  // one caller at a time: remove_temporaries_now
-  bool any = false;
   ::lseek(folder, 0, SEEK_SET);
   ssize_t got;
   while ((got = ::getdents64(folder, entries, sizeof entries)) > 0) {
@@ -66,10 +65,9 @@ bool unlink_entries(int folder) noexcept {
       at += entry->d_reclen;
       const char* name = entry->d_name;
       if (name[0] == '.' && (name[1] == 0 || (name[1] == '.' && name[2] == 0))) continue;
-      any = ::unlinkat(folder, name, 0) == 0 || any;
+      ::unlinkat(folder, name, 0);
     }
   }
-  return any;
 }
 
 /// Removes the flat folder `path` and its files, with system calls only (getdents64 on a
