@@ -179,6 +179,14 @@ int find_field(const std::vector<FieldInfo>& scalars, std::string_view name) {
   return -1;
 }
 
+bool is_colour(std::string_view name) {
+  return name == "red" || name == "green" || name == "blue" || name == "nir";
+}
+
+bool is_8_bit(ScalarType type) {
+  return type == ScalarType::uint8 || type == ScalarType::int8;
+}
+
 int format_for(const std::vector<FieldInfo>& scalars) {
   const bool rgb = find_field(scalars, "red") >= 0 && find_field(scalars, "green") >= 0 &&
                    find_field(scalars, "blue") >= 0;
@@ -217,6 +225,9 @@ void plan_from_fields(const std::vector<FieldInfo>& scalars, const PositionBound
       factor = 1.0 / 0.006;
       if (field >= 0) field_names.insert("scan_angle_rank");
     }
+    // LAS colours are 16-bit: R15 asks 8-bit channels (a PLY's, a PCD's rgb, a text file's
+    // 0-255) to be multiplied by 256, or viewers show them nearly black.
+    if (field >= 0 && is_colour(spec.name) && is_8_bit(scalars[field].type)) factor = 256.0;
     const bool one_return = spec.name == "return_number" || spec.name == "number_of_returns";
     if (field < 0 && !one_return) continue;  // zero, as the records start
     int input = -1;                          // a single return by default

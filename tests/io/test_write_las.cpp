@@ -142,6 +142,30 @@ TEST(LasWriter, ALegacyScanAngleRankBecomesTheScanAngle) {
   EXPECT_EQ(extra_bytes_descriptors(read_file(dir / "angles.las")).count("scan_angle_rank"), 0u);
 }
 
+TEST(LasWriter, EightBitColoursAreScaledTo16Bits) {
+  // R15: "when encoding an 8 bit per channel pixel, multiply each channel value by 256". A PLY's
+  // uchar colours had been written as they were, so 255 read as 0.4% brightness in a viewer.
+  PointCloud cloud = plain_cloud();
+  ScalarField red{"red", {}, ScalarType::uint8}, green{"green", {}, ScalarType::uint8};
+  ScalarField blue{"blue", {}, ScalarType::uint16};  // already 16-bit: kept
+  for (int i = 0; i < 50; ++i) {
+    red.values.push_back(i == 0 ? 255 : i);
+    green.values.push_back(255 - i);
+    blue.values.push_back(1000 * i);
+  }
+  cloud.scalars.insert(cloud.scalars.end(), {red, green, blue});
+  TempDir dir;
+  io::write_las(dir / "rgb.las", cloud);
+  const std::string file = read_file(dir / "rgb.las");
+  EXPECT_EQ(at<std::uint8_t>(file, 104), 7);  // format 7: RGB
+  const PointCloud back = io::read_point_cloud(dir / "rgb.las");
+  for (int i = 0; i < 50; ++i) {
+    EXPECT_EQ(back.find_scalar("red")->values[i], 256.0 * red.values[i]) << i;
+    EXPECT_EQ(back.find_scalar("green")->values[i], 256.0 * green.values[i]) << i;
+    EXPECT_EQ(back.find_scalar("blue")->values[i], blue.values[i]) << i;
+  }
+}
+
 TEST(LasWriter, KeepsRecordsAndEarlierExtraBytes) {
   TempDir dir;
   io::write_las(dir / "first.las", plain_cloud());
