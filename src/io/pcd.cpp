@@ -8,8 +8,9 @@
 //              8 for I/U and 4, 8 for F. Required by VERSION 0.7; an older header without both
 //              gets F4 for every field, as PCL reads it.
 //   COUNT      optional, one value per field, default 1.
-//   WIDTH HEIGHT  required by VERSION 0.7; an older header without both is WIDTH = POINTS,
-//              HEIGHT = 1. POINTS (required) must equal WIDTH * HEIGHT.
+//   WIDTH HEIGHT  optional, as PCL reads them whatever the VERSION: without both the cloud is
+//              WIDTH = POINTS, HEIGHT = 1; HEIGHT defaults to 1; a HEIGHT without WIDTH is an
+//              error. POINTS (required) must equal WIDTH * HEIGHT.
 //   DATA       ascii | binary | binary_compressed; the body starts right after this line.
 // Fields: x, y, z are required (COUNT 1, any type). normal_x, normal_y, normal_z become the
 // normals when all three are present with COUNT 1 (one or two of them are kept as scalars, as
@@ -247,7 +248,7 @@ class PcdReader {
     const bool v07 = read_version();
     read_encoding();
     read_fields(v07);
-    read_dimensions(v07);
+    read_dimensions();
     PointCloud cloud;
     for (const PcdField& field : fields_) {
       if (field.role == Role::Scalar) {
@@ -529,14 +530,17 @@ class PcdReader {
 
   // ---- dimensions
 
-  void read_dimensions(bool v07) {
+  /// As PCL's readHeader, whatever the VERSION: without WIDTH and HEIGHT the cloud is
+  /// unorganized (POINTS x 1), without HEIGHT it is one row; a HEIGHT needs its WIDTH.
+  void read_dimensions() {
     points_ = size_value(require(raw_.points, "POINTS"), "POINTS");
     std::size_t width = points_;
     std::size_t height = 1;
-    if (v07 || raw_.width.present() || raw_.height.present()) {
-      width = size_value(require(raw_.width, "WIDTH"), "WIDTH");
-      height = size_value(require(raw_.height, "HEIGHT"), "HEIGHT");
+    if (raw_.height.present()) {
+      if (!raw_.width.present()) fail(path_, "HEIGHT without WIDTH in the PCD header");
+      height = size_value(raw_.height, "HEIGHT");
     }
+    if (raw_.width.present()) width = size_value(raw_.width, "WIDTH");
     std::size_t product = 0;
     if (!checked_mul(width, height, product) || product != points_) {
       fail(path_,

@@ -45,10 +45,11 @@ std::string number_text(double value) {
 std::string header_text(const PcdFile& file) {
   std::string fields = "FIELDS", sizes = "SIZE", types = "TYPE", counts = "COUNT";
   for (const Field& field : file.fields) {
-    fields += " " + field.name;
-    sizes += " " + std::to_string(field.size);
-    types += std::string(" ") + field.type;
-    counts += " " + std::to_string(field.count);
+    // Appended piecewise: GCC 12 warns (-Wrestrict, a false positive) on " " + to_string().
+    fields.append(" ").append(field.name);
+    sizes.append(" ").append(std::to_string(field.size));
+    types.append(" ").append(1, field.type);
+    counts.append(" ").append(std::to_string(field.count));
   }
   const std::size_t width = file.width == 0 ? file.rows.size() : file.width;
   return "# .PCD v0.7 - Point Cloud Data file format\nVERSION 0.7\n" + fields + "\n" + sizes +
@@ -626,15 +627,24 @@ TEST(PcdErrors, MissingHeaderKeys) {
                    "line 9: unknown header keyword '1'");
   expect_pcd_error(kXyzHead + "WIDTH 1\nHEIGHT 1\nPOINTS 1\n", "missing DATA line");
   expect_pcd_error(kXyzHead + "WIDTH 1\nHEIGHT 1\nDATA ascii\n1 2 3\n", "missing POINTS line");
-  expect_pcd_error(kXyzHead + "HEIGHT 1\nPOINTS 1\nDATA ascii\n1 2 3\n", "missing WIDTH line");
-  expect_pcd_error(kXyzHead + "WIDTH 1\nPOINTS 1\nDATA ascii\n1 2 3\n", "missing HEIGHT line");
+  expect_pcd_error(kXyzHead + "HEIGHT 1\nPOINTS 1\nDATA ascii\n1 2 3\n",
+                   "HEIGHT without WIDTH in the PCD header");
   // VERSION 0.7 requires SIZE and TYPE; an older header must have both or neither.
   expect_pcd_error("VERSION 0.7\nFIELDS x y z\nTYPE F F F\n" + kOnePoint, "missing SIZE line");
   expect_pcd_error("VERSION 0.7\nFIELDS x y z\n" + kOnePoint, "missing SIZE line");
   expect_pcd_error("FIELDS x y z\nSIZE 4 4 4\n" + kOnePoint, "missing TYPE line");
-  expect_pcd_error(
-      "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nPOINTS 1\nDATA ascii\n1 2 3\n",
-      "missing WIDTH line");
+}
+
+TEST(Pcd, WidthAndHeightAreOptionalAsPclReadsThem) {
+  // PCL's readHeader ignores VERSION: without WIDTH and HEIGHT a 0.7 cloud is POINTS x 1, and
+  // without HEIGHT one row. They had been refused for VERSION 0.7.
+  PointCloud cloud = read_bytes(kXyzHead + "POINTS 2\nDATA ascii\n1 2 3\n4 5 6\n");
+  ASSERT_EQ(cloud.size(), 2u);
+  EXPECT_EQ(cloud.positions[1], Eigen::Vector3d(4, 5, 6));
+  cloud = read_bytes(kXyzHead + "WIDTH 2\nPOINTS 2\nDATA ascii\n1 2 3\n4 5 6\n");
+  EXPECT_EQ(cloud.size(), 2u);
+  expect_pcd_error(kXyzHead + "WIDTH 1\nPOINTS 2\nDATA ascii\n1 2 3\n4 5 6\n",
+                   "POINTS 2 does not match WIDTH 1 x HEIGHT 1");
 }
 
 TEST(PcdErrors, FieldsDisagree) {
