@@ -256,33 +256,48 @@ def outlier_table(results):
     return table(header, rows)
 
 
+def outlier_rise(results, model, method):
+    """The rise of the inliers' median relative error from set B to set O."""
+    return (one(results, model=model, set="O", method=method)["medrel"]
+            - one(results, model=model, set="B", method=method)["medrel"])
+
+
+def set_metrics(results, rs, set_name, method):
+    """The compared figures of one method on one row: (name, value, higher wins, format)."""
+    r = rs[method]
+    if set_name == "0":
+        return [("mean with no noise, d", r["mean"], False, "{:.4f}")]
+    if set_name in ("D", "sharp"):
+        return [("Pearson", r["pearson"], True, "{:.4f}"),
+                ("median rel. error", r["medrel"], False, "{:.4f}")]
+    if set_name == "O":
+        return [("rise of the median rel. error with outliers",
+                 outlier_rise(results, r["model"], method), False, "{:+.4f}")]
+    return [("|bias|", None if r["bias"] is None else abs(r["bias"]), False, "{:.2%}")]
+
+
 def comparisons(results):
-    """Every head-to-head of the default against each peer: (peer, where, metric, won, text)."""
+    """Every head-to-head of the default against each peer: (peer, where, metric, won, text).
+    A figure that is missing is a failure of the run, never a comparison left out."""
     out = []
     keys = []
     for r in results:
-        if r["set"] in ("0", "A", "B", "C", "D") and (r["model"], r["set"]) not in keys:
+        if r["set"] in ("0", "A", "B", "C", "D", "O", "sharp") and \
+                (r["model"], r["set"]) not in keys:
             keys.append((r["model"], r["set"]))
     for model, set_name in keys:
         rs = {r["method"]: r for r in pick(results, model=model, set=set_name)}
-        me = rs[DEFAULT]
-        where = f"{me['label']}, set {set_name}"
+        where = f"{rs[DEFAULT]['label']}, set {set_name}"
+        mine = set_metrics(results, rs, set_name, DEFAULT)
         for peer in PEERS:
-            p = rs[peer]
-            if set_name == "0":
-                metrics = [("mean with no noise (lower wins)", me["mean"], p["mean"], False)]
-            elif set_name == "D":
-                metrics = [("Pearson", me["pearson"], p["pearson"], True),
-                           ("median rel. error", me["medrel"], p["medrel"], False)]
-            else:
-                metrics = [("|bias|", abs(me["bias"]), abs(p["bias"]), False)]
-            for name, mine, theirs, higher in metrics:
-                if mine is None or theirs is None:
-                    continue
-                won = mine > theirs if higher else mine < theirs
-                tie = mine == theirs
-                out.append((peer, where, name, won or tie,
-                            f"{where}: {name} {DEFAULT} {mine:.3f}, **{peer} {theirs:.3f}**"))
+            for (name, me, higher, form), (_, them, _, _) in zip(
+                    mine, set_metrics(results, rs, set_name, peer)):
+                if me is None or them is None:
+                    sys.exit(f"validate: {where}: no {name} for {DEFAULT} or {peer}")
+                won = me > them if higher else me < them
+                out.append((peer, where, name, won or me == them,
+                            f"{where}: {name} {DEFAULT} {form.format(me)}, "
+                            f"**{peer} {form.format(them)}**"))
     return out
 
 
@@ -303,9 +318,9 @@ def targets(results):
         best_peer_p = max(rs[m]["pearson"] for m in PEERS)
         best_peer_mr = min(rs[m]["medrel"] for m in PEERS)
         out.append(("set D Pearson above every peer", me["label"], me["pearson"] > best_peer_p,
-                    f"{me['pearson']:.3f} vs best peer {best_peer_p:.3f}"))
+                    f"{me['pearson']:.4f} vs best peer {best_peer_p:.4f}"))
         out.append(("set D median rel. error no higher than the best peer", me["label"],
-                    me["medrel"] <= best_peer_mr, f"{me['medrel']:.3f} vs {best_peer_mr:.3f}"))
+                    me["medrel"] <= best_peer_mr, f"{me['medrel']:.4f} vs {best_peer_mr:.4f}"))
     for set_name in ("A", "B", "C"):
         for model in model_order(results, [set_name]):
             rs = {r["method"]: r for r in pick(results, model=model, set=set_name)}
@@ -317,18 +332,17 @@ def targets(results):
                 best = min(abs(rs[m]["bias"]) for m in PEERS)
                 out.append((f"set {set_name} |bias| below every peer's or within 2 points",
                             rs[DEFAULT]["label"], me <= best + 0.02,
-                            f"{100 * me:.1f}% vs best peer {100 * best:.1f}%"))
+                            f"{100 * me:.2f}% vs best peer {100 * best:.2f}%"))
     for model in model_order(results, ["0"]):
         me = one(results, model=model, set="0", method=DEFAULT)
         jet4 = one(results, model=model, set="0", method="jet4")
         out.append(("set 0 reads no more than jet4", me["label"], me["mean"] <= jet4["mean"],
-                    f"{me['mean']:.3f} vs {jet4['mean']:.3f}"))
+                    f"{me['mean']:.4f} vs {jet4['mean']:.4f}"))
     for model in model_order(results, ["O"]):
-        b = one(results, model=model, set="B", method=DEFAULT)
-        o = one(results, model=model, set="O", method=DEFAULT)
+        rise = outlier_rise(results, model, DEFAULT)
         out.append((f"{int(100 * OUTLIER_FRACTION)}% outliers raise the median rel. error by "
-                    "<= 0.03", o["label"], o["medrel"] - b["medrel"] <= 0.03,
-                    f"{o['medrel'] - b['medrel']:+.3f}"))
+                    "<= 0.03", one(results, model=model, set="O", method=DEFAULT)["label"],
+                    rise <= 0.03, f"{rise:+.4f}"))
     return out
 
 
@@ -478,8 +492,10 @@ def document(results, bunny, cmp, checks, have_data, data, seconds, reuse):
       "PCA frame, CGAL's jet fitting; jet4 is the strongest simple peer).")
     w("")
     w("## Summary\n")
-    w(f"- Head to head, {DEFAULT} against each other method on every row below (sets 0, A, B, "
-      f"C: the mean with no noise, |bias|; set D: Pearson and median relative error):\n")
+    w(f"- Head to head, {DEFAULT} against each other method on every row below (set 0: the mean "
+      f"with no noise; sets A, B, C: |bias|; set D and the cube: Pearson and median relative "
+      f"error; set O: the rise of the median relative error with outliers). Spearman, RMSE and "
+      f"the bias of the RMS are shown in the tables but not counted here:\n")
     w(wins_table(cmp))
     w("")
     w(f"- The accuracy issue's targets: **{met} of {len(checks)} met** (section 6 lists each).")
@@ -552,13 +568,18 @@ def document(results, bunny, cmp, checks, have_data, data, seconds, reuse):
         w("*Left: the bunny's per-point sigma (diff), 0 to 1.25 d. Middle and right: fandisk set "
           "D, diff's estimate and the truth, 0 to 3 d.*\n")
     w("## 6. The targets, one by one\n")
+    w("Issue 7's accuracy targets, on the models it names: the sphere, the torus, the elephant, "
+      "fandisk and the five hard meshes. The cube (section 3) is not among them. Its speed "
+      "target, the default against `--method plane` in one `bench_bunny` run, is measured "
+      "in `docs/performance.md`, not here.\n")
     w(table(["target", "row", "met", "figures"],
             [[t, where, "yes" if ok else "**no**", detail] for t, where, ok, detail in checks],
             ["---", "---", "---", "---"]))
     w("")
     w(f"## 7. Where {DEFAULT} loses\n")
-    w(f"Every comparison above in which another method does better than {DEFAULT} "
-      f"({len(lost)} of {len(cmp)}):\n")
+    w(f"Every comparison counted in the summary in which another method does better than "
+      f"{DEFAULT} ({len(lost)} of {len(cmp)}); a row can meet its target and still be listed "
+      f"here (within 2 points of the best |bias|):\n")
     for c in lost:
         w(f"- {c[4]}")
     w("")
