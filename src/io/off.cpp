@@ -1,12 +1,19 @@
-// OFF reader (ASCII): the keyword OFF with the optional prefixes ST, C and N ("NOFF": a normal
-// after each vertex position; colours and texture coordinates are read past), the counts
-// "vertices faces [edges]" (on the keyword line or the next), one vertex per line, then one face
-// per line "n i0 ... i(n-1) [colour]". Polygons become triangle fans. '#' starts a comment.
+// OFF reader (ASCII, Geomview's [ST][C][N]OFF): the keyword, the counts "vertices faces [edges]"
+// (on the keyword line or the next), one vertex per line "x y z [nx ny nz] [colour] [s t]", then
+// one face per line "n i0 ... i(n-1) [colour]". '#' starts a comment; a UTF-8 byte order mark
+// first is skipped. Polygons become triangle fans.
+// - N: the normals. C: the vertex colour, 3 or 4 values (the first vertex sets how many), kept as
+//   uchar red, green, blue [alpha]: as floats in [0, 1] (Geomview) when every value of the file
+//   lies there, else as 0-255 (MeshLab's integers). ST: texture coordinates, read past.
+// - Faces are checked for point reads too, and nothing may follow the last one: a vertex count
+//   one too high had read the first face line as a point, silently, and one too low had dropped
+//   the last vertex.
 // Not supported: binary OFF, 4OFF (4D) and nOFF (arbitrary dimension).
 #include <fmt/format.h>
 #include <algorithm>
 #include <array>
 #include <charconv>
+#include <cmath>
 #include <limits>
 #include <vector>
 
@@ -16,8 +23,12 @@ namespace vbnoise::io::detail {
 namespace {
 
 struct OffKeyword {
-  bool has_normals = false;
+  bool has_texture = false;  // ST: s t after the colour
+  bool has_colours = false;  // C
+  bool has_normals = false;  // N
 };
+
+constexpr std::array<const char*, 4> kChannels = {"red", "green", "blue", "alpha"};
 
 /// Splits on blanks, dropping a trailing '#' comment.
 void split_tokens(std::string_view line, std::vector<std::string_view>& tokens) {
@@ -27,7 +38,7 @@ void split_tokens(std::string_view line, std::vector<std::string_view>& tokens) 
 class OffReader {
  public:
   OffReader(const std::filesystem::path& path, std::string_view bytes)
-      : path_(path), lines_(bytes) {}
+      : path_(path), lines_(bytes, bytes.starts_with("\xEF\xBB\xBF") ? 3 : 0) {}
 
   /// Reads the keyword, the counts and the vertices.
   PointCloud read_vertices() {
@@ -39,6 +50,7 @@ class OffReader {
     PointCloud cloud;
     const std::size_t reserve = std::min<std::size_t>(vertex_count_, lines_.remaining() / 6 + 1);
     cloud.positions.reserve(reserve);
+    if (keyword.has_colours) colours_.reserve(reserve);
     for (std::size_t v = 0; v < vertex_count_; ++v) {
       if (!next_tokens()) {
         fail(path_, fmt::format("truncated: expected {} vertices, found {}", vertex_count_, v));
@@ -46,18 +58,26 @@ class OffReader {
       read_vertex(v, keyword, cloud);
     }
     check_positions(path_, cloud, "vertex");
+    add_colours(cloud);
     return cloud;
   }
 
-  /// Reads the faces after read_vertices(), splitting polygons into fans.
-  std::vector<std::array<int, 3>> read_faces() {
+  /// Reads the faces after read_vertices(), splitting polygons into fans (or, with `keep`
+  /// false, only checking them), then checks that nothing follows.
+  std::vector<std::array<int, 3>> read_faces(bool keep = true) {
     std::vector<std::array<int, 3>> triangles;
-    triangles.reserve(std::min<std::size_t>(face_count_, lines_.remaining() / 6 + 1));
+    if (keep) triangles.reserve(std::min<std::size_t>(face_count_, lines_.remaining() / 6 + 1));
     for (std::size_t f = 0; f < face_count_; ++f) {
       if (!next_tokens()) {
         fail(path_, fmt::format("truncated: expected {} faces, found {}", face_count_, f));
       }
-      read_face(f, triangles);
+      read_face(f, keep ? &triangles : nullptr);
+    }
+    if (next_tokens()) {
+      fail_line(
+          fmt::format("data after the last of the {} faces that the counts declare (do they "
+                      "declare too few?)",
+                      face_count_));
     }
     return triangles;
   }
@@ -81,8 +101,14 @@ class OffReader {
     if (!word.ends_with("OFF")) fail(path_, "not an OFF file (missing the OFF keyword)");
     std::string_view prefix = word.substr(0, word.size() - 3);
     OffKeyword keyword;
-    if (prefix.starts_with("ST")) prefix.remove_prefix(2);
-    if (prefix.starts_with("C")) prefix.remove_prefix(1);
+    if (prefix.starts_with("ST")) {
+      prefix.remove_prefix(2);
+      keyword.has_texture = true;
+    }
+    if (prefix.starts_with("C")) {
+      prefix.remove_prefix(1);
+      keyword.has_colours = true;
+    }
     if (prefix.starts_with("N")) {
       prefix.remove_prefix(1);
       keyword.has_normals = true;
@@ -143,7 +169,7 @@ class OffReader {
     return value;
   }
 
-  void read_vertex(std::size_t v, const OffKeyword& keyword, PointCloud& cloud) const {
+  void read_vertex(std::size_t v, const OffKeyword& keyword, PointCloud& cloud) {
     const std::size_t needed = keyword.has_normals ? 6 : 3;
     if (tokens_.size() < needed) {
       fail_line(
@@ -151,13 +177,58 @@ class OffReader {
     }
     cloud.positions.emplace_back(number(0), number(1), number(2));
     if (keyword.has_normals) cloud.normals.emplace_back(number(3), number(4), number(5));
+    if (keyword.has_colours) read_colour(v, needed, keyword.has_texture);
   }
 
-  void read_face(std::size_t f, std::vector<std::array<int, 3>>& triangles) const {
-    const std::size_t size = parse_count(tokens_[0], "face size");
-    if (size < 3) fail_line(fmt::format("face {} has {} vertices, at least 3 needed", f, size));
+  /// The vertex colour after the position (and normal) that start at `first`.
+  void read_colour(std::size_t v, std::size_t first, bool has_texture) {
+    const std::size_t texture = has_texture ? 2 : 0;
+    const std::size_t count = tokens_.size() - std::min(tokens_.size(), first + texture);
+    if (channels_ == 0 && (count == 3 || count == 4)) channels_ = count;
+    if (count != channels_ || channels_ == 0) {
+      fail_line(fmt::format("expected {} colour values at vertex {} ({}COFF), found {}",
+                            channels_ == 0 ? "3 or 4" : std::to_string(channels_), v,
+                            has_texture ? "ST" : "", count));
+    }
+    std::array<double, 4> colour{0, 0, 0, 0};
+    for (std::size_t c = 0; c < count; ++c) {
+      colour[c] = number(first + c);
+      if (!(colour[c] >= 0.0 && colour[c] <= 255.0)) {
+        fail_line(fmt::format("colour value {} at vertex {} is outside [0, 1] and 0-255",
+                              quote_token(tokens_[first + c]), v));
+      }
+      unit_colours_ = unit_colours_ && colour[c] <= 1.0;
+    }
+    colours_.push_back(colour);
+  }
+
+  /// The vertex colours as uchar scalars, scaled from [0, 1] when every value lies there.
+  void add_colours(PointCloud& cloud) const {
+    if (colours_.empty()) return;
+    const double scale = unit_colours_ ? 255.0 : 1.0;
+    for (std::size_t c = 0; c < channels_; ++c) {
+      ScalarField field{kChannels[c], {}, ScalarType::uint8};
+      field.values.reserve(colours_.size());
+      for (const auto& colour : colours_) field.values.push_back(std::round(colour[c] * scale));
+      cloud.scalars.push_back(std::move(field));
+    }
+  }
+
+  void read_face(std::size_t f, std::vector<std::array<int, 3>>* triangles) const {
+    // The first face line is where a vertex count that is too low shows: a vertex read as a face.
+    const char* hint = f == 0 ? " (do the counts declare too few vertices?)" : "";
+    std::size_t size = 0;
+    const auto [end, error] =
+        std::from_chars(tokens_[0].data(), tokens_[0].data() + tokens_[0].size(), size);
+    if (error != std::errc() || end != tokens_[0].data() + tokens_[0].size()) {
+      fail_line(fmt::format("bad face size {}{}", quote_token(tokens_[0]), hint));
+    }
+    if (size < 3) {
+      fail_line(fmt::format("face {} has {} vertices, at least 3 needed{}", f, size, hint));
+    }
     if (tokens_.size() < size + 1) {
-      fail_line(fmt::format("face {} lists {} of its {} vertices", f, tokens_.size() - 1, size));
+      fail_line(
+          fmt::format("face {} lists {} of its {} vertices{}", f, tokens_.size() - 1, size, hint));
     }
     corners_.resize(size);
     for (std::size_t c = 0; c < size; ++c) {
@@ -168,8 +239,9 @@ class OffReader {
       }
       corners_[c] = static_cast<int>(index);
     }
+    if (triangles == nullptr) return;
     for (std::size_t c = 1; c + 1 < size; ++c) {
-      triangles.push_back({corners_[0], corners_[c], corners_[c + 1]});
+      triangles->push_back({corners_[0], corners_[c], corners_[c + 1]});
     }
   }
 
@@ -179,12 +251,18 @@ class OffReader {
   mutable std::vector<int> corners_;
   std::size_t vertex_count_ = 0;
   std::size_t face_count_ = 0;
+  std::vector<std::array<double, 4>> colours_;  // C: per vertex, channels_ of them used
+  std::size_t channels_ = 0;                    // 3 or 4, from the first vertex
+  bool unit_colours_ = true;                    // every colour value so far in [0, 1]
 };
 
 }  // namespace
 
 PointCloud read_off_point_cloud(const std::filesystem::path& path, std::string_view bytes) {
-  return OffReader(path, bytes).read_vertices();
+  OffReader reader(path, bytes);
+  PointCloud cloud = reader.read_vertices();
+  reader.read_faces(false);  // one verdict per file, whether it is read as points or a mesh
+  return cloud;
 }
 
 TriangleMesh read_off_mesh(const std::filesystem::path& path, std::string_view bytes) {

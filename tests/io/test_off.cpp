@@ -51,7 +51,7 @@ TEST(OffReader, CountsOnTheKeywordLineAndCrlf) {
   EXPECT_THAT(mesh.triangles, ElementsAre(Triangle{2, 1, 0}));
 }
 
-TEST(OffReader, ReadsNoffNormalsAndIgnoresColours) {
+TEST(OffReader, ReadsNoffNormalsAndCoffColours) {
   TempDir dir;
   const PointCloud normals =
       read_point_cloud(write_off(dir, "n.off", "NOFF\n2 0\n1 2 3 0 0 1\n4 5 6 0.6 0.8 0\n"));
@@ -59,14 +59,36 @@ TEST(OffReader, ReadsNoffNormalsAndIgnoresColours) {
   EXPECT_EQ(normals.positions[1], Eigen::Vector3d(4, 5, 6));
   EXPECT_EQ(normals.normals[1], Eigen::Vector3d(0.6, 0.8, 0));
 
-  const PointCloud colours =
-      read_point_cloud(write_off(dir, "c.off", "COFF\n1 0 0\n1 2 3 255 128 0 255\n"));
+  // MeshLab's 0-255 integers with alpha; Geomview's floats in [0, 1], scaled. They had been
+  // dropped, silently.
+  const PointCloud colours = read_point_cloud(
+      write_off(dir, "c.off", "COFF\n2 0 0\n1 2 3 255 128 0 255\n4 5 6 1 0 0 200\n"));
   EXPECT_FALSE(colours.has_normals());
   EXPECT_EQ(colours.positions[0], Eigen::Vector3d(1, 2, 3));
+  ASSERT_EQ(colours.scalars.size(), 4u);
+  EXPECT_EQ(colours.scalars[0].name, "red");
+  EXPECT_EQ(colours.scalars[0].type, ScalarType::uint8);
+  EXPECT_EQ(colours.scalars[0].values, (std::vector<double>{255, 1}));
+  EXPECT_EQ(colours.scalars[3].name, "alpha");
+  EXPECT_EQ(colours.scalars[3].values, (std::vector<double>{255, 200}));
+  const PointCloud unit =
+      read_point_cloud(write_off(dir, "u.off", "COFF\n2 0 0\n0 0 0 1 0.5 0\n1 1 1 0 0 1\n"));
+  ASSERT_EQ(unit.scalars.size(), 3u);
+  EXPECT_EQ(unit.scalars[0].values, (std::vector<double>{255, 0}));
+  EXPECT_EQ(unit.scalars[1].values, (std::vector<double>{128, 0}));  // 127.5 rounded
+  EXPECT_EQ(unit.scalars[2].values, (std::vector<double>{0, 255}));
 
+  // Position, normal, colour, then the texture's s t.
   const PointCloud both =
       read_point_cloud(write_off(dir, "cn.off", "STCNOFF\n1 0 0\n1 2 3 0 1 0 9 9 9 1 0.5 0.5\n"));
   EXPECT_EQ(both.normals[0], Eigen::Vector3d(0, 1, 0));
+  ASSERT_EQ(both.scalars.size(), 4u);
+  EXPECT_EQ(both.scalars[2].values, (std::vector<double>{9}));
+  EXPECT_EQ(both.scalars[3].values, (std::vector<double>{1}));
+
+  // A UTF-8 byte order mark first, as Windows tools write it.
+  EXPECT_EQ(read_point_cloud(write_off(dir, "bom.off", "\xEF\xBB\xBFOFF\n1 0 0\n1 2 3\n")).size(),
+            1u);
 }
 
 TEST(OffReaderErrors, HeaderAndVertices) {
@@ -92,6 +114,12 @@ TEST(OffReaderErrors, HeaderAndVertices) {
   expect_read_error(write_off(dir, "nan.off", "OFF\n2 0 0\n0 0 0\n1 nan 1\n"),
                     "non-finite coordinate at vertex 1");
   expect_read_error(write_off(dir, "zero.off", "OFF\n0 0 0\n"), "contains no points");
+  expect_read_error(write_off(dir, "nocolour.off", "COFF\n1 0 0\n0 0 0\n"),
+                    "line 3: expected 3 or 4 colour values at vertex 0 (COFF), found 0");
+  expect_read_error(write_off(dir, "mixed.off", "COFF\n2 0 0\n0 0 0 1 1 1\n0 0 0 1 1 1 1\n"),
+                    "line 4: expected 3 colour values at vertex 1 (COFF), found 4");
+  expect_read_error(write_off(dir, "bright.off", "COFF\n1 0 0\n0 0 0 1 256 1\n"),
+                    "colour value '256' at vertex 0 is outside [0, 1] and 0-255");
 }
 
 TEST(OffReaderErrors, Faces) {
@@ -105,8 +133,29 @@ TEST(OffReaderErrors, Faces) {
                     "face 0 lists 3 of its 4 vertices");
   expect_mesh_error(write_off(dir, "nofaces.off", head), "truncated: expected 1 faces, found 0");
   expect_mesh_error(write_off(dir, "float.off", head + "3 0 1.0 2\n"), "bad vertex index '1.0'");
-  // Faces do not matter to the point reader.
-  EXPECT_EQ(read_point_cloud(dir / "range.off").size(), 3u);
+  expect_mesh_error(write_off(dir, "after.off", head + "3 0 1 2\n3 2 1 0\n"),
+                    "line 7: data after the last of the 1 faces that the counts declare");
+  // The point reader checks the faces too: one verdict per file.
+  expect_read_error(dir / "range.off", "line 6: face 0: vertex index 3 out of range");
+  expect_read_error(dir / "nofaces.off", "truncated: expected 1 faces, found 0");
+  expect_read_error(dir / "after.off", "data after the last of the 1 faces");
+  EXPECT_EQ(read_point_cloud(write_off(dir, "fine.off", head + "3 0 1 2  # a face\n\n")).size(),
+            3u);
+}
+
+TEST(OffReaderErrors, CountsThatDisagreeWithTheData) {
+  // Counts one off either way: the first face read as a vertex, or the last vertex dropped.
+  TempDir dir;
+  const std::string body = "0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 1 2\n3 0 1 3\n";
+  expect_read_error(write_off(dir, "many.off", "OFF\n5 2 0\n" + body),
+                    "truncated: expected 2 faces, found 1");
+  expect_read_error(write_off(dir, "few.off", "OFF\n3 2 0\n" + body),
+                    "line 6: face 0 has 0 vertices, at least 3 needed (do the counts declare "
+                    "too few vertices?)");
+  expect_read_error(write_off(dir, "fewfloat.off", "OFF\n3 2 0\n0 0 0\n0 0 0\n0 0 0\n0.5 0 0\n"),
+                    "line 6: bad face size '0.5' (do the counts declare too few vertices?)");
+  expect_read_error(write_off(dir, "faces.off", "OFF\n4 1 0\n" + body),
+                    "line 8: data after the last of the 1 faces that the counts declare");
 }
 
 TEST(OffRealData, ReadsElephantMesh) {
