@@ -1,14 +1,17 @@
 // Stanford scan configuration files (.conf), as shipped with the Stanford 3D Scanning
 // Repository's range scans: "camera ..." lines (ignored) and one "bmesh FILE tx ty tz qx qy qz
-// qw" line per scan. The scans are read with read_point_cloud and merged.
+// qw" line per scan. The scans are read with read_point_cloud and merged. '#' starts a comment,
+// anywhere on a line; a UTF-8 byte order mark first is skipped. The keywords are whole words
+// ("bmeshX" is unknown). The format has no quoting: a file name cannot hold a blank.
 #include "vbnoise/io/scan_configuration.hpp"
 
 #include <fmt/format.h>
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
+#include <cmath>
 #include <exception>
-
-#include <sstream>
+#include <vector>
 
 #include "formats.hpp"
 #include "vbnoise/io/point_io.hpp"
@@ -17,22 +20,33 @@ namespace vbnoise::io {
 
 namespace {
 
-ScanPlacement parse_bmesh_line(const std::filesystem::path& conf, std::string_view line,
+/// `tokens`: "bmesh", the file, then 7 numbers.
+ScanPlacement parse_bmesh_line(const std::filesystem::path& conf,
+                               const std::vector<std::string_view>& tokens,
                                std::size_t line_number) {
-  std::istringstream fields{std::string(line)};
-  std::string keyword, file;
-  double values[7];
-  fields >> keyword >> file;
-  for (double& value : values) fields >> value;
-  std::string extra;
-  if (!fields || (fields >> extra)) {
-    detail::fail(conf,
-                 fmt::format("line {}: expected 'bmesh FILE tx ty tz qx qy qz qw'", line_number));
+  const auto fail_line = [&](const std::string& message) {
+    detail::fail(conf, fmt::format("line {}: {}", line_number, message));
+  };
+  if (tokens.size() != 9) {
+    fail_line(fmt::format(
+        "expected 'bmesh FILE tx ty tz qx qy qz qw', found {} values after "
+        "bmesh{}",
+        tokens.size() - 1, tokens.size() > 9 ? " (a file name cannot hold a blank here)" : ""));
   }
-  const Eigen::Quaterniond q(values[6], values[3], values[4], values[5]);  // (w, x, y, z)
-  if (!(q.norm() > 0.0)) detail::fail(conf, fmt::format("line {}: zero quaternion", line_number));
-  return {conf.parent_path() / file, Eigen::Vector3d(values[0], values[1], values[2]),
-          q.normalized()};
+  double values[7];
+  for (std::size_t i = 0; i < 7; ++i) {
+    if (!detail::parse_double(tokens[i + 2], values[i]) || !std::isfinite(values[i])) {
+      fail_line(fmt::format("bad number {}", detail::quote_token(tokens[i + 2])));
+    }
+  }
+  Eigen::Quaterniond q(values[6], values[3], values[4], values[5]);  // (w, x, y, z)
+  // Scaled by its largest part first: the norm of (0, 0, 1e200, 1e200) overflowed and that of
+  // (0, 0, 3e-170, 3e-170) underflowed to a "zero quaternion".
+  const double largest = q.coeffs().cwiseAbs().maxCoeff();
+  if (!(largest > 0.0)) fail_line("zero quaternion");
+  q.coeffs() /= largest;
+  return {conf.parent_path() / std::string(tokens[1]),
+          Eigen::Vector3d(values[0], values[1], values[2]), q.normalized()};
 }
 
 /// One listed scan; its errors name the scan set first, since that is the file the user gave.
@@ -49,17 +63,17 @@ PointCloud read_scan(const std::filesystem::path& conf, const std::filesystem::p
 std::vector<ScanPlacement> read_scan_placements(const std::filesystem::path& conf) {
   const std::string bytes = detail::read_file_bytes(conf);
   std::vector<ScanPlacement> placements;
-  detail::LineCursor cursor(bytes);
+  detail::LineCursor cursor(bytes, std::string_view(bytes).starts_with("\xEF\xBB\xBF") ? 3 : 0);
   std::string_view line;
+  std::vector<std::string_view> tokens;
   while (cursor.next(line)) {
-    const std::size_t start = line.find_first_not_of(" \t\r");
-    if (start == std::string_view::npos || line[start] == '#') continue;
-    if (line.substr(start).starts_with("camera")) continue;
-    if (!line.substr(start).starts_with("bmesh")) {
-      detail::fail(conf, fmt::format("line {}: unknown keyword (expected camera or bmesh)",
-                                     cursor.line_number()));
+    detail::split_blanks(line.substr(0, line.find('#')), tokens);
+    if (tokens.empty() || tokens[0] == "camera") continue;
+    if (tokens[0] != "bmesh") {
+      detail::fail(conf, fmt::format("line {}: unknown keyword {} (expected camera or bmesh)",
+                                     cursor.line_number(), detail::quote_token(tokens[0])));
     }
-    placements.push_back(parse_bmesh_line(conf, line.substr(start), cursor.line_number()));
+    placements.push_back(parse_bmesh_line(conf, tokens, cursor.line_number()));
   }
   if (placements.empty()) detail::fail(conf, "no bmesh line: the configuration lists no scan");
   return placements;

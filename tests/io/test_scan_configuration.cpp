@@ -55,6 +55,48 @@ TEST(ScanConfiguration, MalformedLinesNameTheFileAndLine) {
   EXPECT_THROW(read_point_cloud(dir / "self.conf"), IoError);  // no endless recursion
 }
 
+/// The message of reading `text` as a .conf, or "" when it reads.
+std::string conf_error(const TempDir& dir, const std::string& text) {
+  write_text(dir / "a.xyz", "1 0 0\n0 1 0\n");
+  write_text(dir / "t.conf", text);
+  try {
+    read_scan_placements(dir / "t.conf");
+  } catch (const IoError& error) {
+    return error.what();
+  }
+  return "";
+}
+
+TEST(ScanConfiguration, KeywordsAreWordsAndCommentsEndAnyLine) {
+  TempDir dir;
+  // "bmeshX" and "camerafoo" had passed as bmesh and camera lines.
+  EXPECT_THAT(conf_error(dir, "bmeshX a.xyz 0 0 0 0 0 0 1\n"),
+              HasSubstr("line 1: unknown keyword 'bmeshX'"));
+  EXPECT_THAT(conf_error(dir, "camerafoo\nbmesh a.xyz 0 0 0 0 0 0 1\n"),
+              HasSubstr("line 1: unknown keyword 'camerafoo'"));
+  // A comment after a bmesh line had made it "expected 'bmesh FILE ...'"; a byte order mark
+  // first had made the keyword unknown.
+  EXPECT_EQ(conf_error(dir, "\xEF\xBB\xBF bmesh a.xyz 0 0 0 0 0 0 1  # the first scan\r\n"), "");
+  EXPECT_THAT(conf_error(dir, "bmesh my scan.xyz 0 0 0 0 0 0 1\n"),
+              HasSubstr("found 9 values after bmesh (a file name cannot hold a blank here)"));
+  EXPECT_THAT(conf_error(dir, "bmesh a.xyz 0 0 0 0 0 nan 1\n"), HasSubstr("bad number 'nan'"));
+  EXPECT_THAT(conf_error(dir, "bmesh a.xyz 0 0 0 0 0 0 0\n"), HasSubstr("zero quaternion"));
+}
+
+TEST(ScanConfiguration, QuaternionsOfAnyScaleAreNormalised) {
+  // A quarter turn about z, at scales whose norm overflowed (the identity was used) or
+  // underflowed (refused as a zero quaternion).
+  TempDir dir;
+  for (const char* part : {"1e200", "3e-170", "0.5"}) {
+    write_text(dir / "q.conf", fmt::format("bmesh a.xyz 0 0 0 0 0 {0} {0}\n", part));
+    write_text(dir / "a.xyz", "1 0 0\n");
+    const std::vector<ScanPlacement> placements = read_scan_placements(dir / "q.conf");
+    ASSERT_EQ(placements.size(), 1u);
+    const Eigen::Vector3d p = place_point(placements[0], Eigen::Vector3d(1, 0, 0));
+    EXPECT_LT((p - Eigen::Vector3d(0, -1, 0)).norm(), 1e-12) << part;
+  }
+}
+
 /// Fraction of scan `s`'s points within `radius` of a point of another scan.
 double overlap_fraction(const std::vector<std::vector<Eigen::Vector3d>>& scans, std::size_t s,
                         double radius) {
