@@ -127,6 +127,29 @@ Grid bucket(std::span<const Eigen::Vector3d> points) {
   return g;
 }
 
+/// Marks in `mask` each member at the exact position of a member of lower index. A prediction's
+/// candidates are then distinct positions: a duplicate of q predicted q exactly, and a doubled
+/// candidate counted one noise twice (each point written twice had read 16% low, five times 0).
+/// tangential_nearest also leaves out the one unmarked point at q's own position.
+void mask_repeats(std::span<const Eigen::Vector3d> points, const Grid& g, std::vector<char>& mask) {
+  std::vector<int> cell;
+  const auto less = [&](int a, int b) {
+    const Eigen::Vector3d &p = points[a], &q = points[b];
+    if (p.x() != q.x()) return p.x() < q.x();
+    if (p.y() != q.y()) return p.y() < q.y();
+    if (p.z() != q.z()) return p.z() < q.z();
+    return a < b;
+  };
+  for (std::size_t c = 0; c + 1 < g.start.size(); ++c) {
+    if (g.start[c + 1] - g.start[c] < 2) continue;
+    cell.assign(g.order.begin() + g.start[c], g.order.begin() + g.start[c + 1]);
+    std::sort(cell.begin(), cell.end(), less);
+    for (std::size_t j = 1; j < cell.size(); ++j) {
+      if (points[cell[j]] == points[cell[j - 1]]) mask[cell[j]] = 1;
+    }
+  }
+}
+
 /// The members not excluded of the 3 x 3 cells around one cell, gathered contiguously: every
 /// search from that cell's members starts with them, so they are read from the grid once per
 /// cell instead of once per member.
@@ -178,6 +201,7 @@ void tangential_nearest(std::span<const Eigen::Vector3d> points, const Grid& g,
     const int i = g.order[k];
     if (i == self || excluded[i]) return;
     const double dx = g.x[k] - q.x(), dy = g.y[k] - q.y();
+    if (dx == 0.0 && dy == 0.0 && points[i].z() == q.z()) return;  // q's twin (mask_repeats)
     insert({dx * dx + dy * dy, i});
   };
   const auto visit = [&](int column, int row) {
@@ -211,9 +235,11 @@ void tangential_nearest(std::span<const Eigen::Vector3d> points, const Grid& g,
   int first_ring = 0;
   if (block != nullptr) {  // rings 0 and 1, gathered: every point offered, none skipped
     for (std::size_t j = 0; j < block->index.size(); ++j) {
-      if (block->index[j] == self) continue;
+      const int i = block->index[j];
+      if (i == self) continue;
       const double dx = block->x[j] - q.x(), dy = block->y[j] - q.y();
-      insert({dx * dx + dy * dy, block->index[j]});
+      if (dx == 0.0 && dy == 0.0 && points[i].z() == q.z()) continue;  // q's twin
+      insert({dx * dx + dy * dy, i});
     }
     first_ring = 2;
   }
@@ -558,6 +584,7 @@ void predict_members(std::span<const Eigen::Vector3d> points, double r, const Di
                             terms,
                             options.weight_radius * r};
   const Grid& g = context.grid;
+  mask_repeats(points, g, mask);
   // By grid cell, so that the selected members of a cell share one gathered 3 x 3 block (the
   // predictions are independent: their order does not matter).
   std::vector<std::pair<int, std::size_t>> by_cell;  // (cell, j)

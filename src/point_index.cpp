@@ -2,7 +2,9 @@
 #include "vbnoise/thread_arena.hpp"
 
 #include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
+#include <tbb/parallel_sort.h>
 #include <tbb/task_arena.h>
 #include <nanoflann.hpp>
 
@@ -101,11 +103,59 @@ void PointIndex::within_radius(const Eigen::Vector3d& query, double radius,
                            nanoflann::SearchParams(32, 0.0f, false));
 }
 
+CoincidentRuns coincident_runs(std::span<const Eigen::Vector3d> points, tbb::task_arena& arena) {
+  std::vector<std::uint32_t> order(points.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<std::uint32_t>(i);
+  const auto less = [&](std::uint32_t a, std::uint32_t b) {
+    const Eigen::Vector3d &p = points[a], &q = points[b];
+    if (p.x() != q.x()) return p.x() < q.x();
+    if (p.y() != q.y()) return p.y() < q.y();
+    if (p.z() != q.z()) return p.z() < q.z();
+    return a < b;
+  };
+  arena.execute([&] { tbb::parallel_sort(order.begin(), order.end(), less); });
+  CoincidentRuns runs;
+  for (std::size_t first = 0; first < order.size();) {
+    std::size_t last = first + 1;
+    while (last < order.size() && points[order[last]] == points[order[first]]) ++last;
+    if (last - first > 1) {
+      runs.points.insert(runs.points.end(), order.begin() + static_cast<std::ptrdiff_t>(first),
+                         order.begin() + static_cast<std::ptrdiff_t>(last));
+      runs.start.push_back(runs.points.size());
+    }
+    first = last;
+  }
+  return runs;
+}
+
+std::vector<double> coincident_spacing(const PointIndex& index, const CoincidentRuns& runs,
+                                       tbb::task_arena& arena) {
+  const auto points = index.points();
+  std::vector<double> spacing(points.size(), std::numeric_limits<double>::quiet_NaN());
+  arena.execute([&] {
+    tbb::parallel_for(std::size_t{0}, runs.start.size() - 1, [&](std::size_t j) {
+      const std::size_t size = runs.start[j + 1] - runs.start[j];
+      std::vector<std::uint32_t> indices;
+      std::vector<double> distances;
+      // The run's points come first (distance 0), then the nearest point elsewhere.
+      index.k_nearest(points[runs.points[runs.start[j]]], static_cast<int>(size) + 1, indices,
+                      distances);
+      const double distance = distances.size() > size ? std::sqrt(distances[size]) : 0.0;
+      for (std::size_t t = runs.start[j]; t < runs.start[j + 1]; ++t) {
+        spacing[runs.points[t]] = distance;
+      }
+    });
+  });
+  return spacing;
+}
+
 double mean_nearest_neighbour_distance(const PointIndex& index, int threads) {
   const auto points = index.points();
   if (points.size() < 2) return 0.0;
   ThreadArena arena_threads(threads);
   tbb::task_arena& arena = arena_threads.arena();
+  const std::vector<double> twins =
+      coincident_spacing(index, coincident_runs(points, arena), arena);
   // Fixed grain and a deterministic reduction tree: the sum does not depend on threads.
   const double total = arena.execute([&] {
     return tbb::parallel_deterministic_reduce(
@@ -114,6 +164,10 @@ double mean_nearest_neighbour_distance(const PointIndex& index, int threads) {
           std::vector<std::uint32_t> indices;
           std::vector<double> distances;
           for (std::size_t i = range.begin(); i != range.end(); ++i) {
+            if (!std::isnan(twins[i])) {
+              sum += twins[i];
+              continue;
+            }
             index.k_nearest(points[i], 2, indices, distances);
             sum += std::sqrt(distances.back());
           }

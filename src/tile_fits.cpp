@@ -4,7 +4,6 @@
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_invoke.h>
 #include <tbb/parallel_reduce.h>
-#include <tbb/parallel_sort.h>
 #include <tbb/task_arena.h>
 
 #include <algorithm>
@@ -54,34 +53,11 @@ namespace {
 /// the sheets are parallel lines of points, not the two sides of a thin part (fit_input).
 constexpr double kLadderShare = 0.1;
 
-/// 1 for each point that another point coincides with exactly. A k-d tree query from inside a
-/// block of m duplicates visits all m (they tie), so m queries would cost m^2; these points'
-/// nearest-neighbour distance is 0 without a query.
-std::vector<std::uint8_t> coincident_points(std::span<const Eigen::Vector3d> points,
-                                            tbb::task_arena& arena) {
-  std::vector<std::uint32_t> order(points.size());
-  for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<std::uint32_t>(i);
-  const auto less = [&](std::uint32_t a, std::uint32_t b) {
-    const Eigen::Vector3d &p = points[a], &q = points[b];
-    if (p.x() != q.x()) return p.x() < q.x();
-    if (p.y() != q.y()) return p.y() < q.y();
-    if (p.z() != q.z()) return p.z() < q.z();
-    return a < b;
-  };
-  arena.execute([&] { tbb::parallel_sort(order.begin(), order.end(), less); });
-  std::vector<std::uint8_t> coincident(points.size(), 0);
-  for (std::size_t j = 1; j < order.size(); ++j) {
-    if (points[order[j]] == points[order[j - 1]])
-      coincident[order[j]] = coincident[order[j - 1]] = 1;
-  }
-  return coincident;
-}
-
-/// Nearest-neighbour distances of the core points, summed exactly.
-SpacingSum core_spacing(const PointIndex& index, const TilePoints& tile,
-                        std::span<const std::uint8_t> coincident, double unit,
-                        tbb::task_arena& arena, std::size_t& escaped) {
+/// Distances from the core points to the nearest point at another position, summed exactly.
+SpacingSum core_spacing(const PointIndex& index, const TilePoints& tile, const CoincidentRuns& runs,
+                        double unit, tbb::task_arena& arena, std::size_t& escaped) {
   const auto points = index.points();
+  const std::vector<double> twins = coincident_spacing(index, runs, arena);
   struct Partial {
     SpacingSum sum;
     std::size_t escaped = 0;
@@ -94,8 +70,8 @@ SpacingSum core_spacing(const PointIndex& index, const TilePoints& tile,
           std::vector<double> distances;
           for (std::size_t i = range.begin(); i != range.end(); ++i) {
             if (!tile.core[i]) continue;
-            double distance = 0.0;
-            if (!coincident[i]) {
+            double distance = twins[i];
+            if (std::isnan(distance)) {
               index.k_nearest(points[i], 2, indices, distances);
               distance = std::sqrt(distances.back());
             }
@@ -304,13 +280,13 @@ TileFits tile_fits(const TilePoints& tile, const GlobalFrame& frame,
   tbb::task_arena& arena = arena_threads.arena();
   // nanoflann 1.4.2 builds its k-d tree on one thread: the duplicates' sort runs beside it.
   std::optional<PointIndex> tree;
-  std::vector<std::uint8_t> coincident;
+  CoincidentRuns runs;
   arena.execute([&] {
     tbb::parallel_invoke([&] { tree.emplace(tile.positions); },
-                         [&] { coincident = coincident_points(tile.positions, arena); });
+                         [&] { runs = coincident_runs(tile.positions, arena); });
   });
   const PointIndex& index = *tree;
-  result.spacing = core_spacing(index, tile, coincident, frame.unit, arena, result.escaped);
+  result.spacing = core_spacing(index, tile, runs, frame.unit, arena, result.escaped);
   if (!is_scheduled(options.method)) {
     std::size_t escaped = 0;
     PeerProgress progress;

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "vbnoise/estimate.hpp"
+#include "vbnoise/tiling.hpp"
 
 namespace vbnoise::test {
 namespace {
@@ -133,6 +134,34 @@ TEST(GeometryExtremes, ManyDuplicatesOfOnePointGetTheSurfacesEstimateOrNaN) {
   std::printf("duplicates with an estimate: %zu of 10000\n", estimated);
   EXPECT_LT(e.without_estimate, 300u + (10000u - estimated));  // the surface is estimated
   EXPECT_LT(seconds, 120.0);
+}
+
+TEST(GeometryExtremes, ExactDuplicatesOfEveryPointKeepTheSpacingAndTheNoise) {
+  // A scan written twice (merged tiles, a LAS with duplicated returns): d had been 0 (the
+  // summary printed sigma/d as inf), and diff read 16% low with two copies, 0 with five (a
+  // point's copy predicted it exactly).
+  std::mt19937 random(6);
+  std::vector<Eigen::Vector3d> once;
+  add_noisy_square(once, 4000, 0.0, 1.0, 0.004, random);
+  const NoiseEstimate single = estimate_noise(once, {});
+  const double single_median = median_sigma(single, 0, once.size());
+  for (const int copies : {2, 5}) {
+    std::vector<Eigen::Vector3d> points;
+    for (const Eigen::Vector3d& p : once) points.insert(points.end(), copies, p);
+    const NoiseEstimate e = estimate_noise(points, {});
+    expect_sane(e, points.size());
+    EXPECT_NEAR(e.mean_spacing / single.mean_spacing, 1.0, 1e-12) << copies;
+    const double ratio = median_sigma(e, 0, points.size()) / single_median;
+    std::printf("%d copies of each point: median sigma %.4f of one copy's\n", copies, ratio);
+    // Measured 0.97 and 0.79: each fit's k = 100 neighbours hold 100 / copies positions.
+    EXPECT_NEAR(ratio, 1.0, copies == 2 ? 0.08 : 0.25) << copies;
+    // Tiled, the same bits (d from the tiles' exact sums).
+    TileOptions tiles;
+    tiles.tile_size = 0.3;
+    const NoiseEstimate tiled = estimate_noise_tiled(points, {}, {}, tiles);
+    EXPECT_EQ(tiled.mean_spacing, e.mean_spacing) << copies;
+    EXPECT_EQ(tiled.sigma, e.sigma) << copies;
+  }
 }
 
 }  // namespace

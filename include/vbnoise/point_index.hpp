@@ -1,6 +1,7 @@
 // Neighbourhood queries: one k-d tree (nanoflann) over a point set, built once.
 #pragma once
 
+#include <tbb/task_arena.h>
 #include <Eigen/Core>
 #include <cstdint>
 #include <memory>
@@ -37,8 +38,26 @@ class PointIndex {
   std::unique_ptr<Tree> tree_;
 };
 
-/// Mean distance from each point to its nearest other point: the paper's unit d.
-/// Coincident duplicates count with distance 0. Runs on `threads` threads (0 = all).
+/// The points that share their position exactly with another point, run by run (a run: one
+/// position's points, ascending). A k-d tree query from inside a run of m duplicates visits all
+/// m (they tie), so m queries would cost m^2: a run is queried once.
+struct CoincidentRuns {
+  std::vector<std::uint32_t> points;  // run j: points[start[j] .. start[j + 1])
+  std::vector<std::size_t> start{0};
+};
+
+/// The runs of `points` (sorted in parallel in `arena`).
+CoincidentRuns coincident_runs(std::span<const Eigen::Vector3d> points, tbb::task_arena& arena);
+
+/// For each point of `runs`, the distance to the nearest point at another position (input
+/// units; 0 when every point coincides); NaN for every other point, whose nearest other point
+/// (a 2-nearest query) is already at another position.
+std::vector<double> coincident_spacing(const PointIndex& index, const CoincidentRuns& runs,
+                                       tbb::task_arena& arena);
+
+/// Mean distance from each point to the nearest point at another position: the paper's unit d.
+/// A point's exact duplicates are not its neighbours: with each point written twice, d had been
+/// 0. Runs on `threads` threads (0 = all).
 double mean_nearest_neighbour_distance(const PointIndex& index, int threads = 0);
 
 }  // namespace vbnoise
