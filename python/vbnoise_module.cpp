@@ -359,7 +359,8 @@ threads: worker threads, 0-1024, 0 = all cores; the result does not depend on it
 progress: None or progress(stage, fraction), called with the GIL held; its return value is
   ignored, an exception it raises cancels the run and is raised again.
 normal_source: the CLI's --normals (named so beside the normals array): 'auto' (the default:
-  given normals when there are, else PCA), 'given' or 'pca'.
+  given normals when there are, PCA where there are none or one is zero or not finite), 'given'
+  (a ValueError names the first zero or non-finite normal) or 'pca'.
 selection: vb's lattice choice, 'first-increase' (the default) or 'exhaustive'.
 classes, classification: estimate only the points whose classification (per point, integers
   0-255) is in classes (a sequence such as [2, 6], or the text '2,6'); the others get NaN.

@@ -105,6 +105,20 @@ void check_estimate_options(const EstimateOptions& options) {
   }
 }
 
+void check_given_normals(std::span<const Eigen::Vector3d> normals, const EstimateOptions& options,
+                         std::uint64_t first) {
+  if (options.normals != NormalSource::given) return;
+  for (std::size_t i = 0; i < normals.size(); ++i) {
+    // What local_frame can use: finite, not zero.
+    if (!normals[i].allFinite() || !(normals[i].cwiseAbs().maxCoeff() > 0.0)) {
+      throw std::invalid_argument(fmt::format(
+          "point {} (counted from 0) has a {} normal: --normals given needs one at every point "
+          "(auto takes the PCA normal where a normal is zero or not finite)",
+          first + i, normals[i].allFinite() ? "zero" : "NaN or infinite"));
+    }
+  }
+}
+
 void check_estimate_input(std::span<const Eigen::Vector3d> positions,
                           std::span<const Eigen::Vector3d> normals,
                           const EstimateOptions& options) {
@@ -119,6 +133,7 @@ void check_estimate_input(std::span<const Eigen::Vector3d> positions,
   if (options.normals == NormalSource::given && normals.empty()) {
     throw std::invalid_argument("normals were requested but the input has none");
   }
+  check_given_normals(normals, options);
   for (std::size_t i = 0; i < positions.size(); ++i) {
     if (!positions[i].allFinite()) {
       throw std::invalid_argument(

@@ -352,6 +352,7 @@ OutOfCoreRun estimate_out_of_core(const io::PointStream& input, const std::files
       const std::size_t count =
           static_cast<std::size_t>(std::min<std::uint64_t>(chunk, box.count - begin));
       input.read(begin, count, positions, normals);
+      check_given_normals(normals, options, begin);
       for (std::size_t j = 0; j < count; ++j) {
         // Each point may go into many halos (a small --tile-size visits thousands of tiles per
         // point): the pass can be long, and a cancel (Ctrl-C) is seen every 256 points.

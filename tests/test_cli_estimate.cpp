@@ -194,6 +194,31 @@ TEST(CliEstimate, GivenNormalsAreUsed) {
   EXPECT_THAT(pca.out, HasSubstr("normals:            pca"));
 }
 
+TEST(CliEstimate, GivenNormalsMustBeUsableEverywhere) {
+  // A zero or NaN normal had been replaced by PCA's, silently, while the summary said "given";
+  // auto still does so (its name says it). The same in memory and out of core.
+  TempDir dir;
+  PointCloud cloud;
+  cloud.positions = sphere_samples(1500, 1.0, 3).positions;
+  cloud.normals = cloud.positions;
+  cloud.normals[700] = Eigen::Vector3d::Zero();
+  io::write_ply(dir / "n.ply", cloud);
+  for (const std::vector<std::string>& tiles :
+       {std::vector<std::string>{}, std::vector<std::string>{"--tile-size", "0.7"}}) {
+    std::vector<std::string> args = {
+        "estimate", (dir / "n.ply").string(), "-o", (dir / "o.ply").string(), "--normals", "given"};
+    args.insert(args.end(), tiles.begin(), tiles.end());
+    const CliResult given = run_cli(args);
+    EXPECT_EQ(given.exit_code, 1);
+    EXPECT_THAT(given.err, HasSubstr("point 700 (counted from 0) has a zero normal: --normals "
+                                     "given needs one at every point"));
+    EXPECT_FALSE(std::filesystem::exists(dir / "o.ply"));
+    args[5] = "auto";
+    EXPECT_EQ(run_cli(args).exit_code, 0);
+    std::filesystem::remove(dir / "o.ply");
+  }
+}
+
 // --- Bad input: exit 1, one line on stderr naming the file, and no output file. ---
 
 struct BadInput {

@@ -97,6 +97,12 @@ void check_extent(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi);
 void check_estimate_input(std::span<const Eigen::Vector3d> positions,
                           std::span<const Eigen::Vector3d> normals, const EstimateOptions& options);
 
+/// With NormalSource::given, throws std::invalid_argument naming point `first + i` (counted from
+/// 0) for the first of `normals` that is zero or not finite: `auto` takes PCA's normal there, but
+/// `given` had done so silently while the summary said "given". Nothing for other sources.
+void check_given_normals(std::span<const Eigen::Vector3d> normals, const EstimateOptions& options,
+                         std::uint64_t first = 0);
+
 /// Estimates the noise standard deviation at every point of `positions` (any units).
 /// `normals` is empty or one vector per point. Computation happens on a copy recentred on the
 /// bounding-box centre, so georeferenced coordinates keep their precision.

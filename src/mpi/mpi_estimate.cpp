@@ -153,6 +153,11 @@ void run(const cli::EstimateArgs& args, const EstimateOptions& options, const Ti
     for (std::uint64_t at = local.begin; at < end; at += kChunk) {
       const auto n = static_cast<std::size_t>(std::min<std::uint64_t>(kChunk, end - at));
       stream->read(at, n, positions, normals);
+      try {
+        check_given_normals(normals, options, at);
+      } catch (const std::invalid_argument& error) {
+        throw io::IoError(args.input + ": " + error.what());
+      }
       local.positions.insert(local.positions.end(), positions.begin(), positions.end());
       local.normals.insert(local.normals.end(), normals.begin(), normals.end());
     }
