@@ -505,6 +505,7 @@ OutOfCoreRun estimate_out_of_core(const io::PointStream& input, const std::files
   const bool vb = options.method == NoiseMethod::vb;
   io::StreamOutputOptions output_options = files_options.output;
   output_options.lattice = vb;
+  output_options.double_sigma = io::sigma_needs_double(box.lo, box.hi);
   io::write_stream_output(
       output, input, output_options,
       [&](std::uint64_t begin, std::size_t count, std::vector<double>& sigma,

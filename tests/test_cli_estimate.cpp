@@ -194,6 +194,34 @@ TEST(CliEstimate, GivenNormalsAreUsed) {
   EXPECT_THAT(pca.out, HasSubstr("normals:            pca"));
 }
 
+TEST(CliEstimate, SigmaOutsideFloatsRangeIsWrittenAsDouble) {
+  // A cloud scaled by 1e41 had read inf at every point of the PLY (float's range ends at
+  // 3.4e38); one scaled by 1e-30 lost float's precision. In memory and out of core alike.
+  TempDir dir;
+  const auto sphere = sphere_samples(1500, 1.0, 8).positions;
+  for (const double scale : {1e41, 1e-30}) {
+    PointCloud cloud;
+    for (std::size_t i = 0; i < sphere.size(); ++i) {
+      cloud.positions.push_back(sphere[i] * (1.0 + 0.01 * std::sin(7.0 * i)) * scale);
+    }
+    io::write_ply(dir / "s.ply", cloud);
+    for (const bool tiled : {false, true}) {
+      std::vector<std::string> args = {"estimate", (dir / "s.ply").string(), "-o",
+                                       (dir / "o.ply").string(), "--quiet"};
+      if (tiled) args.insert(args.end(), {"--tile-size", fmt::format("{}", 0.7 * scale)});
+      ASSERT_EQ(run_cli(args).exit_code, 0);
+      EXPECT_THAT(read_file(dir / "o.ply"), HasSubstr("property double scalar_sigma\n"));
+      const PointCloud out = io::read_point_cloud(dir / "o.ply");
+      const ScalarField* sigma = out.find_scalar("scalar_sigma");
+      ASSERT_NE(sigma, nullptr);
+      for (double value : sigma->values) {
+        ASSERT_TRUE(std::isfinite(value) && value > 1e-4 * scale && value < 0.1 * scale)
+            << scale << " " << value;
+      }
+    }
+  }
+}
+
 TEST(CliEstimate, GivenNormalsMustBeUsableEverywhere) {
   // A zero or NaN normal had been replaced by PCA's, silently, while the summary said "given";
   // auto still does so (its name says it). The same in memory and out of core.

@@ -295,7 +295,8 @@ namespace {
 
 /// The scalars of `vbnoise estimate`'s output (see estimate_output) for input scalars `input`.
 std::vector<OutputField> estimate_output_fields(const std::vector<FieldInfo>& input, bool las,
-                                                bool lattice, bool quality) {
+                                                bool lattice, bool quality,
+                                                bool double_sigma = false) {
   using From = OutputField::From;
   std::vector<OutputField> fields;
   for (std::size_t k = 0; k < input.size(); ++k) {
@@ -313,9 +314,10 @@ std::vector<OutputField> estimate_output_fields(const std::vector<FieldInfo>& in
     }
     return fields;
   }
-  fields.push_back({{"scalar_sigma", ScalarType::float32}, From::sigma});
+  const ScalarType sigma = double_sigma ? ScalarType::float64 : ScalarType::float32;
+  fields.push_back({{"scalar_sigma", sigma}, From::sigma});
   if (lattice) fields.push_back({{"scalar_lattice", ScalarType::float32}, From::lattice});
-  if (quality) fields.push_back({{"quality", ScalarType::float32}, From::sigma});
+  if (quality) fields.push_back({{"quality", sigma}, From::sigma});
   return fields;
 }
 
@@ -437,6 +439,11 @@ void PointStream::read_scalar(std::size_t field, std::uint64_t begin, std::size_
 
 // ---------------------------------------------------------------- output
 
+bool sigma_needs_double(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+  const double span = (hi - lo).cwiseAbs().maxCoeff();
+  return span > 1e30 || (span > 0.0 && span < 1e-20);
+}
+
 PointCloud estimate_output(const PointCloud& input, std::span<const double> sigma,
                            std::span<const double> lattice, const std::filesystem::path& output,
                            bool quality) {
@@ -450,8 +457,14 @@ PointCloud estimate_output(const PointCloud& input, std::span<const double> sigm
   out.positions = input.positions;
   out.normals = input.normals;
   if (las) out.las = input.las;
-  for (const detail::OutputField& field :
-       detail::estimate_output_fields(input_fields, las, !lattice.empty(), quality)) {
+  Eigen::Vector3d lo = Eigen::Vector3d::Zero(), hi = lo;
+  if (!input.positions.empty()) lo = hi = input.positions.front();
+  for (const Eigen::Vector3d& p : input.positions) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  for (const detail::OutputField& field : detail::estimate_output_fields(
+           input_fields, las, !lattice.empty(), quality, sigma_needs_double(lo, hi))) {
     ScalarField scalar{field.info.name, {}, field.info.type, field.info.description};
     if (field.from == From::input) {
       scalar.values = input.scalars[field.input].values;
@@ -557,8 +570,9 @@ std::shared_ptr<detail::StreamEncoder> output_encoder(const PointStream& input,
   encoder->output = output;
   encoder->las = extension == ".las";
   encoder->lattice = options.lattice;
-  encoder->fields = detail::estimate_output_fields(encoder->source->scalars, encoder->las,
-                                                   options.lattice, options.quality);
+  encoder->fields =
+      detail::estimate_output_fields(encoder->source->scalars, encoder->las, options.lattice,
+                                     options.quality, options.double_sigma);
   return encoder;
 }
 

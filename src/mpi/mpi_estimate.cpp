@@ -186,6 +186,7 @@ void run(const cli::EstimateArgs& args, const EstimateOptions& options, const Ti
   local.normals = {};
 
   NoiseEstimate& whole = estimate.whole;
+  output_options.double_sigma = io::sigma_needs_double(lo, hi);
   start = Clock::now();
   // A LAS header holds the bounds and return counts of all records: each rank tallies its own
   // range, and every rank folds the tallies in rank order (ranges are in rank order).

@@ -76,16 +76,23 @@ class PointStream {
 
 /// What `vbnoise estimate` adds to the input's fields.
 struct StreamOutputOptions {
-  bool lattice = false;  // a lattice side per point (--method vb): scalar_lattice / lattice
-  bool quality = false;  // PLY: sigma also as the vertex property `quality` (--quality)
+  bool lattice = false;       // a lattice side per point (--method vb): scalar_lattice / lattice
+  bool quality = false;       // PLY: sigma also as the vertex property `quality` (--quality)
+  bool double_sigma = false;  // PLY: sigma (and quality) as double: sigma_needs_double(bounds)
 };
+
+/// True when a cloud of bounds [lo, hi] spans more than 1e30 or less than 1e-20 (but more than
+/// 0): its sigma may then pass float's range (3.4e38) or lose float's precision near its
+/// smallest normal value (1.2e-38), and the PLY output writes it as double. A cloud scaled by
+/// 1e41 had read inf at every point in the PLY, while the summary and a LAS output were right.
+bool sigma_needs_double(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi);
 
 /// The cloud `vbnoise estimate IN -o OUT` writes (with write_las when OUT ends in .las, any
 /// case, else write_ply), for `input` as read_point_cloud gives it. PLY: the input's positions,
-/// normals and scalars but scalar_sigma, scalar_lattice and quality, then scalar_sigma (float),
-/// scalar_lattice (float, when `lattice` is not empty) and quality (float, sigma, with
-/// `quality`). LAS: the input (its LAS records kept) plus the extra bytes sigma (double) and
-/// lattice (float, when not empty).
+/// normals and scalars but scalar_sigma, scalar_lattice and quality, then scalar_sigma (float;
+/// double when sigma_needs_double of the input's bounds), scalar_lattice (float, when `lattice`
+/// is not empty) and quality (sigma, as scalar_sigma, with `quality`). LAS: the input (its LAS
+/// records kept) plus the extra bytes sigma (double) and lattice (float, when not empty).
 PointCloud estimate_output(const PointCloud& input, std::span<const double> sigma,
                            std::span<const double> lattice, const std::filesystem::path& output,
                            bool quality);
