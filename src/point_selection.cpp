@@ -1,6 +1,9 @@
 // Estimating on a subset of the points (--classes) and scattering the results back.
 #include "vbnoise/point_selection.hpp"
 
+#include <fmt/format.h>
+
+#include <algorithm>
 #include <charconv>
 #include <limits>
 #include <stdexcept>
@@ -66,6 +69,14 @@ NoiseEstimate estimate_noise_selected(std::span<const Eigen::Vector3d> positions
     sub_positions.push_back(positions[i]);
     if (!normals.empty()) sub_normals.push_back(normals[i]);
     original.push_back(static_cast<std::uint32_t>(i));
+  }
+  // Said here, or the message counts the selected points only ("0 points: ...") and reads as
+  // if the file were empty.
+  if (sub_positions.size() < static_cast<std::size_t>(std::max(options.k, 0)) + 1) {
+    throw std::invalid_argument(
+        fmt::format("{} of the {} points are selected (by class): at "
+                    "least k + 1 = {} are needed",
+                    sub_positions.size(), positions.size(), std::int64_t{options.k} + 1));
   }
   NoiseEstimate e = estimate_noise(sub_positions, sub_normals, options);
   if (e.cancelled) return e;

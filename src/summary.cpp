@@ -403,7 +403,7 @@ std::string summary_text(const NoiseEstimate& e, const SummaryFigures& f, const 
     s += fmt::format("sigma/d per fit:    mean {:.4f}  variance {:.4f}\n", f.per_fit.mean,
                      f.per_fit.variance);
   }
-  if (vb) s += fmt::format("lattice per fit:   {}\n", lattice_text);
+  if (vb && !lattice_text.empty()) s += fmt::format("lattice per fit:   {}\n", lattice_text);
   for (const SourceSigma& src : f.sources) {
     s += fmt::format("source {:<12}sigma count {}  mean {:.6g}  median {:.6g}  p95 {:.6g}\n",
                      std::to_string(src.id) + ":", src.count, src.mean, src.median, src.p95);

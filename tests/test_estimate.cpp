@@ -17,6 +17,7 @@
 #include "vbnoise/grid_schedule.hpp"
 #include "vbnoise/io/point_io.hpp"
 #include "vbnoise/point_index.hpp"
+#include "vbnoise/point_selection.hpp"
 #include "vbnoise/synthetic.hpp"
 
 namespace vbnoise {
@@ -528,6 +529,20 @@ TEST(EstimateVb, TheDiffMergeRadiusLeavesVbAlone) {
   const NoiseEstimate plain = estimate_with(NoiseMethod::vb, sphere.positions);
   const NoiseEstimate other = estimate_with(NoiseMethod::vb, sphere.positions, {}, wide);
   EXPECT_EQ(plain.sigma, other.sigma);
+}
+
+TEST(EstimateInput, TooFewSelectedPointsSayTheyAreASelection) {
+  // "0 points: at least k + 1 = 101 are needed" had read as if the file were empty.
+  const NoisySphere sphere = noisy_sphere(500, 1.0, 1.0, 16);
+  std::vector<bool> keep(sphere.positions.size(), false);
+  for (std::size_t i = 0; i < 40; ++i) keep[i] = true;
+  try {
+    estimate_noise_selected(sphere.positions, {}, keep, {});
+    FAIL() << "expected invalid_argument";
+  } catch (const std::invalid_argument& error) {
+    EXPECT_STREQ(error.what(),
+                 "40 of the 500 points are selected (by class): at least k + 1 = 101 are needed");
+  }
 }
 
 TEST(EstimateInput, BadInputThrowsInvalidArgument) {

@@ -106,6 +106,16 @@ bool parse_double(std::string_view token, double& value) {
   if (first != last && *first == '+') ++first;
   if (first == last || (*first == '-' && first != token.data())) return false;  // no "+-1"
   const auto [end, error] = std::from_chars(first, last, value);
+  if (error == std::errc::result_out_of_range && end == last) {
+    // A value below the smallest double (1e-400) is 0, as strtod reads it; beyond the largest
+    // (1e999) it stays an error. from_chars sets no value in either case.
+    const std::string_view digits(first, static_cast<std::size_t>(last - first));
+    const std::size_t exponent = digits.find_first_of("eE");
+    const bool tiny = exponent != std::string_view::npos && exponent + 1 < digits.size() &&
+                      digits[exponent + 1] == '-';
+    if (tiny) value = digits.front() == '-' ? -0.0 : 0.0;
+    return tiny;
+  }
   return error == std::errc() && end == last;
 }
 

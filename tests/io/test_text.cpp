@@ -33,6 +33,11 @@ TEST(TextReader, ReadsPositionsExactly) {
   EXPECT_EQ(cloud.positions[1], Eigen::Vector3d(-1e-300, 1e300, 0));
   EXPECT_TRUE(std::signbit(cloud.positions[1].z()));
   EXPECT_EQ(cloud.positions[2], Eigen::Vector3d(4, 5, 6));  // no final newline
+  // Below the smallest double, 0 as strtod reads it (it was "non-number '1e-400'"); 1e999
+  // stays an error (BadNumbers).
+  const PointCloud tiny = read_text("tiny.xyz", "1e-400 -2.5e-999 3\n");
+  EXPECT_EQ(tiny.positions[0], Eigen::Vector3d(0, 0, 3));
+  EXPECT_TRUE(std::signbit(tiny.positions[0].y()));
 }
 
 TEST(TextReader, ReadsNormals) {
