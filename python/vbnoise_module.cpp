@@ -487,7 +487,7 @@ PYBIND11_MODULE(vbnoise, m) {
           "diff and vb: the merge's total weight at each point (L of Eq. 28); empty for the peers")
       .def_property_readonly(
           "mean_spacing", [](const PyEstimate& e) { return e.estimate.mean_spacing; },
-          "d, the mean nearest-neighbour distance, input units")
+          "d, the mean distance to the nearest point at another position, input units")
       .def_property_readonly("fits", [](const PyEstimate& e) { return fits_array(e.estimate); })
       .def_property_readonly("times",
                              [](const PyEstimate& e) { return times_dict(e.estimate.times); })

@@ -47,8 +47,10 @@ struct Grid {
   std::vector<int> column;   // cell column of each member
   std::vector<int> row;      // cell row of each member
   std::vector<double> x, y;  // (x, y) of order[k] at k: the search reads them contiguously
-  std::vector<int> twins;    // members at exactly its (x, y), itself included (1 outside
-                             // cells of more than kCrowdedCell members, not counted there)
+  std::vector<int> twins;    // distinct heights at exactly its (x, y), its own included (1
+                             // outside cells of more than kCrowdedCell members, not counted
+                             // there; exact duplicates count once: mask_repeats leaves them
+                             // out of the candidates)
 };
 
 /// Cells of more members than this count their twins. predict() skips members with at least
@@ -56,25 +58,28 @@ struct Grid {
 constexpr int kCrowdedCell = 16;
 static_assert((3 << kMaxDoublings) > kCrowdedCell, "twins to skip must lie in counted cells");
 
-/// Counts, in each crowded cell, the members that share each member's (x, y) exactly.
-void count_twins(Grid& g) {
+/// Counts, in each crowded cell, the distinct heights of the members at each member's (x, y).
+void count_twins(std::span<const Eigen::Vector3d> points, Grid& g) {
   g.twins.assign(g.order.size(), 1);
   std::vector<int> run;
   for (std::size_t c = 0; c + 1 < g.start.size(); ++c) {
     if (g.start[c + 1] - g.start[c] <= kCrowdedCell) continue;
     run.resize(g.start[c + 1] - g.start[c]);
     for (std::size_t j = 0; j < run.size(); ++j) run[j] = g.start[c] + static_cast<int>(j);
-    std::sort(run.begin(), run.end(),
-              [&](int a, int b) { return g.x[a] != g.x[b] ? g.x[a] < g.x[b] : g.y[a] < g.y[b]; });
+    const auto z = [&](int k) { return points[g.order[k]].z(); };
+    std::sort(run.begin(), run.end(), [&](int a, int b) {
+      if (g.x[a] != g.x[b]) return g.x[a] < g.x[b];
+      return g.y[a] != g.y[b] ? g.y[a] < g.y[b] : z(a) < z(b);
+    });
     for (std::size_t first = 0; first < run.size();) {
       std::size_t last = first + 1;
-      while (last < run.size() && g.x[run[last]] == g.x[run[first]] &&
-             g.y[run[last]] == g.y[run[first]]) {
-        ++last;
+      int heights = 1;
+      for (; last < run.size() && g.x[run[last]] == g.x[run[first]] &&
+             g.y[run[last]] == g.y[run[first]];
+           ++last) {
+        heights += z(run[last]) != z(run[last - 1]) ? 1 : 0;
       }
-      for (std::size_t j = first; j < last; ++j) {
-        g.twins[g.order[run[j]]] = static_cast<int>(last - first);
-      }
+      for (std::size_t j = first; j < last; ++j) g.twins[g.order[run[j]]] = heights;
       first = last;
     }
   }
@@ -123,7 +128,7 @@ Grid bucket(std::span<const Eigen::Vector3d> points) {
     g.x[k] = points[g.order[k]].x();
     g.y[k] = points[g.order[k]].y();
   }
-  count_twins(g);
+  count_twins(points, g);
   return g;
 }
 
@@ -509,9 +514,11 @@ struct Prediction {
 void predict(const Predictions& c, std::span<const char> excluded, const Block& block, int self,
              std::vector<Candidate>& candidates, Prediction& out) {
   out.e = {};
-  // With more twins than the widest search takes, every candidate would sit at q's (x, y):
-  // never an area, so no prediction. Skipping the searches gives the same result, and keeps a
-  // block of duplicates from costing its size squared.
+  // With more heights at q's (x, y) than the widest search takes, every candidate would sit
+  // there: never an area, so no prediction. Skipping the searches gives the same result, and
+  // keeps a column of points from costing its size squared. q's exact copies count once:
+  // mask_repeats leaves them out, so q is predicted from the points around it, and its searches
+  // pass over their marks (at most kMaxMembers of them, after thinning).
   if (c.grid.twins[self] - 1 >= (c.neighbours << kMaxDoublings)) return;
   int count = c.neighbours;
   tangential_nearest(c.points, c.grid, excluded, &block, self, count, candidates);

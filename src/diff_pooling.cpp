@@ -87,8 +87,8 @@ void predict_home_again(std::span<const Eigen::Vector3d> points, const FitInput&
 
 /// Pass three for one fit: its sigma from its members' pseudo-residuals.
 FitRecord pool_fit(std::span<const Eigen::Vector3d> points, const FitInput& input,
-                   std::span<const MemberResiduals> residuals, const DiffOptions& options,
-                   Scratch& s) {
+                   std::span<const MemberResiduals> residuals,
+                   std::span<const std::uint32_t> copies, const DiffOptions& options, Scratch& s) {
   local_coordinates(points, input, s.local);
   FitRecord record{input.centre,
                    input.radius,
@@ -104,6 +104,7 @@ FitRecord pool_fit(std::span<const Eigen::Vector3d> points, const FitInput& inpu
       s.residuals[k] = residuals[input.members[k]];
       s.values[k] = bell_weight(std::hypot(s.local[k].x(), s.local[k].y()),
                                 options.weight_radius * input.radius);
+      if (!copies.empty()) s.values[k] /= copies[input.members[k]];
     }
     const DiffFit fit = pool_residuals(s.residuals, s.values, options);
     record.status = fit.status;
@@ -117,7 +118,8 @@ FitRecord pool_fit(std::span<const Eigen::Vector3d> points, const FitInput& inpu
 
 bool diff_fits(std::span<const Eigen::Vector3d> points, std::span<const FitInput> inputs,
                std::span<const std::uint32_t> home, const DiffFitGroups& groups,
-               const EstimateOptions& options, std::vector<FitRecord>& records) {
+               const EstimateOptions& options, std::vector<FitRecord>& records,
+               std::span<const std::uint32_t> copies) {
   ThreadArena arena_threads(options.threads);
   tbb::task_arena& arena = arena_threads.arena();
   const bool exclude = options.diff.exclude > 0.0;
@@ -168,7 +170,7 @@ bool diff_fits(std::span<const Eigen::Vector3d> points, std::span<const FitInput
     }
   }
   return run(groups.pooled, [&](std::size_t j, Scratch& s) {
-    records[j] = pool_fit(points, inputs[j], residuals, options.diff, s);
+    records[j] = pool_fit(points, inputs[j], residuals, copies, options.diff, s);
   });
 }
 

@@ -13,6 +13,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "vbnoise/local_frame.hpp"
 #include "vbnoise/point_index.hpp"
 #include "vbnoise/thread_arena.hpp"
 #include "vbnoise/tile_fits.hpp"
@@ -109,12 +110,14 @@ void check_given_normals(std::span<const Eigen::Vector3d> normals, const Estimat
                          std::uint64_t first) {
   if (options.normals != NormalSource::given) return;
   for (std::size_t i = 0; i < normals.size(); ++i) {
-    // What local_frame can use: finite, not zero.
-    if (!normals[i].allFinite() || !(normals[i].cwiseAbs().maxCoeff() > 0.0)) {
+    if (!usable_normal(normals[i])) {
+      const char* what = !normals[i].allFinite()                ? "a NaN or infinite"
+                         : normals[i].cwiseAbs().maxCoeff() > 0 ? "an overflowing"
+                                                                : "a zero";
       throw std::invalid_argument(fmt::format(
-          "point {} (counted from 0) has a {} normal: --normals given needs one at every point "
+          "point {} (counted from 0) has {} normal: --normals given needs one at every point "
           "(auto takes the PCA normal where a normal is zero or not finite)",
-          first + i, normals[i].allFinite() ? "zero" : "NaN or infinite"));
+          first + i, what));
     }
   }
 }

@@ -60,6 +60,11 @@ Eigen::Vector3d least_variance_direction(const Eigen::Matrix3d& covariance) {
 
 }  // namespace
 
+bool usable_normal(const Eigen::Vector3d& normal) {
+  const double length = scaled_length(normal);
+  return std::isfinite(length) && length > 0.0;
+}
+
 Eigen::Vector3d pca_normal(std::span<const Eigen::Vector3d> points,
                            std::span<const std::uint32_t> neighbours,
                            const Eigen::Vector3d& centre) {

@@ -140,7 +140,10 @@ std::vector<double> coincident_spacing(const PointIndex& index, const Coincident
       // The run's points come first (distance 0), then the nearest point elsewhere.
       index.k_nearest(points[runs.points[runs.start[j]]], static_cast<int>(size) + 1, indices,
                       distances);
-      const double distance = distances.size() > size ? std::sqrt(distances[size]) : 0.0;
+      // None elsewhere in the index (a tile holding that position only): infinite, so that a
+      // tile widens its halo rather than count 0.
+      const double distance = distances.size() > size ? std::sqrt(distances[size])
+                                                      : std::numeric_limits<double>::infinity();
       for (std::size_t t = runs.start[j]; t < runs.start[j + 1]; ++t) {
         spacing[runs.points[t]] = distance;
       }
@@ -165,7 +168,7 @@ double mean_nearest_neighbour_distance(const PointIndex& index, int threads) {
           std::vector<double> distances;
           for (std::size_t i = range.begin(); i != range.end(); ++i) {
             if (!std::isnan(twins[i])) {
-              sum += twins[i];
+              sum += std::isinf(twins[i]) ? 0.0 : twins[i];  // inf: every point coincides
               continue;
             }
             index.k_nearest(points[i], 2, indices, distances);

@@ -8,6 +8,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include "vbnoise/estimate.hpp"
+
 namespace vbnoise {
 
 bool parse_class_list(std::string_view text, std::vector<int>& classes) {
@@ -61,6 +63,10 @@ NoiseEstimate estimate_noise_selected(std::span<const Eigen::Vector3d> positions
   }
   if (!normals.empty() && normals.size() != positions.size()) {
     throw std::invalid_argument("normals count differs from the point count");
+  }
+  // Checked here, so that a message names the point as the input counts it, not the subset.
+  for (std::size_t i = 0; i < keep.size(); ++i) {
+    if (keep[i] && !normals.empty()) check_given_normals(normals.subspan(i, 1), options, i);
   }
   std::vector<Eigen::Vector3d> sub_positions, sub_normals;
   std::vector<std::uint32_t> original;  // sub index -> whole index

@@ -390,7 +390,7 @@ std::string summary_text(const NoiseEstimate& e, const SummaryFigures& f, const 
   }
   s += fmt::format("normals:            {}\n",
                    e.normals_given ? "given" : "pca (k nearest neighbours)");
-  s += fmt::format("d:                  {:.6g} (mean nearest-neighbour distance)\n", d);
+  s += fmt::format("d:                  {:.6g} (mean distance to the nearest other position)\n", d);
   if (scheduled) s += fmt::format("fits:               {} ({} ok)\n", f.fits, f.ok_fits);
   if (f.per_point.count == 0) {
     s += "sigma per point:    none (no point has an estimate)\n";

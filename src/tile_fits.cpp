@@ -75,6 +75,10 @@ SpacingSum core_spacing(const PointIndex& index, const TilePoints& tile, const C
               index.k_nearest(points[i], 2, indices, distances);
               distance = std::sqrt(distances.back());
             }
+            if (std::isinf(distance)) {  // no other position in the tile: widen its halo
+              ++partial.escaped;
+              distance = 0.0;
+            }
             if (!tile.loaded.holds_ball(points[i], distance)) ++partial.escaped;
             partial.sum.units += static_cast<__int128>(std::llround(distance / unit));
             ++partial.sum.count;
@@ -237,7 +241,7 @@ Schedule home_fits_of_members(const PointIndex& index, const TilePoints& tile,
 /// are marked from the home fits of their own members: two rings of home fits around the core.
 bool run_diff(const PointIndex& index, const TilePoints& tile, const GlobalFrame& frame,
               std::span<const Eigen::Vector3d> normals, const EstimateOptions& options,
-              Schedule& schedule, TileFits& result) {
+              std::span<const std::uint32_t> copies, Schedule& schedule, TileFits& result) {
   DiffFitGroups groups;
   groups.pooled = schedule.fits.size();
   bool cancelled = false;
@@ -253,8 +257,8 @@ bool run_diff(const PointIndex& index, const TilePoints& tile, const GlobalFrame
     if (ring == 1) groups.checked = schedule.fits.size();
   }
   if (cancelled) return false;
-  const bool done =
-      diff_fits(tile.positions, schedule.fits, schedule.home, groups, options, result.records);
+  const bool done = diff_fits(tile.positions, schedule.fits, schedule.home, groups, options,
+                              result.records, copies);
   // Before the rings go: the home fits of the pooled fits' members beyond the core are there.
   result.home_radius.assign(tile.positions.size(), 0.0);
   for (std::size_t i = 0; i < tile.positions.size(); ++i) {
@@ -309,8 +313,18 @@ TileFits tile_fits(const TilePoints& tile, const GlobalFrame& frame,
                           : grid_core(index, tile, frame, normals, options, result.cancelled);
   result.escaped += schedule.escaped;
   if (result.cancelled) return result;
+  // diff pools a position once: each of its copies weighs 1 / copies (none when none share).
+  std::vector<std::uint32_t> copies;
+  if (!runs.points.empty()) {
+    copies.assign(tile.positions.size(), 1);
+    for (std::size_t j = 0; j + 1 < runs.start.size(); ++j) {
+      for (std::size_t t = runs.start[j]; t < runs.start[j + 1]; ++t) {
+        copies[runs.points[t]] = static_cast<std::uint32_t>(runs.start[j + 1] - runs.start[j]);
+      }
+    }
+  }
   result.cancelled = options.method == NoiseMethod::diff
-                         ? !run_diff(index, tile, frame, normals, options, schedule, result)
+                         ? !run_diff(index, tile, frame, normals, options, copies, schedule, result)
                          : !run_fits(tile.positions, schedule.fits, options, result.records);
   result.inputs = std::move(schedule.fits);
   if (result.cancelled) return result;

@@ -196,7 +196,8 @@ TEST(CliEstimate, GivenNormalsAreUsed) {
 
 TEST(CliEstimate, SigmaOutsideFloatsRangeIsWrittenAsDouble) {
   // A cloud scaled by 1e41 had read inf at every point of the PLY (float's range ends at
-  // 3.4e38); one scaled by 1e-30 lost float's precision. In memory and out of core alike.
+  // 3.4e38); one scaled by 1e-30 gets double too, the same margin from float's smallest normal
+  // value. In memory and out of core alike.
   TempDir dir;
   const auto sphere = sphere_samples(1500, 1.0, 8).positions;
   for (const double scale : {1e41, 1e-30}) {

@@ -543,6 +543,20 @@ TEST(EstimateInput, TooFewSelectedPointsSayTheyAreASelection) {
     EXPECT_STREQ(error.what(),
                  "40 of the 500 points are selected (by class): at least k + 1 = 101 are needed");
   }
+  // A bad given normal is named as the input counts it, not as the subset does.
+  for (std::size_t i = 0; i < keep.size(); ++i) keep[i] = i >= 200;
+  std::vector<Eigen::Vector3d> normals = sphere.positions;
+  normals[350] = Eigen::Vector3d(1.5e308, 0.0, 1.5e308);  // its length overflows
+  EstimateOptions given;
+  given.normals = NormalSource::given;
+  try {
+    estimate_noise_selected(sphere.positions, normals, keep, given);
+    FAIL() << "expected invalid_argument";
+  } catch (const std::invalid_argument& error) {
+    EXPECT_NE(std::string(error.what()).find("point 350 (counted from 0) has an overflowing"),
+              std::string::npos)
+        << error.what();
+  }
 }
 
 TEST(EstimateInput, BadInputThrowsInvalidArgument) {

@@ -164,5 +164,33 @@ TEST(GeometryExtremes, ExactDuplicatesOfEveryPointKeepTheSpacingAndTheNoise) {
   }
 }
 
+TEST(GeometryExtremes, ManyCopiesOfOnePointCountOnceAndAFarBlockKeepsTilesExact) {
+  // 80 copies of one surface point had outweighed their neighbours in every fit around them
+  // (the median over the square 5% off); a far block of copies (a scanner's invalid returns at
+  // one position) had made a tile's d count 0 for it, so tiled and untiled d differed.
+  std::mt19937 random(8);
+  std::vector<Eigen::Vector3d> square;
+  add_noisy_square(square, 3000, 0.0, 1.0, 0.004, random);
+  const double plain = median_sigma(estimate_noise(square, {}), 0, square.size());
+  std::vector<Eigen::Vector3d> copied = square;
+  copied.insert(copied.end(), 200, square[0]);
+  const double with_copies = median_sigma(estimate_noise(copied, {}), 0, square.size());
+  EXPECT_NEAR(with_copies / plain, 1.0, 0.01);
+  std::vector<Eigen::Vector3d> far = square;
+  far.insert(far.end(), 150, Eigen::Vector3d(5.0, 5.0, 0.0));
+  const NoiseEstimate whole = estimate_noise(far, {});
+  TileOptions tiles;
+  tiles.tile_size = 0.5;
+  const NoiseEstimate tiled = estimate_noise_tiled(far, {}, {}, tiles);
+  EXPECT_EQ(tiled.mean_spacing, whole.mean_spacing);
+  EXPECT_GT(whole.mean_spacing, 0.05);  // the block's 150 points are ~7 units from the square
+  ASSERT_EQ(tiled.sigma.size(), whole.sigma.size());
+  for (std::size_t i = 0; i < far.size(); ++i) {  // the block has no fit: NaN in both
+    if (!(std::isnan(tiled.sigma[i]) && std::isnan(whole.sigma[i]))) {
+      ASSERT_EQ(tiled.sigma[i], whole.sigma[i]) << i;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace vbnoise::test

@@ -34,8 +34,12 @@ struct DiffFitGroups {
 /// records[j] is fit j's outcome for j < pooled (sigma in input units, NaN unless ok). Threads
 /// never change the result: each point is predicted by its home fit only, and each pool reads
 /// in member order. Returns false when progress cancels.
+/// `copies[i]`, when not empty, is how many points share point i's position: each weighs
+/// 1 / copies in its fits' pools, so that one position counts once (80 copies of one point had
+/// outweighed their neighbours).
 bool diff_fits(std::span<const Eigen::Vector3d> points, std::span<const FitInput> inputs,
                std::span<const std::uint32_t> home, const DiffFitGroups& groups,
-               const EstimateOptions& options, std::vector<FitRecord>& records);
+               const EstimateOptions& options, std::vector<FitRecord>& records,
+               std::span<const std::uint32_t> copies = {});
 
 }  // namespace vbnoise

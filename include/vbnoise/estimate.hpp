@@ -59,7 +59,7 @@ struct EstimateOptions {
 /// core) interleaves the stages tile by tile and reports all of them as fits.
 struct StageTimes {
   double index = 0.0;     // recentring and k-d tree
-  double spacing = 0.0;   // mean nearest-neighbour distance d
+  double spacing = 0.0;   // d: mean distance to the nearest point at another position
   double schedule = 0.0;  // choosing centres and their neighbourhoods (sequential)
   double fits = 0.0;      // the local fits (parallel), or the peer's whole computation
   double merge = 0.0;     // Eq. 27-29 in schedule order
@@ -73,7 +73,8 @@ struct NoiseEstimate {
   std::vector<double> lattice;       // per point, bell-weighted mean lattice side m (vb only)
   std::vector<double> coverage;      // per point, L of Eq. 28, >= 1 after every sweep (diff, vb)
   std::vector<FitRecord> fits;       // per fit, in schedule order (diff, vb)
-  double mean_spacing = 0.0;         // d: mean nearest-neighbour distance, input units
+  double mean_spacing = 0.0;         // d: mean distance to the nearest point at another
+                                     // position (copies aside), input units
   std::size_t without_estimate = 0;  // points with NaN sigma
   bool normals_given = false;        // the frames used the input's normals
   bool cancelled = false;            // the progress callback stopped the run

@@ -27,6 +27,10 @@ struct LocalFrame {
 /// rotation of the whole cloud; the remaining sign choices (of x, and of the normal) are
 /// symmetries of the square [-r, r]^2 and of the height-field prior, so they change nothing
 /// beyond round-off.
+/// True when local_frame takes `normal` as given: finite, not zero, and of a length that a
+/// double holds (else it takes PCA's).
+bool usable_normal(const Eigen::Vector3d& normal);
+
 /// The unit normal alone: the direction of least variance of `points[neighbours]`, sign
 /// arbitrary. Cheaper than local_frame when the tangent axes are not needed.
 Eigen::Vector3d pca_normal(std::span<const Eigen::Vector3d> points,

@@ -50,8 +50,8 @@ struct CoincidentRuns {
 CoincidentRuns coincident_runs(std::span<const Eigen::Vector3d> points, tbb::task_arena& arena);
 
 /// For each point of `runs`, the distance to the nearest point at another position (input
-/// units; 0 when every point coincides); NaN for every other point, whose nearest other point
-/// (a 2-nearest query) is already at another position.
+/// units; +inf when the index holds no other position); NaN for every other point, whose
+/// nearest other point (a 2-nearest query) is already at another position.
 std::vector<double> coincident_spacing(const PointIndex& index, const CoincidentRuns& runs,
                                        tbb::task_arena& arena);
 

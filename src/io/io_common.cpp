@@ -1,6 +1,7 @@
 // Helpers shared by the readers: whole-file reading, number parsing, line splitting and the
 // one-line error messages.
 #include <fmt/format.h>
+#include <algorithm>
 #include <array>
 #include <cerrno>
 #include <charconv>
@@ -8,6 +9,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <memory>
 #include <new>
 #include <system_error>
@@ -100,6 +102,35 @@ std::string quote_token(std::string_view token) {
   return shown + "'";
 }
 
+namespace {
+
+/// About log10 |value| of a decimal number that from_chars found out of range (so its digits
+/// and exponent are well formed): the place of its first non-zero digit plus its exponent.
+long long decimal_exponent(std::string_view number) {
+  if (!number.empty() && number.front() == '-') number.remove_prefix(1);
+  const std::size_t e = number.find_first_of("eE");
+  long long exponent = 0;
+  if (e != std::string_view::npos) {
+    std::string_view text = number.substr(e + 1);
+    if (!text.empty() && text.front() == '+') text.remove_prefix(1);
+    // An exponent beyond long long's range is far out either way: its sign decides.
+    if (std::from_chars(text.data(), text.data() + text.size(), exponent).ec != std::errc()) {
+      exponent = text.starts_with('-') ? std::numeric_limits<long long>::min() / 2
+                                       : std::numeric_limits<long long>::max() / 2;
+    }
+  }
+  const std::string_view mantissa = number.substr(0, e);
+  const std::size_t point = std::min(mantissa.find('.'), mantissa.size());
+  const std::size_t first = mantissa.find_first_not_of("0.");
+  if (first == std::string_view::npos) return std::numeric_limits<long long>::min() / 2;  // 0
+  // Digits before the point, from the first non-zero one; or zeros after it, negated.
+  const long long place = first < point ? static_cast<long long>(point - first) - 1
+                                        : -static_cast<long long>(first - point);
+  return place + exponent;
+}
+
+}  // namespace
+
 bool parse_double(std::string_view token, double& value) {
   const char* first = token.data();
   const char* last = first + token.size();
@@ -107,13 +138,10 @@ bool parse_double(std::string_view token, double& value) {
   if (first == last || (*first == '-' && first != token.data())) return false;  // no "+-1"
   const auto [end, error] = std::from_chars(first, last, value);
   if (error == std::errc::result_out_of_range && end == last) {
-    // A value below the smallest double (1e-400) is 0, as strtod reads it; beyond the largest
-    // (1e999) it stays an error. from_chars sets no value in either case.
-    const std::string_view digits(first, static_cast<std::size_t>(last - first));
-    const std::size_t exponent = digits.find_first_of("eE");
-    const bool tiny = exponent != std::string_view::npos && exponent + 1 < digits.size() &&
-                      digits[exponent + 1] == '-';
-    if (tiny) value = digits.front() == '-' ? -0.0 : 0.0;
+    // A value below the smallest double (1e-400, 0.000...1) is 0, as strtod reads it; beyond
+    // the largest (1e999) it stays an error. from_chars sets no value in either case.
+    const bool tiny = decimal_exponent(std::string_view(first, last - first)) < 0;
+    if (tiny) value = *first == '-' ? -0.0 : 0.0;
     return tiny;
   }
   return error == std::errc() && end == last;

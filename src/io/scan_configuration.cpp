@@ -67,7 +67,12 @@ std::vector<ScanPlacement> read_scan_placements(const std::filesystem::path& con
   std::string_view line;
   std::vector<std::string_view> tokens;
   while (cursor.next(line)) {
-    detail::split_blanks(line.substr(0, line.find('#')), tokens);
+    // A comment starts at a '#' that starts a word: a scan may be named a#1.ply.
+    std::size_t hash = line.find('#');
+    while (hash != std::string_view::npos && hash > 0 && !detail::is_blank(line[hash - 1])) {
+      hash = line.find('#', hash + 1);
+    }
+    detail::split_blanks(line.substr(0, hash), tokens);
     if (tokens.empty() || tokens[0] == "camera") continue;
     if (tokens[0] != "bmesh") {
       detail::fail(conf, fmt::format("line {}: unknown keyword {} (expected camera or bmesh)",

@@ -77,6 +77,8 @@ TEST(ScanConfiguration, KeywordsAreWordsAndCommentsEndAnyLine) {
   // A comment after a bmesh line had made it "expected 'bmesh FILE ...'"; a byte order mark
   // first had made the keyword unknown.
   EXPECT_EQ(conf_error(dir, "\xEF\xBB\xBF bmesh a.xyz 0 0 0 0 0 0 1  # the first scan\r\n"), "");
+  write_text(dir / "a#1.xyz", "1 0 0\n0 1 0\n");  // a comment starts a word
+  EXPECT_EQ(conf_error(dir, "bmesh a#1.xyz 0 0 0 0 0 0 1 #note\n"), "");
   EXPECT_THAT(conf_error(dir, "bmesh my scan.xyz 0 0 0 0 0 0 1\n"),
               HasSubstr("found 9 values after bmesh (a file name cannot hold a blank here)"));
   EXPECT_THAT(conf_error(dir, "bmesh a.xyz 0 0 0 0 0 nan 1\n"), HasSubstr("bad number 'nan'"));

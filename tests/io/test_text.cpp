@@ -35,9 +35,11 @@ TEST(TextReader, ReadsPositionsExactly) {
   EXPECT_EQ(cloud.positions[2], Eigen::Vector3d(4, 5, 6));  // no final newline
   // Below the smallest double, 0 as strtod reads it (it was "non-number '1e-400'"); 1e999
   // stays an error (BadNumbers).
-  const PointCloud tiny = read_text("tiny.xyz", "1e-400 -2.5e-999 3\n");
+  const PointCloud tiny =
+      read_text("tiny.xyz", "1e-400 -2.5e-999 3\n0." + std::string(400, '0') + "1 0 0\n");
   EXPECT_EQ(tiny.positions[0], Eigen::Vector3d(0, 0, 3));
   EXPECT_TRUE(std::signbit(tiny.positions[0].y()));
+  EXPECT_EQ(tiny.positions[1], Eigen::Vector3d(0, 0, 0));
 }
 
 TEST(TextReader, ReadsNormals) {
@@ -354,6 +356,8 @@ TEST(TextReaderErrors, BadNumbers) {
   expect_text_error("nan.xyz", "1 2 3\nnan 2 3\n", "line 2: non-finite coordinate");
   expect_text_error("inf.xyz", "1 2 3\n\n1 2 -inf\n", "line 3: non-finite coordinate");
   expect_text_error("overflow.xyz", "1 2 1e999\n", "line 1: non-number '1e999'");
+  // 1e390 with a negative exponent is large, not tiny.
+  expect_text_error("big.xyz", "1 2 1" + std::string(400, '0') + "e-10\n", "non-number");
 }
 
 TEST(TextReaderErrors, NoPoints) {

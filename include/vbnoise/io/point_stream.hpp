@@ -82,9 +82,9 @@ struct StreamOutputOptions {
 };
 
 /// True when a cloud of bounds [lo, hi] spans more than 1e30 or less than 1e-20 (but more than
-/// 0): its sigma may then pass float's range (3.4e38) or lose float's precision near its
-/// smallest normal value (1.2e-38), and the PLY output writes it as double. A cloud scaled by
-/// 1e41 had read inf at every point in the PLY, while the summary and a LAS output were right.
+/// 0): the PLY output then writes sigma as double. A cloud scaled by 1e41 had read inf at every
+/// point in the PLY (float ends at 3.4e38), while the summary and a LAS output were right; the
+/// small end keeps the same margin from float's smallest normal value (1.2e-38).
 bool sigma_needs_double(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi);
 
 /// The cloud `vbnoise estimate IN -o OUT` writes (with write_las when OUT ends in .las, any
