@@ -67,9 +67,19 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     } catch (const io::IoError&) {
       whole_ok = false;
     }
+    // As the CLI sets it: estimate_output decides from the cloud's bounds.
+    io::StreamOutputOptions options;
+    if (!all.empty()) {
+      Eigen::Vector3d lo = all.front(), hi = lo;
+      for (const Eigen::Vector3d& p : all) {
+        lo = lo.cwiseMin(p);
+        hi = hi.cwiseMax(p);
+      }
+      options.double_sigma = io::sigma_needs_double(lo, hi);
+    }
     try {
       io::write_stream_output(
-          streamed, stream, {},
+          streamed, stream, options,
           [](std::uint64_t, std::size_t count, std::vector<double>& s, std::vector<double>& l) {
             s.assign(count, 0.25);
             l.clear();

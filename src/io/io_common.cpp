@@ -107,22 +107,24 @@ namespace {
 /// About log10 |value| of a decimal number that from_chars found out of range (so its digits
 /// and exponent are well formed): the place of its first non-zero digit plus its exponent.
 long long decimal_exponent(std::string_view number) {
+  constexpr long long kFar = 1LL << 40;  // beyond any double's exponent, and any token's digits
   if (!number.empty() && number.front() == '-') number.remove_prefix(1);
   const std::size_t e = number.find_first_of("eE");
   long long exponent = 0;
   if (e != std::string_view::npos) {
     std::string_view text = number.substr(e + 1);
     if (!text.empty() && text.front() == '+') text.remove_prefix(1);
-    // An exponent beyond long long's range is far out either way: its sign decides.
+    // An exponent beyond long long's range is far out either way: its sign decides. Clamped,
+    // so that the place below cannot overflow the sum (fuzz_off found 3 + 9223372036854775807).
     if (std::from_chars(text.data(), text.data() + text.size(), exponent).ec != std::errc()) {
-      exponent = text.starts_with('-') ? std::numeric_limits<long long>::min() / 2
-                                       : std::numeric_limits<long long>::max() / 2;
+      exponent = text.starts_with('-') ? -kFar : kFar;
     }
+    exponent = std::clamp(exponent, -kFar, kFar);
   }
   const std::string_view mantissa = number.substr(0, e);
   const std::size_t point = std::min(mantissa.find('.'), mantissa.size());
   const std::size_t first = mantissa.find_first_not_of("0.");
-  if (first == std::string_view::npos) return std::numeric_limits<long long>::min() / 2;  // 0
+  if (first == std::string_view::npos) return -kFar;  // 0
   // Digits before the point, from the first non-zero one; or zeros after it, negated.
   const long long place = first < point ? static_cast<long long>(point - first) - 1
                                         : -static_cast<long long>(first - point);

@@ -226,7 +226,7 @@ class OffReader {
     if (size < 3) {
       fail_line(fmt::format("face {} has {} vertices, at least 3 needed{}", f, size, hint));
     }
-    if (tokens_.size() < size + 1) {
+    if (tokens_.size() - 1 < size) {  // not size + 1: a face size of 2^64 - 1 wrapped to 0
       fail_line(
           fmt::format("face {} lists {} of its {} vertices{}", f, tokens_.size() - 1, size, hint));
     }

@@ -78,7 +78,8 @@ class PointStream {
 struct StreamOutputOptions {
   bool lattice = false;       // a lattice side per point (--method vb): scalar_lattice / lattice
   bool quality = false;       // PLY: sigma also as the vertex property `quality` (--quality)
-  bool double_sigma = false;  // PLY: sigma (and quality) as double: sigma_needs_double(bounds)
+  bool double_sigma = false;  // PLY: sigma (and quality) as double; estimate_output's bytes
+                              // need sigma_needs_double of the input's bounds here
 };
 
 /// True when a cloud of bounds [lo, hi] spans more than 1e30 or less than 1e-20 (but more than
