@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "fuzz_checks.hpp"
+#include "vbnoise/box.hpp"
 #include "vbnoise/io/point_stream.hpp"
 
 namespace {
@@ -70,12 +71,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     // As the CLI sets it: estimate_output decides from the cloud's bounds.
     io::StreamOutputOptions options;
     if (!all.empty()) {
-      Eigen::Vector3d lo = all.front(), hi = lo;
-      for (const Eigen::Vector3d& p : all) {
-        lo = lo.cwiseMin(p);
-        hi = hi.cwiseMax(p);
-      }
-      options.double_sigma = io::sigma_needs_double(lo, hi);
+      const Box box = bounding_box(all);
+      options.double_sigma = io::sigma_needs_double(box.lo, box.hi);
     }
     try {
       io::write_stream_output(

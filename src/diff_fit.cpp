@@ -556,7 +556,7 @@ FitStatus neighbourhood_status(std::span<const Eigen::Vector3d> points, double r
 
 void predict_members(std::span<const Eigen::Vector3d> points, double r, const DiffOptions& options,
                      std::span<const int> selected, std::span<const char> excluded,
-                     std::span<MemberResiduals> out, std::span<double> reach) {
+                     std::span<MemberResiduals> out, std::span<double> reach, bool repeats) {
   for (MemberResiduals& e : out) e = {};
   for (double& r2 : reach) r2 = -1.0;
   if (neighbourhood_status(points, r, options) != FitStatus::ok) return;
@@ -591,7 +591,7 @@ void predict_members(std::span<const Eigen::Vector3d> points, double r, const Di
                             terms,
                             options.weight_radius * r};
   const Grid& g = context.grid;
-  mask_repeats(points, g, mask);
+  if (repeats) mask_repeats(points, g, mask);
   // By grid cell, so that the selected members of a cell share one gathered 3 x 3 block (the
   // predictions are independent: their order does not matter).
   std::vector<std::pair<int, std::size_t>> by_cell;  // (cell, j)

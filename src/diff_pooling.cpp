@@ -38,14 +38,14 @@ void home_members(const FitInput& input, std::uint32_t j, std::span<const std::u
 /// Pass one for fit j: the pseudo-residuals of the members it is home to, and the reach of
 /// their candidates.
 void predict_home(std::span<const Eigen::Vector3d> points, const FitInput& input, std::uint32_t j,
-                  std::span<const std::uint32_t> home, const DiffOptions& options, Scratch& s,
-                  std::span<MemberResiduals> residuals, std::span<double> reach) {
+                  std::span<const std::uint32_t> home, const DiffOptions& options, bool repeats,
+                  Scratch& s, std::span<MemberResiduals> residuals, std::span<double> reach) {
   home_members(input, j, home, s.selected);
   if (s.selected.empty()) return;
   local_coordinates(points, input, s.local);
   s.residuals.resize(s.selected.size());
   s.values.resize(s.selected.size());
-  predict_members(s.local, input.radius, options, s.selected, {}, s.residuals, s.values);
+  predict_members(s.local, input.radius, options, s.selected, {}, s.residuals, s.values, repeats);
   // Each point has one home fit: no other fit writes its entries.
   for (std::size_t t = 0; t < s.selected.size(); ++t) {
     const std::uint32_t i = input.members[s.selected[t]];
@@ -62,7 +62,8 @@ using Redone = std::pair<std::uint32_t, MemberResiduals>;
 void predict_home_again(std::span<const Eigen::Vector3d> points, const FitInput& input,
                         std::uint32_t j, std::span<const std::uint32_t> home,
                         std::span<const MemberResiduals> residuals, std::span<const double> reach,
-                        const DiffOptions& options, Scratch& s, std::vector<Redone>& redone) {
+                        const DiffOptions& options, bool repeats, Scratch& s,
+                        std::vector<Redone>& redone) {
   s.values.resize(input.members.size());
   for (std::size_t k = 0; k < input.members.size(); ++k) {
     s.values[k] = residuals[input.members[k]].raw;
@@ -79,7 +80,7 @@ void predict_home_again(std::span<const Eigen::Vector3d> points, const FitInput&
                 [&](int k) { return !wild_within(s.local, s.wild, k, reach[input.members[k]]); });
   if (s.selected.empty()) return;
   s.residuals.resize(s.selected.size());
-  predict_members(s.local, input.radius, options, s.selected, wild, s.residuals);
+  predict_members(s.local, input.radius, options, s.selected, wild, s.residuals, {}, repeats);
   for (std::size_t t = 0; t < s.selected.size(); ++t) {
     redone.emplace_back(input.members[s.selected[t]], s.residuals[t]);
   }
@@ -153,8 +154,8 @@ bool diff_fits(std::span<const Eigen::Vector3d> points, std::span<const FitInput
     return true;
   };
   const bool predicted = run(inputs.size(), [&](std::size_t j, Scratch& s) {
-    predict_home(points, inputs[j], static_cast<std::uint32_t>(j), home, options.diff, s, residuals,
-                 reach);
+    predict_home(points, inputs[j], static_cast<std::uint32_t>(j), home, options.diff,
+                 !copies.empty(), s, residuals, reach);
   });
   if (!predicted) return false;
   if (exclude) {
@@ -162,7 +163,7 @@ bool diff_fits(std::span<const Eigen::Vector3d> points, std::span<const FitInput
     std::vector<std::vector<Redone>> redone(groups.checked);
     const bool checked = run(groups.checked, [&](std::size_t j, Scratch& s) {
       predict_home_again(points, inputs[j], static_cast<std::uint32_t>(j), home, residuals, reach,
-                         options.diff, s, redone[j]);
+                         options.diff, !copies.empty(), s, redone[j]);
     });
     if (!checked) return false;
     for (const std::vector<Redone>& fit : redone) {

@@ -90,10 +90,12 @@ struct MemberResiduals {
 /// none) as in fit_differences; out[j] belongs to selected[j]. `reach`, when not empty,
 /// receives the squared (x, y) distance from selected[j] to its farthest candidate (-1 with
 /// none): a prediction can change when points are excluded only if one lies within it. Same
-/// inputs as fit_differences; all NaN where it would fail.
+/// inputs as fit_differences; all NaN where it would fail. `repeats` false says that no two
+/// points share a position, so that the search for copies is skipped (the same result).
 void predict_members(std::span<const Eigen::Vector3d> points, double r, const DiffOptions& options,
                      std::span<const int> selected, std::span<const char> excluded,
-                     std::span<MemberResiduals> out, std::span<double> reach = {});
+                     std::span<MemberResiduals> out, std::span<double> reach = {},
+                     bool repeats = true);
 
 /// Whether one of the points `wild` (indices), other than `self`, lies within squared (x, y)
 /// distance `reach` of points[self]: only then can the prediction of `self` change without the

@@ -36,7 +36,8 @@ struct DiffFitGroups {
 /// in member order. Returns false when progress cancels.
 /// `copies[i]`, when not empty, is how many points share point i's position: each weighs
 /// 1 / copies in its fits' pools, so that one position counts once (80 copies of one point had
-/// outweighed their neighbours).
+/// outweighed their neighbours). Empty says that no two points share one: the predictions then
+/// skip their search for copies.
 bool diff_fits(std::span<const Eigen::Vector3d> points, std::span<const FitInput> inputs,
                std::span<const std::uint32_t> home, const DiffFitGroups& groups,
                const EstimateOptions& options, std::vector<FitRecord>& records,

@@ -21,6 +21,7 @@
 #include "formats.hpp"
 #include "las_format.hpp"
 #include "ply_format.hpp"
+#include "vbnoise/box.hpp"
 
 namespace vbnoise::io {
 namespace detail {
@@ -457,14 +458,10 @@ PointCloud estimate_output(const PointCloud& input, std::span<const double> sigm
   out.positions = input.positions;
   out.normals = input.normals;
   if (las) out.las = input.las;
-  Eigen::Vector3d lo = Eigen::Vector3d::Zero(), hi = lo;
-  if (!input.positions.empty()) lo = hi = input.positions.front();
-  for (const Eigen::Vector3d& p : input.positions) {
-    lo = lo.cwiseMin(p);
-    hi = hi.cwiseMax(p);
-  }
-  for (const detail::OutputField& field : detail::estimate_output_fields(
-           input_fields, las, !lattice.empty(), quality, sigma_needs_double(lo, hi))) {
+  const Box box = bounding_box(input.positions);
+  const bool double_sigma = !input.positions.empty() && sigma_needs_double(box.lo, box.hi);
+  for (const detail::OutputField& field :
+       detail::estimate_output_fields(input_fields, las, !lattice.empty(), quality, double_sigma)) {
     ScalarField scalar{field.info.name, {}, field.info.type, field.info.description};
     if (field.from == From::input) {
       scalar.values = input.scalars[field.input].values;
