@@ -108,6 +108,7 @@ add_executable(vbnoise_cli
   src/cli/distinct_paths.cpp
   src/cli/finite_range.cpp
   src/cli/input_checks.cpp
+  src/cli/read_options.cpp
 )
 set_target_properties(vbnoise_cli PROPERTIES OUTPUT_NAME vbnoise)
 target_link_libraries(vbnoise_cli PRIVATE vbnoise CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json
@@ -131,6 +132,7 @@ if(VBNOISE_BUILD_MPI AND MPI_CXX_FOUND)
     src/cli/estimate_args.cpp
     src/cli/distinct_paths.cpp
     src/cli/finite_range.cpp
+    src/cli/read_options.cpp
   )
   set_target_properties(vbnoise_mpi PROPERTIES OUTPUT_NAME vbnoise-mpi)
   target_include_directories(vbnoise_mpi PRIVATE src/cli)

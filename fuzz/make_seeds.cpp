@@ -95,6 +95,9 @@ void text_seeds(const fs::path& dir) {
   write(dir / "named.csv", "//X,Y,Z,R,G,B,Intensity\n1,2,3,255,0,0,0.5\n4,5,6,0,255,0,1\n");
   write(dir / "excel.csv", "sep=;\r\nx;y;z\r\n1,5;2;3\r\n4;5;6,5\r\n");
   write(dir / "rgb.txt", "1 2 3 255 128 0\n4 5 6 0 0 1\n");
+  // The harness reads the first line as given column names too (ReadOptions::columns).
+  write(dir / "given_columns.txt", "x y z intensity\n1 2 3 40\n4 5 6 70\n");
+  write(dir / "given_named.csv", "Gps Time,z,nx,ny,nz,y,x\n1,2,0,0,1,3,4\n");
 }
 
 void off_seeds(const fs::path& dir) {

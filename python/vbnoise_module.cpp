@@ -299,11 +299,11 @@ py::array points_array(const std::vector<Eigen::Vector3d>& points) {
   return array;
 }
 
-py::dict read_arrays(const std::filesystem::path& path) {
+py::dict read_arrays(const std::filesystem::path& path, const std::string& columns) {
   PointCloud cloud;
   {
     py::gil_scoped_release release;
-    cloud = io::read_point_cloud(path);
+    cloud = io::read_point_cloud(path, io::ReadOptions{columns});
   }
   py::dict arrays;
   arrays["positions"] = points_array(cloud.positions);
@@ -520,9 +520,11 @@ PYBIND11_MODULE(vbnoise, m) {
         py::arg("diff_weight_radius") = defaults.diff.weight_radius,
         py::arg("diff_merge_radius") = defaults.diff.merge_radius,
         py::arg("diff_sheet_split") = defaults.diff.sheet_split, py::arg("tile_size") = "auto");
-  m.def("read", &read_arrays, py::arg("path"),
+  m.def("read", &read_arrays, py::arg("path"), py::kw_only(), py::arg("columns") = "",
         "Reads a point file (any format the CLI reads) into a dict of numpy arrays: positions "
-        "(n, 3), normals (n, 3) when present, and every other attribute by name in its type.");
+        "(n, 3), normals (n, 3) when present, and every other attribute by name in its type. "
+        "columns: a text file's column names, as a header line would give them, as the CLI's "
+        "--columns (\"x y z intensity\"); empty: the file's header or column count decides.");
   m.def("write", &write_arrays, py::arg("path"), py::arg("arrays"),
         "Writes a dict like read()'s as .ply or .las (by the extension), atomically.");
 }

@@ -178,6 +178,37 @@ TEST(CliEstimate, DuplicatedPointsAreEstimated) {
   EXPECT_THAT(result.out, ::testing::Not(HasSubstr("no estimate")));
 }
 
+TEST(CliEstimate, ColumnsNameAHeaderlessTextInput) {
+  // "x y z intensity", as many LiDAR exports write it: refused by its count, read by --columns,
+  // the intensity kept in the output beside sigma.
+  TempDir dir;
+  std::string text;
+  for (const Eigen::Vector3d& p : sphere_samples(1500, 1.0, 3).positions) {
+    text += fmt::format("{:.17g} {:.17g} {:.17g} 7\n", p.x(), p.y(), p.z());
+  }
+  write_text(dir / "i.xyz", text);
+  const auto output = dir / "o.ply";
+  CliResult result = run_cli({"estimate", (dir / "i.xyz").string(), "-o", output.string()});
+  EXPECT_EQ(result.exit_code, 1);
+  EXPECT_THAT(result.err, HasSubstr("from --columns"));
+  result = run_cli({"estimate", (dir / "i.xyz").string(), "-o", output.string(), "--columns",
+                    "x y z intensity"});
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  const PointCloud written = io::read_point_cloud(output);
+  ASSERT_NE(written.find_scalar("intensity"), nullptr);
+  EXPECT_EQ(written.find_scalar("intensity")->values, std::vector<double>(1500, 7.0));
+  EXPECT_NE(written.find_scalar("scalar_sigma"), nullptr);
+  // A PLY names its own fields: refused before anything is read, in memory or out of core.
+  const auto ply = generated_sphere(dir, 1500);
+  for (const char* tiles : {"none", "5"}) {
+    result = run_cli({"estimate", ply.string(), "-o", (dir / "p.ply").string(), "--columns",
+                      "x y z", "--tile-size", tiles});
+    EXPECT_EQ(result.exit_code, 1) << tiles;
+    EXPECT_THAT(result.err, HasSubstr("are for a text file without a header")) << tiles;
+    EXPECT_FALSE(std::filesystem::exists(dir / "p.ply")) << tiles;
+  }
+}
+
 TEST(CliEstimate, GivenNormalsAreUsed) {
   TempDir dir;
   const auto path = dir / "with_normals.ply";

@@ -84,6 +84,24 @@ TEST(CliFit, FitsATextFile) {
   EXPECT_THAT(result.out, HasSubstr("\n   8 "));  // exhaustive goes up to m = 8 for 130 points
 }
 
+TEST(CliFit, ColumnsNameAFilesColumns) {
+  // "z x y" without a header: by its count alone the first column would be x.
+  TempDir dir;
+  std::string text, plain;
+  for (const Eigen::Vector3d& p : wavy_surface_samples(130, 0.05, 3)) {
+    text += fmt::format("{:.17g} {:.17g} {:.17g}\n", p.z(), p.x(), p.y());
+    plain += fmt::format("{:.17g} {:.17g} {:.17g}\n", p.x(), p.y(), p.z());
+  }
+  write_text(dir / "zxy.xyz", text);
+  write_text(dir / "xyz.xyz", plain);
+  const CliResult named =
+      run_cli({"fit", (dir / "zxy.xyz").string(), "--r", "1", "--columns", "z x y"});
+  ASSERT_EQ(named.exit_code, 0) << named.err;
+  EXPECT_THAT(named.out, HasSubstr("status: ok"));
+  EXPECT_EQ(named.out, run_cli({"fit", (dir / "xyz.xyz").string(), "--r", "1"}).out);
+  EXPECT_NE(named.out, run_cli({"fit", (dir / "zxy.xyz").string(), "--r", "1"}).out);
+}
+
 TEST(CliFit, TooFewPointsIsBadInput) {
   TempDir dir;
   write_text(dir / "few.xyz", "0 0 0\n1 0 0\n0 1 0\n1 1 1\n");

@@ -186,6 +186,22 @@ TEST(CliValidation, PerturbPointsWithAndWithoutNormals) {
       {"perturb", (dir / "with.xyz").string(), "-o", (dir / "c.ply").string(), "--sample", "100"});
   EXPECT_EQ(result.exit_code, 1);
   EXPECT_THAT(result.err, HasSubstr("--sample needs a mesh"));
+  // The normals of a headerless "nx ny nz x y z" file, by --columns; a mesh takes none.
+  std::string swapped;
+  for (const auto& p : sphere.vertices.positions) {
+    swapped +=
+        fmt::format("{} {} {} {} {} {}\n", p.x(), p.y(), p.z(), 2 * p.x(), 2 * p.y(), 2 * p.z());
+  }
+  write_text(dir / "swapped.xyz", swapped);
+  result = run_cli({"perturb", (dir / "swapped.xyz").string(), "-o", (dir / "d.ply").string(),
+                    "--columns", "nx ny nz x y z", "--sigma", "0"});
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  EXPECT_NEAR(io::read_point_cloud(dir / "d.ply").positions.at(0).norm(), 2.0, 1e-12);
+  result = run_cli({"perturb", icosphere_off(dir).string(), "-o", (dir / "e.ply").string(),
+                    "--columns", "x y z"});
+  EXPECT_EQ(result.exit_code, 1);
+  EXPECT_THAT(result.err, HasSubstr("a .off file names its own fields"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "e.ply"));
 }
 
 TEST(CliValidation, BadCommandLines) {

@@ -112,3 +112,19 @@ def test_urban_las_attributes(shared_file):
                         ("scan_angle_rank", np.int8)]:
         assert cloud[name].dtype == dtype, name
         assert cloud[name].shape == (n,)
+
+
+def test_columns_name_a_headerless_text_file(tmp_path):
+    # "x y z intensity" with no header: refused by its column count alone, read by the names.
+    rows = np.c_[np.arange(30.0).reshape(10, 3), np.arange(10) * 100.0]
+    np.savetxt(tmp_path / "i.xyz", rows)
+    with pytest.raises(vbnoise.IoError, match="found 4"):
+        vbnoise.read(tmp_path / "i.xyz")
+    back = vbnoise.read(tmp_path / "i.xyz", columns="x y z intensity")
+    assert list(back) == ["positions", "intensity"]
+    assert np.array_equal(back["positions"], rows[:, :3])
+    assert np.array_equal(back["intensity"], rows[:, 3])
+    # The same names as the CLI's --columns, and the same refusal for a format that names its own.
+    vbnoise.write(tmp_path / "a.ply", {"positions": rows[:, :3]})
+    with pytest.raises(vbnoise.IoError, match="for a text file"):
+        vbnoise.read(tmp_path / "a.ply", columns="x y z")

@@ -140,13 +140,15 @@ int run_estimate(const EstimateArgs& args) {
     return received_signal() == 0;  // false cancels the run at this report
   };
 
+  io::check_read_options(args.input, args.read);  // a stream reads no --columns
   if (use_out_of_core(args, tiles)) return run_out_of_core(args, options, tiles, bar);
   auto start = Clock::now();
   // In an arena of --threads: a scan set reads its scans in parallel, and --threads 1 must
   // mean one core throughout.
   ThreadArena read_arena_threads(args.threads);
   tbb::task_arena& read_arena = read_arena_threads.arena();
-  const PointCloud cloud = read_arena.execute([&] { return io::read_point_cloud(args.input); });
+  const PointCloud cloud =
+      read_arena.execute([&] { return io::read_point_cloud(args.input, args.read); });
   const double read_s = seconds_since(start);
   throw_if_interrupted();
   // A value that the LAS output cannot hold (a classification of 300 from a PLY) fails now, not

@@ -11,6 +11,7 @@
 #include "commands.hpp"
 #include "finite_range.hpp"
 #include "input_checks.hpp"
+#include "read_options.hpp"
 #include "vbnoise/box.hpp"
 #include "vbnoise/estimate.hpp"
 #include "vbnoise/io/point_io.hpp"
@@ -22,6 +23,7 @@ namespace {
 
 struct FitArgs {
   std::string input;                         // x y z text file in a local frame
+  io::ReadOptions read;                      // how it is read (--columns)
   double radius = 0.0;                       // half side of the square; 0 = max |x|, |y|
   std::string selection = "first-increase";  // model selection rule
   bool demo = false;                         // fit the generated wavy surface instead
@@ -80,7 +82,7 @@ int run_fit(const FitArgs& args) {
     fmt::print(stderr, "vbnoise fit: error: give an input FILE or --demo\n");
     return kExitUsage;
   } else {
-    points = io::read_point_cloud(args.input).positions;
+    points = io::read_point_cloud(args.input, args.read).positions;
     check_coordinates(args.input, points);  // estimate's limit: squared distances stay finite
   }
   const double default_radius = args.demo ? 1.0 : footprint_radius(points);  // demo: [-1, 1]^2
@@ -104,6 +106,7 @@ Command add_fit_command(CLI::App& app) {
       "fit", "Fit one VB B-spline height field to an 'x y z' file already in a local frame");
   CLI::Option* file =
       fit->add_option("FILE", args->input, "Points x y z (text, PLY, ...), z along the normal");
+  add_read_options(*fit, args->read);
   fit->add_option("--r", args->radius,
                   "Half side of the square domain [-r, r]^2; points outside it are left out "
                   "(default: max |x|, |y|)")

@@ -15,6 +15,7 @@
 #include "distinct_paths.hpp"
 #include "input_checks.hpp"
 #include "noise_levels.hpp"
+#include "read_options.hpp"
 #include "vbnoise/io/point_io.hpp"
 #include "vbnoise/mesh_sampling.hpp"
 #include "vbnoise/point_index.hpp"
@@ -24,10 +25,11 @@ namespace vbnoise::cli {
 namespace {
 
 struct PerturbArgs {
-  std::string input;   // mesh (.off, .ply with faces) or point set with normals
-  std::string output;  // PLY: noisy x y z, scalar_true_sigma, scalar_displacement
-  int sample = 0;      // 0: the mesh's vertices; N: N samples uniform by area on its triangles
-  NoiseOptions noise;  // --sigma | --ramp --axis, --cancel, --seed, --normals
+  std::string input;     // mesh (.off, .ply with faces) or point set with normals
+  io::ReadOptions read;  // how a point set is read (--columns)
+  std::string output;    // PLY: noisy x y z, scalar_true_sigma, scalar_displacement
+  int sample = 0;        // 0: the mesh's vertices; N: N samples uniform by area on its triangles
+  NoiseOptions noise;    // --sigma | --ramp --axis, --cancel, --seed, --normals
 };
 
 /// The clean points with their unit normals, and where they come from (for the summary).
@@ -112,7 +114,7 @@ CleanSurface read_clean_surface(const PerturbArgs& args) {
   if (args.sample > 0) {
     throw io::IoError(args.input + ": --sample needs a mesh with triangles (.off, .ply faces)");
   }
-  return {points_with_normals(args.input, io::read_point_cloud(args.input)),
+  return {points_with_normals(args.input, io::read_point_cloud(args.input, args.read)),
           "points (given normals) of"};
 }
 
@@ -140,7 +142,8 @@ int run_perturb(const PerturbArgs& args) {
     fmt::print(stderr, "vbnoise perturb: error: {}\n", error);
     return kExitUsage;
   }
-  io::check_writable(args.output);  // before the input is read, as estimate does
+  io::check_writable(args.output);                // before the input is read, as estimate does
+  io::check_read_options(args.input, args.read);  // a mesh takes no --columns
   const CleanSurface clean = read_clean_surface(args);
   const double d = clean_spacing(args.input, clean.samples);
   const PointCloud noisy =
@@ -164,6 +167,7 @@ Command add_perturb_command(CLI::App& app) {
   cmd->add_option("INPUT", args->input,
                   "Mesh (.off, .ply with faces) or point set with normals (.ply .xyz .pwn ...)")
       ->required();
+  add_read_options(*cmd, args->read);
   cmd->add_option("-o,--output", args->output,
                   "Output PLY: noisy x y z, scalar_true_sigma, scalar_displacement")
       ->required();

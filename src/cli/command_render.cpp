@@ -12,6 +12,7 @@
 #include "commands.hpp"
 #include "distinct_paths.hpp"
 #include "input_checks.hpp"
+#include "read_options.hpp"
 #include "vbnoise/io/point_io.hpp"
 #include "vbnoise/render.hpp"
 
@@ -19,8 +20,9 @@ namespace vbnoise::cli {
 namespace {
 
 struct RenderArgs {
-  std::string input;   // point cloud file with the field
-  std::string output;  // PNG
+  std::string input;     // point cloud file with the field
+  io::ReadOptions read;  // how it is read (--columns)
+  std::string output;    // PNG
   std::string field = "scalar_sigma";
   int width = 1200, height = 900;  // pixels
   std::string view = "iso";        // x | y | z | iso
@@ -93,7 +95,7 @@ int run_render(const RenderArgs& args) {
     return kExitUsage;
   }
   io::check_writable(args.output);  // before the input is read, as estimate does
-  const PointCloud cloud = io::read_point_cloud(args.input);
+  const PointCloud cloud = io::read_point_cloud(args.input, args.read);
   if (!args.histogram) check_coordinates(args.input, cloud.positions);  // a view's splat sizes
   const std::vector<double>& values = field_values(args.input, cloud, args.field);
   const RenderOptions options = render_options(args);
@@ -115,6 +117,7 @@ Command add_render_command(CLI::App& app) {
       "render", "Draw a point cloud coloured by a scalar field, or its histogram, as PNG");
   cmd->add_option("INPUT", args->input, "Point cloud with the field, e.g. vbnoise estimate's PLY")
       ->required();
+  add_read_options(*cmd, args->read);
   cmd->add_option("-o,--output", args->output, "Output PNG")->required();
   cmd->add_option("--by", args->field, "Scalar field to colour by (default scalar_sigma)");
   cmd->add_option("--width", args->width, "Image width in pixels, 200 or more (default 1200)")

@@ -5,6 +5,7 @@
 
 #include "distinct_paths.hpp"
 #include "finite_range.hpp"
+#include "read_options.hpp"
 
 namespace vbnoise::cli {
 
@@ -14,6 +15,7 @@ void add_estimate_options(CLI::App& cmd, EstimateArgs& args) {
          "Point cloud: .ply .xyz .txt .csv .pts .pwn .asc .xyzn .xyzrgb .off .las .pcd, or a "
          ".conf scan set")
       ->required();
+  add_read_options(cmd, args.read);
   cmd.add_option("-o,--output", args.output,
                  "Output, by extension: .ply (the input's vertex properties + scalar_sigma, "
                  "and scalar_lattice for vb) or .las (LAS 1.4: every input record kept + extra "

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "vbnoise/estimate.hpp"
+#include "vbnoise/io/point_io.hpp"
 #include "vbnoise/tiling.hpp"
 
 namespace vbnoise::cli {
@@ -13,6 +14,7 @@ namespace vbnoise::cli {
 /// The command line of `estimate`, as typed.
 struct EstimateArgs {
   std::string input;                               // point cloud file
+  io::ReadOptions read;                            // how it is read (--columns)
   std::string output;                              // .ply (scalar_sigma ...) or .las (extra bytes)
   std::string method = "diff";                     // diff | vb | plane | jet2 | jet4
   int k = 100;                                     // neighbours per fit radius

@@ -146,7 +146,9 @@ PointCloud read_ply_point_cloud(const std::filesystem::path& path, std::string_v
 TriangleMesh read_ply_mesh(const std::filesystem::path& path, std::string_view bytes);
 void write_ply_binary(const std::filesystem::path& path, const PointCloud& cloud);
 
-PointCloud read_text_point_cloud(const std::filesystem::path& path, std::string_view bytes);
+/// `columns`: the caller's names for the columns (ReadOptions::columns), or empty.
+PointCloud read_text_point_cloud(const std::filesystem::path& path, std::string_view bytes,
+                                 std::string_view columns = {});
 
 PointCloud read_off_point_cloud(const std::filesystem::path& path, std::string_view bytes);
 TriangleMesh read_off_mesh(const std::filesystem::path& path, std::string_view bytes);

@@ -46,10 +46,24 @@ std::string read_nonempty(const std::filesystem::path& path) {
   return bytes;
 }
 
+/// The options' errors for `format`: only a text file takes columns.
+void check_options(const std::filesystem::path& path, Format format, const ReadOptions& options) {
+  if (options.columns.empty() || format == Format::Text) return;
+  detail::fail(path, fmt::format("column names ({}) are for a text file without a header; a {} "
+                                 "file names its own fields",
+                                 detail::quote_token(options.columns),
+                                 detail::to_lower(path.extension().string())));
+}
+
 }  // namespace
 
-PointCloud read_point_cloud(const std::filesystem::path& path) {
+void check_read_options(const std::filesystem::path& path, const ReadOptions& options) {
+  check_options(path, format_of(path), options);
+}
+
+PointCloud read_point_cloud(const std::filesystem::path& path, const ReadOptions& options) {
   const Format format = format_of(path);
+  check_options(path, format, options);
   // A scan set reads each listed scan through this function itself.
   if (format == Format::ScanConfiguration) return read_scan_configuration(path);
   const std::string bytes = read_nonempty(path);
@@ -57,7 +71,7 @@ PointCloud read_point_cloud(const std::filesystem::path& path) {
     case Format::Ply:
       return detail::read_ply_point_cloud(path, bytes);
     case Format::Text:
-      return detail::read_text_point_cloud(path, bytes);
+      return detail::read_text_point_cloud(path, bytes, options.columns);
     case Format::Off:
       return detail::read_off_point_cloud(path, bytes);
     case Format::Las:

@@ -20,6 +20,8 @@
 // nx ny nz (or normalx ..., normal_x ...) the normals, r g b or red green blue colours (uchar
 // when 0-255 integers), any other name a float64 scalar of that name. Every data line must have
 // the column count of the first one (or of the header); anything else is an error naming the line.
+// The caller's column names (ReadOptions::columns) take the header's place, for a file with none
+// (x y z intensity, x y z r g b nx ny nz: ambiguous by their count) or in place of its own.
 //
 // A first data line holding one integer alone is the point count, checked. Open3D's text
 // formats, as Open3D writes them: .xyzn (x y z nx ny nz), .xyzrgb (x y z r g b, colours in
@@ -91,8 +93,8 @@ std::string_view columns_text(TextLayout layout) {
       break;
   }
   // Other columns are read only by name: x y z i and x y z r g b nx ny nz are both common.
-  return "3 or 6 values (x y z [nx ny nz | r g b]; a header line naming the columns, as "
-         "\"x y z intensity\", reads others)";
+  return "3 or 6 values (x y z [nx ny nz | r g b]; other columns are read by their names, from "
+         "a header line such as \"x y z intensity\" or from --columns)";
 }
 
 /// A .pts count line: one non-negative integer alone.
@@ -101,6 +103,26 @@ bool is_count_line(const std::vector<std::string_view>& fields, std::size_t& cou
   const auto [end, error] =
       std::from_chars(fields[0].data(), fields[0].data() + fields[0].size(), count);
   return error == std::errc() && end == fields[0].data() + fields[0].size();
+}
+
+/// The names of ReadOptions::columns: split at its commas, semicolons and tabs when it holds one
+/// ("x,y,z,Gps Time"), else at its blanks ("x y z intensity"); blanks around a name trimmed.
+std::vector<std::string> given_names(std::string_view columns) {
+  const bool marked = columns.find_first_of(",;\t") != std::string_view::npos;
+  std::vector<std::string> names;
+  std::size_t start = 0;
+  for (std::size_t at = 0; at <= columns.size(); ++at) {
+    const bool end = at == columns.size() ||
+                     (marked ? columns[at] == ',' || columns[at] == ';' || columns[at] == '\t'
+                             : is_blank(columns[at]));
+    if (!end) continue;
+    std::string_view name = columns.substr(start, at - start);
+    while (!name.empty() && is_blank(name.front())) name.remove_prefix(1);
+    while (!name.empty() && is_blank(name.back())) name.remove_suffix(1);
+    if (!name.empty() || marked) names.emplace_back(name);
+    start = at + 1;
+  }
+  return names;
 }
 
 /// What a named column holds.
@@ -130,8 +152,8 @@ int axis_of(const std::string& name, const std::array<const char*, 3>& names) {
 
 class TextReader {
  public:
-  TextReader(const std::filesystem::path& path, std::string_view bytes)
-      : path_(path), lines_(bytes), layout_(layout_of(path)) {}
+  TextReader(const std::filesystem::path& path, std::string_view bytes, std::string_view columns)
+      : path_(path), lines_(bytes), layout_(layout_of(path)), given_(columns) {}
 
   PointCloud read() {
     std::string_view line;
@@ -259,6 +281,7 @@ class TextReader {
   /// of them a number.
   void take_header_for(std::string_view line) {
     header_taken_ = true;
+    if (!given_.empty()) return take_given_columns(line);
     if (!header_.text.empty()) {
       take_header(header_names(header_.text, line, separators_, fields_.size()));
       return;
@@ -278,12 +301,41 @@ class TextReader {
     }
   }
 
+  /// The columns the caller named (ReadOptions::columns), in place of any header of the file's
+  /// own: they must name every value of the first point `line` and say where x, y and z are.
+  void take_given_columns(std::string_view line) {
+    const std::vector<std::string> names = given_names(given_);
+    if (std::find(names.begin(), names.end(), std::string()) != names.end()) {
+      fail(path_, fmt::format("the given columns {} hold an empty name", quote_token(given_)));
+    }
+    if (names.size() != fields_.size()) {
+      fail_line(fmt::format("the given columns name {} values ({}), the line has {}{}",
+                            names.size(), quote_token(given_), fields_.size(), comma_note(line)));
+    }
+    header_ = {given_, 0, false};
+    take_header(names);
+    if (named_.empty()) {
+      fail(path_,
+           fmt::format("the given columns {} name no x, y and z (nor the normals or colours, "
+                       "the position then being the first three)",
+                       quote_token(given_)));
+    }
+  }
+
+  /// The header as its errors name it, with its verb: "line 3: the header names" or "the given
+  /// columns name".
+  std::string header_names_text() const {
+    return given_.empty() ? fmt::format("line {}: the header names", header_.line)
+                          : "the given columns name";
+  }
+
   /// Maps the columns by a header's names: when it names x, y and z, or (as
   /// "Easting,Northing,Elevation,R,G,B" does) names all three of the normals or colours and
   /// every column, the first three columns being the position then. Else the header is only
   /// skipped.
   void take_header(const std::vector<std::string>& fields) {
-    if (layout_ != TextLayout::generic && layout_ != TextLayout::pts) return;
+    const bool fixed_layout = layout_ == TextLayout::xyzn || layout_ == TextLayout::xyzrgb;
+    if (fixed_layout && given_.empty()) return;  // the extension names the columns
     std::vector<std::string> names;
     for (const std::string& field : fields) names.push_back(column_name(field));
     constexpr std::array<const char*, 3> kPosition = {"x", "y", "z"};
@@ -312,8 +364,8 @@ class TextReader {
     for (std::size_t c = 0; c < names.size(); ++c) {
       for (std::size_t d = 0; d < c; ++d) {
         if (names[d] == names[c]) {
-          fail(path_, fmt::format("line {}: the header names the column {} twice", header_.line,
-                                  quote_token(fields[c])));
+          fail(path_,
+               fmt::format("{} the column {} twice", header_names_text(), quote_token(fields[c])));
         }
       }
     }
@@ -332,7 +384,7 @@ class TextReader {
       }
     }
     columns_ = names.size();
-    columns_line_ = header_.line;
+    columns_line_ = given_.empty() ? header_.line : lines_.line_number();
   }
 
   /// Whether `field` reads as a '.'-grouped integer, "1.234" or "-12.345": 1-3 digits, then
@@ -504,6 +556,7 @@ class TextReader {
   std::size_t columns_ = 0;
   std::size_t columns_line_ = 0;
   TextLayout layout_;
+  std::string_view given_;  // the caller's column names (ReadOptions::columns), or empty
   Separators separators_ = Separators::undecided;
   std::size_t separators_line_ = 0;  // the line that decided them, or 0
   Header header_;                    // the header line, or the comment taken as the header
@@ -525,7 +578,8 @@ class TextReader {
 
 }  // namespace
 
-PointCloud read_text_point_cloud(const std::filesystem::path& path, std::string_view bytes) {
+PointCloud read_text_point_cloud(const std::filesystem::path& path, std::string_view bytes,
+                                 std::string_view columns) {
   if (bytes.starts_with("\xFF\xFE") || bytes.starts_with("\xFE\xFF")) {
     fail(path, "UTF-16 text (it starts with a byte order mark FF FE or FE FF): save it as UTF-8");
   }
@@ -538,7 +592,7 @@ PointCloud read_text_point_cloud(const std::filesystem::path& path, std::string_
   }
   // The byte order mark that Windows tools put first: "non-number '\xef\xbb\xbf0.0'" otherwise.
   if (bytes.starts_with("\xEF\xBB\xBF")) bytes.remove_prefix(3);
-  return TextReader(path, bytes).read();
+  return TextReader(path, bytes, columns).read();
 }
 
 }  // namespace vbnoise::io::detail

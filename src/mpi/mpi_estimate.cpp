@@ -133,6 +133,7 @@ void run(const cli::EstimateArgs& args, const EstimateOptions& options, const Ti
     for (const std::string& output : {args.output, args.json}) {
       if (!output.empty()) io::check_writable(output);
     }
+    io::check_read_options(args.input, args.read);  // --columns says what estimate says
     // Renaming over a device or FIFO would replace it, and it takes no writes at offsets.
     if (io::written_in_place(args.output)) {
       throw io::IoError(args.output +

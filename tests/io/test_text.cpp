@@ -175,6 +175,93 @@ TEST(TextReader, HeadersAsToolsWriteThem) {
   EXPECT_TRUE(read_text("abc.csv", "a,b,c,d,e,f\n1,2,3,0,0,1\n").has_normals());
 }
 
+/// read_point_cloud with ReadOptions::columns.
+PointCloud read_named(const std::string& name, const std::string& content,
+                      const std::string& columns) {
+  TempDir dir;
+  const auto path = dir / name;
+  write_text(path, content);
+  return read_point_cloud(path, io::ReadOptions{columns});
+}
+
+void expect_named_error(const std::string& name, const std::string& content,
+                        const std::string& columns, const std::string& phrase) {
+  TempDir dir;
+  const auto path = dir / name;
+  write_text(path, content);
+  SCOPED_TRACE(name + " with " + columns);
+  expect_io_message(io_error_of([&] { read_point_cloud(path, io::ReadOptions{columns}); }), path,
+                    phrase);
+}
+
+TEST(TextReader, GivenColumnsNameAHeaderlessFile) {
+  // x y z intensity and CloudCompare's x y z r g b nx ny nz: their counts alone are refused.
+  const std::string four = "1 2 3 40\n4 5 6 70\n";
+  expect_text_error("four.xyz", four, "found 4");
+  const PointCloud intensity = read_named("four.xyz", four, "x y z intensity");
+  ASSERT_EQ(intensity.size(), 2u);
+  EXPECT_EQ(intensity.positions[1], Eigen::Vector3d(4, 5, 6));
+  ASSERT_NE(intensity.find_scalar("intensity"), nullptr);
+  EXPECT_EQ(intensity.find_scalar("intensity")->values, (std::vector<double>{40, 70}));
+  const PointCloud nine = read_named("cc.txt", "1 2 3 255 0 9 0 0 1\n", "x y z r g b nx ny nz");
+  EXPECT_EQ(nine.normals.at(0), Eigen::Vector3d(0, 0, 1));
+  ASSERT_NE(nine.find_scalar("red"), nullptr);
+  EXPECT_EQ(nine.find_scalar("red")->type, ScalarType::uint8);
+  EXPECT_EQ(nine.find_scalar("blue")->values, std::vector<double>{9});
+  // In any order; names as a header's (lower case, blanks '_'); commas keep blanks in a name.
+  const PointCloud moved = read_named("csv.csv", "40,1,2,3\n", "Gps Time, z, y, x");
+  EXPECT_EQ(moved.positions.at(0), Eigen::Vector3d(3, 2, 1));
+  ASSERT_NE(moved.find_scalar("gps_time"), nullptr);
+  EXPECT_EQ(moved.find_scalar("gps_time")->values, std::vector<double>{40});
+  // Semicolons and decimal commas in the data: the names split on their own.
+  EXPECT_EQ(read_named("eu.csv", "1,5;2;3;4\n", "x y z i").positions.at(0),
+            Eigen::Vector3d(1.5, 2, 3));
+}
+
+TEST(TextReader, GivenColumnsReplaceTheFilesOwn) {
+  // The file's header line is skipped; a comment is not taken as the header.
+  const PointCloud csv = read_named("h.csv", "a,b,c,d\n1,2,3,4\n", "d x y z");
+  EXPECT_EQ(csv.positions.at(0), Eigen::Vector3d(2, 3, 4));
+  const PointCloud cc = read_named("cc.txt", "//X,Y,Z,R,G,B\n1,2,3,255,0,0\n", "x y z a b c");
+  EXPECT_FALSE(cc.has_normals());
+  EXPECT_EQ(cc.find_scalar("red"), nullptr);
+  EXPECT_NE(cc.find_scalar("c"), nullptr);
+  // An extension that fixes its columns (.xyzn), a .pts with its count line.
+  const PointCloud xyzn = read_named("o.xyzn", "1 2 3 4 5 6\n", "x y z u v w");
+  EXPECT_FALSE(xyzn.has_normals());
+  EXPECT_EQ(xyzn.find_scalar("w")->values, std::vector<double>{6});
+  const PointCloud pts = read_named("s.pts", "2\n1 2 3 4 5\n6 7 8 9 10\n", "x y z i t");
+  EXPECT_EQ(pts.size(), 2u);
+  EXPECT_EQ(pts.find_scalar("t")->values, (std::vector<double>{5, 10}));
+  // An empty string reads as no columns given.
+  EXPECT_TRUE(read_named("n.xyz", "1 2 3 0 0 1\n", "").has_normals());
+}
+
+TEST(TextReaderErrors, GivenColumnsMustNameEveryValueAndThePosition) {
+  expect_named_error("few.xyz", "1 2 3 4\n", "x y z",
+                     "line 1: the given columns name 3 values ('x y z'), the line has 4");
+  expect_named_error("many.xyz", "1 2 3\n", "x y z i", "line 1: the given columns name 4 values");
+  expect_named_error("later.xyz", "1 2 3 4\n1 2 3\n", "x y z i",
+                     "line 2: expected 4 values as on line 1, found 3");
+  expect_named_error("where.xyz", "1 2 3 4\n", "a b c d", "name no x, y and z");
+  expect_named_error("twice.xyz", "1 2 3 4\n", "x y z X",
+                     "the given columns name the column 'X' twice");
+  expect_named_error("empty.csv", "1,2,3,4\n", "x,y,,z", "hold an empty name");
+  expect_named_error("bad.xyz", "1 2 3 four\n", "x y z i", "line 1: non-number 'four'");
+  // Another format names its own fields: refused, not ignored.
+  TempDir dir;
+  const auto ply = dir / "a.ply";
+  write_text(ply,
+             "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float "
+             "y\nproperty float z\nend_header\n1 2 3\n");
+  EXPECT_NO_THROW(read_point_cloud(ply));
+  expect_io_message(io_error_of([&] { read_point_cloud(ply, io::ReadOptions{"x y z"}); }), ply,
+                    "column names ('x y z') are for a text file without a header; a .ply file");
+  expect_io_message(io_error_of([&] { io::check_read_options(ply, io::ReadOptions{"x y z"}); }),
+                    ply, "are for a text file");
+  EXPECT_NO_THROW(io::check_read_options(dir / "b.xyz", io::ReadOptions{"x y z"}));
+}
+
 TEST(TextReader, ColoursOutOfByteRangeAreNotBytes) {
   // 0-255 colours in an Open3D .xyzrgb (which wants [0, 1]) were multiplied by 255 and wrapped.
   const PointCloud wide = read_text("wide.xyzrgb", "1 2 3 255 0 128\n");
@@ -337,8 +424,9 @@ TEST(TextReader, EveryTextExtensionIsRecognisedCaseInsensitively) {
 
 TEST(TextReaderErrors, ColumnCounts) {
   expect_text_error("four.xyz", "# c\n1 2 3 4\n",
-                    "line 2: expected 3 or 6 values (x y z [nx ny nz | r g b]; a header line "
-                    "naming the columns, as \"x y z intensity\", reads others), found 4");
+                    "line 2: expected 3 or 6 values (x y z [nx ny nz | r g b]; other columns are "
+                    "read by their names, from a header line such as \"x y z intensity\" or "
+                    "from --columns), found 4");
   expect_text_error("two.xyz", "1 2\n", "line 1: expected 3 or 6 values");
   expect_text_error("seven.xyz", "1 2 3 4 5 6 7\n", "found 7");
   expect_text_error("ragged.xyz", "1 2 3\n\n4 5 6\n7 8 9 0 0 1\n",

@@ -30,6 +30,17 @@ class IoError : public std::runtime_error {
   std::filesystem::path path_;
 };
 
+/// What a reader is told beyond the file itself. The default reads every format as below.
+struct ReadOptions {
+  /// The names of a text file's columns, as a header line would give them ("x y z intensity",
+  /// "x,y,z,r,g,b,nx,ny,nz"), for a file with none (or in place of its own: a header line of the
+  /// file is still skipped, comments are not read as one). They map the columns as a header
+  /// does, and must name every value of a line and x, y and z (or, with every column named, the
+  /// normals or colours). Empty: the file's header or its column count decides. Only a text file
+  /// takes it; for another format it is an error.
+  std::string columns;
+};
+
 /// Reads a point set; the format follows the extension (case-insensitive):
 ///   .ply                          PLY 1.0, ascii / binary_little_endian / binary_big_endian.
 ///                                 The `vertex` element: x, y, z; nx, ny, nz as normals when all
@@ -48,6 +59,8 @@ class IoError : public std::runtime_error {
 ///                                 columns by name, any number in any order: nx ny nz normals,
 ///                                 r g b / red green blue colours (uchar when 0-255 integers),
 ///                                 any other name a float64 ScalarField. A UTF-8 BOM is skipped.
+///                                 ReadOptions::columns names the columns in place of a header
+///                                 (of any text extension, .xyzn and .xyzrgb included).
 ///   .xyzn .xyzrgb .pts            Open3D's text formats as Open3D writes them: .xyzn is
 ///                                 x y z nx ny nz; .xyzrgb is x y z r g b with colours in [0, 1]
 ///                                 (kept as uchar red, green, blue: round(255 c)); .pts may start
@@ -75,7 +88,12 @@ class IoError : public std::runtime_error {
 /// Coordinates must be finite: a NaN or Inf coordinate is an error that names the point (normals
 /// and scalars are passed through as read). Zero points, an empty file, a missing file or an
 /// unknown extension are errors too.
-PointCloud read_point_cloud(const std::filesystem::path& path);
+PointCloud read_point_cloud(const std::filesystem::path& path, const ReadOptions& options = {});
+
+/// Throws the IoError that read_point_cloud(path, options) gives for options that `path`'s format
+/// does not take (columns for a PLY), or for its extension, without reading the file: to check,
+/// before a stream or a long computation, what the read would refuse.
+void check_read_options(const std::filesystem::path& path, const ReadOptions& options);
 
 /// Reads a triangle mesh from .ply (vertex element, and a face element with a vertex_indices or
 /// vertex_index list) or .off. Polygons become triangle fans (0, i, i+1); an index out of range,
