@@ -51,9 +51,22 @@ py::array_t<double> to_array(const std::vector<double>& values) {
   return py::array_t<double>(static_cast<py::ssize_t>(values.size()), values.data());
 }
 
+/// `object` as numpy.asarray(object, float) makes it (lists, float32, ints: converted), but
+/// complex numbers are refused: the cast would drop their imaginary parts with only a warning.
+/// An empty array when it is no array of numbers (the callers' own checks then say what).
+DoubleArray real_numbers(const py::handle& object, const char* what) {
+  const py::array any = py::array::ensure(object);
+  if (any && any.dtype().kind() == 'c') {
+    throw py::type_error(std::string(what) + " must be real numbers, not complex");
+  }
+  DoubleArray array = DoubleArray::ensure(object);
+  if (!array) PyErr_Clear();  // ensure() may leave its conversion error set
+  return array;
+}
+
 /// An (n, 3) array viewed as points; no copy when it is C-contiguous float64.
 std::span<const Eigen::Vector3d> as_points(const DoubleArray& array, const char* what) {
-  if (array.ndim() != 2 || array.shape(1) != 3) {
+  if (!array || array.ndim() != 2 || array.shape(1) != 3) {
     throw py::value_error(std::string(what) + " must be an (n, 3) array");
   }
   // Eigen::Vector3d is three packed doubles without alignment beyond double's.
@@ -62,9 +75,8 @@ std::span<const Eigen::Vector3d> as_points(const DoubleArray& array, const char*
 }
 
 std::vector<double> as_vector(const py::object& object, std::size_t size, const char* what) {
-  const DoubleArray array = DoubleArray::ensure(object);
+  const DoubleArray array = real_numbers(object, what);
   if (!array || array.ndim() != 1 || static_cast<std::size_t>(array.shape(0)) != size) {
-    PyErr_Clear();  // ensure() leaves its conversion error set
     py::object shape = py::none();
     if (py::hasattr(object, "shape")) shape = object.attr("shape");
     throw py::value_error(
@@ -171,7 +183,7 @@ std::vector<int> class_codes(const py::object& classes) {
   return codes;
 }
 
-PyEstimate estimate(const DoubleArray& points, const std::optional<DoubleArray>& normals,
+PyEstimate estimate(const py::object& points, const py::object& normals,
                     const std::optional<std::string>& method, long long k, long long threads,
                     const py::object& progress, const std::optional<std::string>& normal_source,
                     const std::optional<std::string>& selection, const py::object& classes,
@@ -179,9 +191,15 @@ PyEstimate estimate(const DoubleArray& points, const std::optional<DoubleArray>&
                     long long diff_neighbours, long long diff_degree, double diff_weight_radius,
                     double diff_merge_radius, double diff_sheet_split,
                     const py::object& tile_size) {
-  const std::span<const Eigen::Vector3d> positions = as_points(points, "points");
+  // Held for the whole call: the spans view their data.
+  const DoubleArray point_array = real_numbers(points, "points");
+  const std::span<const Eigen::Vector3d> positions = as_points(point_array, "points");
+  DoubleArray normal_array;
   std::span<const Eigen::Vector3d> given;
-  if (normals) given = as_points(*normals, "normals");
+  if (!normals.is_none()) {
+    normal_array = real_numbers(normals, "normals");
+    given = as_points(normal_array, "normals");
+  }
   DiffOptions diff;  // the options Python names; the others keep their defaults
   diff.neighbours = int_option(diff_neighbours, "diff_neighbours");
   diff.degree = int_option(diff_degree, "diff_degree");
@@ -321,8 +339,7 @@ py::dict read_arrays(const std::filesystem::path& path, const std::string& colum
 }
 
 std::vector<Eigen::Vector3d> copy_points(const py::handle& object, const char* what) {
-  const DoubleArray array = DoubleArray::ensure(object);
-  if (!array) throw py::value_error(std::string(what) + " must be an (n, 3) array");
+  const DoubleArray array = real_numbers(object, what);
   const std::span<const Eigen::Vector3d> points = as_points(array, what);
   return {points.begin(), points.end()};
 }

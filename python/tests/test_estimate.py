@@ -77,6 +77,21 @@ def test_any_float_array_gives_the_same_result(sphere):
     assert single.shape == reference.shape
 
 
+def test_complex_numbers_are_refused(sphere, tmp_path):
+    # numpy's cast to float drops the imaginary parts with only a ComplexWarning.
+    with pytest.raises(TypeError, match="points must be real numbers, not complex"):
+        vbnoise.estimate(sphere.astype(complex), k=40)
+    with pytest.raises(TypeError, match="points must be real numbers"):
+        vbnoise.estimate(sphere.tolist()[:-1] + [[1j, 0, 0]], k=40)
+    with pytest.raises(TypeError, match="normals must be real numbers"):
+        vbnoise.estimate(sphere, normals=sphere.astype(complex), k=40)
+    with pytest.raises(TypeError, match="point_source_id must be real numbers"):
+        vbnoise.estimate(sphere, point_source_id=np.ones(len(sphere), complex), k=40)
+    with pytest.raises(TypeError, match="positions must be real numbers"):
+        vbnoise.write(tmp_path / "c.ply", {"positions": sphere.astype(complex)})
+    assert not (tmp_path / "c.ply").exists()
+
+
 def test_methods_come_from_the_library(sphere):
     plane = vbnoise.estimate(sphere, method="plane", k=30)
     assert plane.summary()["method"] == "plane"
