@@ -15,6 +15,7 @@
 #include <charconv>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <vector>
 
 #include "formats.hpp"
@@ -69,7 +70,8 @@ class OffReader {
     if (keep) triangles.reserve(std::min<std::size_t>(face_count_, lines_.remaining() / 6 + 1));
     for (std::size_t f = 0; f < face_count_; ++f) {
       if (!next_tokens()) {
-        fail(path_, fmt::format("truncated: expected {} faces, found {}", face_count_, f));
+        fail(path_, fmt::format("truncated: expected {} faces, found {}{}", face_count_, f,
+                                too_many_vertices_hint()));
       }
       read_face(f, keep ? &triangles : nullptr);
     }
@@ -169,11 +171,46 @@ class OffReader {
     return value;
   }
 
+  /// Whether the current line reads as a face of this file: "n i1 ... in", n >= 3, the indices
+  /// within the vertex count.
+  bool looks_like_face() const {
+    long long size = 0;
+    const auto integer = [](std::string_view token, long long& value) {
+      const auto [end, error] = std::from_chars(token.data(), token.data() + token.size(), value);
+      return error == std::errc() && end == token.data() + token.size();
+    };
+    if (!integer(tokens_[0], size) || size < 3 || tokens_.size() - 1 < std::size_t(size)) {
+      return false;
+    }
+    for (std::size_t c = 1; c <= std::size_t(size); ++c) {
+      long long index = 0;
+      if (!integer(tokens_[c], index) || index < 0 || std::size_t(index) >= vertex_count_) {
+        return false;
+      }
+    }
+    return true;
+  }
+
+  /// Where the counts declare too many vertices, the last vertex lines are the first faces:
+  /// errors then say so. Empty unless the vertex lines end in a run of face-like lines.
+  std::string too_many_vertices_hint() const {
+    if (!face_run_) return "";
+    return fmt::format(
+        " (from vertex {} on line {}, the vertices read as faces: do the counts "
+        "declare too many vertices?)",
+        face_run_->vertex, face_run_->line);
+  }
+
   void read_vertex(std::size_t v, const OffKeyword& keyword, PointCloud& cloud) {
+    if (!looks_like_face()) {
+      face_run_.reset();
+    } else if (!face_run_) {
+      face_run_ = FaceRun{v, lines_.line_number()};
+    }
     const std::size_t needed = keyword.has_normals ? 6 : 3;
     if (tokens_.size() < needed) {
-      fail_line(
-          fmt::format("expected {} values at vertex {}, found {}", needed, v, tokens_.size()));
+      fail_line(fmt::format("expected {} values at vertex {}, found {}{}", needed, v,
+                            tokens_.size(), too_many_vertices_hint()));
     }
     cloud.positions.emplace_back(number(0), number(1), number(2));
     if (keyword.has_normals) cloud.normals.emplace_back(number(3), number(4), number(5));
@@ -186,9 +223,9 @@ class OffReader {
     const std::size_t count = tokens_.size() - std::min(tokens_.size(), first + texture);
     if (channels_ == 0 && (count == 3 || count == 4)) channels_ = count;
     if (count != channels_ || channels_ == 0) {
-      fail_line(fmt::format("expected {} colour values at vertex {} ({}COFF), found {}",
+      fail_line(fmt::format("expected {} colour values at vertex {} ({}COFF), found {}{}",
                             channels_ == 0 ? "3 or 4" : std::to_string(channels_), v,
-                            has_texture ? "ST" : "", count));
+                            has_texture ? "ST" : "", count, too_many_vertices_hint()));
     }
     std::array<double, 4> colour{0, 0, 0, 0};
     for (std::size_t c = 0; c < count; ++c) {
@@ -253,7 +290,11 @@ class OffReader {
   std::size_t face_count_ = 0;
   std::vector<std::array<double, 4>> colours_;  // C: per vertex, channels_ of them used
   std::size_t channels_ = 0;                    // 3 or 4, from the first vertex
-  bool unit_colours_ = true;                    // every colour value so far in [0, 1]
+  struct FaceRun {
+    std::size_t vertex, line;
+  };
+  std::optional<FaceRun> face_run_;  // the face-like vertex lines that end those read so far
+  bool unit_colours_ = true;         // every colour value so far in [0, 1]
 };
 
 }  // namespace

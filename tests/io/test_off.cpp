@@ -148,7 +148,22 @@ TEST(OffReaderErrors, CountsThatDisagreeWithTheData) {
   TempDir dir;
   const std::string body = "0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 1 2\n3 0 1 3\n";
   expect_read_error(write_off(dir, "many.off", "OFF\n5 2 0\n" + body),
-                    "truncated: expected 2 faces, found 1");
+                    "truncated: expected 2 faces, found 1 (from vertex 4 on line 7, the vertices "
+                    "read as faces: do the counts declare too many vertices?)");
+  // COFF and NOFF fail at the first face, with the same hint; a last vertex of integers that is
+  // no face gets none.
+  expect_read_error(
+      write_off(dir, "manyc.off", "COFF\n4 1 0\n0 0 0 1 0 0\n1 0 0 1 0 0\n0 1 0 1 0 0\n3 0 1 2\n"),
+      "line 6: expected 3 colour values at vertex 3 (COFF), found 1 (from vertex 3 "
+      "on line 6, the vertices read as faces");
+  expect_read_error(
+      write_off(dir, "manyn.off", "NOFF\n4 1 0\n0 0 0 0 0 1\n1 0 0 0 0 1\n0 1 0 0 0 1\n3 0 1 2\n"),
+      "line 6: expected 6 values at vertex 3, found 4 (from vertex 3 on line 6");
+  const std::string no_face = "OFF\n4 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n";
+  const auto plain = write_off(dir, "plain.off", no_face);
+  const std::string message = io_error_of([&] { io::read_point_cloud(plain); });
+  EXPECT_THAT(message, ::testing::HasSubstr("truncated: expected 1 faces, found 0"));
+  EXPECT_THAT(message, ::testing::Not(::testing::HasSubstr("too many vertices")));
   expect_read_error(write_off(dir, "few.off", "OFF\n3 2 0\n" + body),
                     "line 6: face 0 has 0 vertices, at least 3 needed (do the counts declare "
                     "too few vertices?)");
