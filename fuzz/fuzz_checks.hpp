@@ -12,6 +12,7 @@
 #include <string>
 #include <string_view>
 
+#include "ply_format.hpp"
 #include "vbnoise/io/point_io.hpp"
 #include "vbnoise/point_cloud.hpp"
 
@@ -38,6 +39,12 @@ inline void check_cloud(const PointCloud& cloud) {
   }
   for (const ScalarField& scalar : cloud.scalars) {
     if (scalar.values.size() != cloud.size()) finding("a scalar field has the wrong size");
+  }
+  // What a reader keeps of a PLY header, write_ply must take: an output never fails on it.
+  try {
+    io::detail::check_ply_comments("fuzz.ply", cloud.comments);
+  } catch (const io::IoError&) {
+    finding("a comment line read is refused by the PLY writer");
   }
 }
 

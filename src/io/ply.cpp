@@ -77,7 +77,11 @@ class HeaderParser {
     bool has_format = false;
     while (lines_.next(line)) {
       const std::vector<std::string_view> tokens = split_blanks(line);
-      if (tokens.empty() || tokens[0] == "comment" || tokens[0] == "obj_info") continue;
+      if (!tokens.empty() && (tokens[0] == "comment" || tokens[0] == "obj_info")) {
+        keep_comment(line);
+        continue;
+      }
+      if (tokens.empty()) continue;
       if (tokens[0] == "end_header") {
         if (!has_format) fail_line("missing format line");
         header_.body_offset = lines_.offset();
@@ -101,6 +105,19 @@ class HeaderParser {
  private:
   [[noreturn]] void fail_line(const std::string& message) const {
     fail(path_, fmt::format("header line {}: {}", lines_.line_number(), message));
+  }
+
+  /// A comment or obj_info line, kept for the output: leading blanks and a CRLF's CR dropped,
+  /// other control characters but tabs made blanks (a CR or NUL inside would end the line for
+  /// some readers of the output).
+  void keep_comment(std::string_view line) {
+    while (!line.empty() && is_blank(line.front())) line.remove_prefix(1);
+    if (line.ends_with('\r')) line.remove_suffix(1);
+    std::string kept(line);
+    for (char& c : kept) {
+      if ((static_cast<unsigned char>(c) < 0x20 && c != '\t') || c == 0x7f) c = ' ';
+    }
+    header_.comments.push_back(std::move(kept));
   }
 
   void parse_format(const std::vector<std::string_view>& tokens) {
@@ -621,6 +638,7 @@ PointCloud assemble_cloud(const std::filesystem::path& path, PlyContent& content
   const PlyElement& vertex = content.header.elements[content.vertex_element];
   const PlyVertexFields fields = ply_vertex_fields(vertex);
   PointCloud cloud;
+  cloud.comments = content.header.comments;
   const std::vector<double>& xs = content.vertex_columns[fields.position[0]];
   const std::vector<double>& ys = content.vertex_columns[fields.position[1]];
   const std::vector<double>& zs = content.vertex_columns[fields.position[2]];

@@ -67,6 +67,9 @@ struct PlyHeader {
   std::vector<PlyElement> elements;     // in file order
   std::size_t body_offset = 0;          // first byte after the end_header line
   std::size_t header_line_count = 0;    // lines up to and including end_header
+  std::vector<std::string> comments;    // the comment and obj_info lines, whole, without the
+                                        // line end (a CR of CRLF dropped, other control
+                                        // characters but tabs made blanks)
 };
 
 /// Parses the header at the start of `bytes` (which may end anywhere after end_header).
@@ -102,9 +105,15 @@ PlyVertexFields ply_vertex_fields(const PlyElement& vertex);
 /// The vertex record write_ply writes (binary little-endian): x, y, z as double, nx, ny, nz as
 /// float when `normals`, then every scalar in its type.
 struct PlyRecordLayout {
-  bool normals = false;            // nx ny nz follow x y z
-  std::vector<FieldInfo> scalars;  // then these, in order (descriptions unused)
+  bool normals = false;               // nx ny nz follow x y z
+  std::vector<FieldInfo> scalars;     // then these, in order (descriptions unused)
+  std::vector<std::string> comments;  // the input's comment and obj_info lines, after ours
 };
+
+/// Throws "cannot write: ..." when a comment line holds a line end or does not start with
+/// "comment" or "obj_info" and a blank (PointCloud::comments of a caller's own making).
+void check_ply_comments(const std::filesystem::path& path,
+                        const std::vector<std::string>& comments);
 
 /// Throws "cannot write: ..." when the name of scalar `i` is empty, has blanks, is one of
 /// x y z (and nx ny nz when `normals` are written) or repeats an earlier scalar's.

@@ -88,6 +88,7 @@ PlyRecordLayout record_layout(const PointCloud& cloud) {
   PlyRecordLayout layout;
   layout.normals = cloud.has_normals();
   for (const ScalarField& field : cloud.scalars) layout.scalars.push_back({field.name, field.type});
+  layout.comments = cloud.comments;
   return layout;
 }
 
@@ -97,6 +98,7 @@ void validate(const std::filesystem::path& path, const PointCloud& cloud,
   if (!cloud.normals.empty() && cloud.normals.size() != count) {
     fail(path, fmt::format("cannot write: {} normals for {} points", cloud.normals.size(), count));
   }
+  check_ply_comments(path, layout.comments);
   for (std::size_t i = 0; i < cloud.scalars.size(); ++i) {
     check_ply_scalar_name(path, layout.scalars, i, layout.normals);
     const ScalarField& field = cloud.scalars[i];
@@ -127,6 +129,23 @@ std::string make_body(const PointCloud& cloud, const PlyRecordLayout& layout) {
 
 }  // namespace
 
+void check_ply_comments(const std::filesystem::path& path,
+                        const std::vector<std::string>& comments) {
+  for (const std::string& line : comments) {
+    const bool keyword = [&] {
+      for (const std::string_view word : {"comment", "obj_info"}) {
+        if (line.starts_with(word) && (line.size() == word.size() || is_blank(line[word.size()])))
+          return true;
+      }
+      return false;
+    }();
+    if (!keyword || line.find_first_of("\n\r") != std::string::npos) {
+      fail(path, fmt::format("cannot write: the header line {} is no comment or obj_info line",
+                             quote_token(line)));
+    }
+  }
+}
+
 void check_ply_scalar_name(const std::filesystem::path& path, const std::vector<FieldInfo>& scalars,
                            std::size_t i, bool normals) {
   const std::string name = ply_property_name(scalars[i].name);
@@ -142,7 +161,11 @@ void check_ply_scalar_name(const std::filesystem::path& path, const std::vector<
 }
 
 std::string ply_header(const PlyRecordLayout& layout, std::uint64_t count) {
-  std::string header = "ply\nformat binary_little_endian 1.0\ncomment written by vbnoise\n";
+  constexpr std::string_view kOurs = "comment written by vbnoise";
+  std::string header = fmt::format("ply\nformat binary_little_endian 1.0\n{}\n", kOurs);
+  for (const std::string& line : layout.comments) {
+    if (line != kOurs) header += line + '\n';  // an output estimated again says it once
+  }
   header += fmt::format("element vertex {}\n", count);
   header += "property double x\nproperty double y\nproperty double z\n";
   if (layout.normals) header += "property float nx\nproperty float ny\nproperty float nz\n";

@@ -44,6 +44,7 @@ struct StreamSource {
   std::vector<FieldInfo> scalars;  // as read_point_cloud names and types them
   bool normals = false;            // PLY nx, ny, nz; LAS extra bytes nx, ny, nz
   // PLY
+  std::vector<std::string> comments;      // the comment and obj_info lines, as read_point_cloud
   bool swap = false;                      // the file's byte order is not the machine's
   std::array<PlyValueAt, 3> position{};   // x, y, z
   std::array<PlyValueAt, 3> normal{};     // nx, ny, nz when `normals`
@@ -226,6 +227,7 @@ void open_ply(StreamSource& source) {
   if (source.normals) {
     for (int axis = 0; axis < 3; ++axis) source.normal[axis] = value_at(fields.normal[axis]);
   }
+  source.comments = header.comments;
   for (const int p : fields.scalars) {
     // PlyType and ScalarType list the eight types in the same order.
     source.scalars.push_back(
@@ -458,6 +460,7 @@ PointCloud estimate_output(const PointCloud& input, std::span<const double> sigm
   out.positions = input.positions;
   out.normals = input.normals;
   if (las) out.las = input.las;
+  if (!las) out.comments = input.comments;
   const Box box = bounding_box(input.positions);
   const bool double_sigma = !input.positions.empty() && sigma_needs_double(box.lo, box.hi);
   for (const detail::OutputField& field :
@@ -666,6 +669,7 @@ StreamOutputLayout stream_output_layout(const PointStream& input,
     detail::PlyRecordLayout& ply = encoder->ply;
     ply.normals = source.normals;
     ply.scalars = detail::infos(encoder->fields);
+    ply.comments = source.comments;
     for (std::size_t i = 0; i < ply.scalars.size(); ++i) {
       detail::check_ply_scalar_name(output, ply.scalars, i, ply.normals);
     }

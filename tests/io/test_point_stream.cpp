@@ -89,10 +89,12 @@ std::string ply_bytes(const PlySpec& spec) {
   const std::vector<PlyProperty> properties = ply_properties(spec);
   std::string out = "ply\nformat ";
   out += spec.big_endian ? "binary_big_endian 1.0\n" : "binary_little_endian 1.0\n";
-  out += "comment made by test_point_stream\n";
+  // Written back after the writer's own, streamed or not.
+  out += "comment made by test_point_stream\nobj_info a scanner, serial 42\n";
   if (spec.element_before) out += "element camera 2\nproperty float view\nproperty uchar id\n";
   out += "element vertex " + std::to_string(spec.points) + "\n";
   for (const PlyProperty& p : properties) out += "property " + p.type + " " + p.name + "\n";
+  if (spec.extras) out += "comment after the vertex properties\n";
   if (spec.face_after) out += "element face 2\nproperty list uchar int vertex_indices\n";
   out += "end_header\n";
   if (spec.element_before) {

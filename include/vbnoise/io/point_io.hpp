@@ -46,7 +46,8 @@ struct ReadOptions {
 ///                                 The `vertex` element: x, y, z; nx, ny, nz as normals when all
 ///                                 three exist; every other scalar property as a ScalarField (in
 ///                                 file order, values as double). List properties and other
-///                                 elements are read past.
+///                                 elements are read past. `comment` and `obj_info` lines go to
+///                                 PointCloud::comments.
 ///   .xyz .txt .csv .pts .pwn .asc text, "x y z" or "x y z nx ny nz" per line, separated by
 ///                                 blanks and/or commas, or semicolons with decimal commas
 ///                                 (src/io/text.cpp says which); every data line has the same
@@ -101,11 +102,12 @@ void check_read_options(const std::filesystem::path& path, const ReadOptions& op
 TriangleMesh read_mesh(const std::filesystem::path& path);
 
 /// Writes binary little-endian PLY in point order: x, y, z as double, nx, ny, nz as float when
-/// present, then every scalar field in its ScalarType (char ... double). The file is written to a
-/// temporary in the same folder and renamed, so a failure never leaves a partial output. Refused
-/// (IoError, nothing written): normals or a scalar field whose size differs from the point count, a
-/// non-finite coordinate, a scalar name that is empty, has blanks, repeats or is one of x y z nx ny
-/// nz.
+/// present, then every scalar field in its ScalarType (char ... double); the header holds
+/// "comment written by vbnoise", then cloud.comments (a PLY input's, which a reader keeps). The
+/// file is written to a temporary in the same folder and renamed, so a failure never leaves a
+/// partial output. Refused (IoError, nothing written): normals or a scalar field whose size differs
+/// from the point count, a non-finite coordinate, a scalar name that is empty, has blanks, repeats
+/// or is one of x y z nx ny nz.
 void write_ply(const std::filesystem::path& path, const PointCloud& cloud);
 
 /// Writes LAS 1.4 (uncompressed), atomically like write_ply. A cloud read from LAS (`cloud.las`
