@@ -198,6 +198,17 @@ TEST(CliEstimate, ColumnsNameAHeaderlessTextInput) {
   ASSERT_NE(written.find_scalar("intensity"), nullptr);
   EXPECT_EQ(written.find_scalar("intensity")->values, std::vector<double>(1500, 7.0));
   EXPECT_NE(written.find_scalar("scalar_sigma"), nullptr);
+  // Names that the PLY output refuses (nx beside the normals) fail before the estimate.
+  std::string nine;
+  for (const Eigen::Vector3d& p : sphere_samples(1500, 1.0, 3).positions) {
+    nine += fmt::format("{:.17g} {:.17g} {:.17g} 0 0 1 0 0 1\n", p.x(), p.y(), p.z());
+  }
+  write_text(dir / "n.xyz", nine);
+  result = run_cli({"estimate", (dir / "n.xyz").string(), "-o", output.string(), "--columns",
+                    "x y z nx ny nz normalx normaly normalz"});
+  EXPECT_EQ(result.exit_code, 1);
+  EXPECT_THAT(result.err, HasSubstr("scalar field name nx is reserved"));
+  EXPECT_THAT(result.out, Not(HasSubstr("fits")));  // no summary: nothing was estimated
   // A PLY names its own fields: refused before anything is read, in memory or out of core.
   const auto ply = generated_sphere(dir, 1500);
   for (const char* tiles : {"none", "5"}) {

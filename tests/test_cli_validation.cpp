@@ -320,6 +320,34 @@ TEST(CliValidation, CompareEstimateWithTheTruth) {
   EXPECT_THAT(result.out, HasSubstr("bias of the RMS:"));
 }
 
+TEST(CliValidation, CompareReadsTextInputsByTheirColumns) {
+  // Another tool's estimate as headerless "x y z sigma" text, beside the truth.
+  TempDir dir;
+  const auto truth = dir / "truth.ply";
+  ASSERT_EQ(run_cli({"perturb", icosphere_off(dir).string(), "-o", truth.string(), "--sample",
+                     "3000", "--sigma", "1"})
+                .exit_code,
+            0);
+  const PointCloud cloud = io::read_point_cloud(truth);
+  std::string text;
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    const Eigen::Vector3d& p = cloud.positions[i];
+    text += fmt::format("{:.17g} {:.17g} {:.17g} {:.17g}\n", p.x(), p.y(), p.z(),
+                        cloud.find_scalar("scalar_true_sigma")->values[i]);
+  }
+  write_text(dir / "other.txt", text);
+  CliResult result = run_cli({"compare", (dir / "other.txt").string(), truth.string()});
+  EXPECT_EQ(result.exit_code, 1);
+  result = run_cli({"compare", (dir / "other.txt").string(), truth.string(), "--estimate-columns",
+                    "x y z sigma", "--estimate-field", "sigma"});
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  EXPECT_THAT(result.out, HasSubstr("median rel. error:  0.0000"));  // the truth itself
+  result = run_cli(
+      {"compare", (dir / "other.txt").string(), truth.string(), "--truth-columns", "x y z"});
+  EXPECT_EQ(result.exit_code, 1);
+  EXPECT_THAT(result.err, HasSubstr("truth.ply: column names ('x y z') are for a text file"));
+}
+
 TEST(CliValidation, CompareConstantTruthHasNoCorrelation) {
   TempDir dir;
   const auto [truth, estimate] = estimated_icosphere(dir, {"--sigma", "1"});

@@ -311,11 +311,11 @@ TEST(MpiEstimate, BadInputFailsEveryRankAndWritesNothing) {
   EXPECT_EQ(folder.exit_code, 1) << folder.err;
   EXPECT_NE(folder.err.find("does not exist"), std::string::npos) << folder.err;
 
-  // --columns as vbnoise estimate refuses it for a format that names its own fields.
+  // --columns names a text file's columns, and the ranks read no text.
   const CliResult columns =
       run_mpi(2, {"estimate", (dir / "small.ply").string(), "-o", out, "--columns", "x y z"});
-  EXPECT_EQ(columns.exit_code, 1) << columns.err;
-  EXPECT_NE(columns.err.find("are for a text file without a header"), std::string::npos)
+  EXPECT_EQ(columns.exit_code, 2) << columns.err;
+  EXPECT_NE(columns.err.find("--columns is not supported across ranks"), std::string::npos)
       << columns.err;
 
   const CliResult classes =

@@ -24,6 +24,8 @@ struct CompareArgs {
   std::string json;                               // optional machine-readable metrics
   std::string estimate_field = "scalar_sigma";    // estimated sigma, input units
   std::string truth_field = "scalar_true_sigma";  // true sigma, input units
+  io::ReadOptions estimate_read;                  // --estimate-columns
+  io::ReadOptions truth_read;                     // --truth-columns
 };
 
 constexpr const char* kDisplacementField = "scalar_displacement";
@@ -158,8 +160,9 @@ int run_compare(const CompareArgs& args) {
     }
   }
   if (!args.json.empty()) io::check_writable(args.json);  // before the inputs are read
-  const PointCloud estimate = io::read_point_cloud(args.estimate);
-  const PointCloud truth = io::read_point_cloud(args.truth);
+  io::check_read_options(args.truth, args.truth_read);    // before the estimate is read
+  const PointCloud estimate = io::read_point_cloud(args.estimate, args.estimate_read);
+  const PointCloud truth = io::read_point_cloud(args.truth, args.truth_read);
   if (estimate.size() != truth.size()) {
     throw io::IoError(
         fmt::format("{} has {} points but {} has {}: compare needs the same points "
@@ -202,6 +205,11 @@ Command add_compare_command(CLI::App& app) {
                   "Scalar field of the estimate (default scalar_sigma)");
   cmd->add_option("--truth-field", args->truth_field,
                   "Scalar field of the truth (default scalar_true_sigma)");
+  // Two inputs: each has its own --columns.
+  cmd->add_option("--estimate-columns", args->estimate_read.columns,
+                  "A text ESTIMATE's column names, as estimate's --columns: \"x y z sigma\"");
+  cmd->add_option("--truth-columns", args->truth_read.columns,
+                  "A text TRUTH's column names, as estimate's --columns");
   return {cmd, [args] { return run_compare(*args); }};
 }
 

@@ -167,10 +167,10 @@ Command add_perturb_command(CLI::App& app) {
   cmd->add_option("INPUT", args->input,
                   "Mesh (.off, .ply with faces) or point set with normals (.ply .xyz .pwn ...)")
       ->required();
-  add_read_options(*cmd, args->read);
   cmd->add_option("-o,--output", args->output,
                   "Output PLY: noisy x y z, scalar_true_sigma, scalar_displacement")
       ->required();
+  add_read_options(*cmd, args->read);
   cmd->add_option("--sample", args->sample,
                   "Sample N points uniformly by area on the mesh's triangles (default: the "
                   "vertices)")

@@ -117,8 +117,8 @@ Command add_render_command(CLI::App& app) {
       "render", "Draw a point cloud coloured by a scalar field, or its histogram, as PNG");
   cmd->add_option("INPUT", args->input, "Point cloud with the field, e.g. vbnoise estimate's PLY")
       ->required();
-  add_read_options(*cmd, args->read);
   cmd->add_option("-o,--output", args->output, "Output PNG")->required();
+  add_read_options(*cmd, args->read);
   cmd->add_option("--by", args->field, "Scalar field to colour by (default scalar_sigma)");
   cmd->add_option("--width", args->width, "Image width in pixels, 200 or more (default 1200)")
       ->check(CLI::Range(kMinImageSide, kMaxImageSide));

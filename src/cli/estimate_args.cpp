@@ -15,12 +15,12 @@ void add_estimate_options(CLI::App& cmd, EstimateArgs& args) {
          "Point cloud: .ply .xyz .txt .csv .pts .pwn .asc .xyzn .xyzrgb .off .las .pcd, or a "
          ".conf scan set")
       ->required();
-  add_read_options(cmd, args.read);
   cmd.add_option("-o,--output", args.output,
                  "Output, by extension: .ply (the input's vertex properties + scalar_sigma, "
                  "and scalar_lattice for vb) or .las (LAS 1.4: every input record kept + extra "
                  "bytes sigma, and lattice for vb)")
       ->required();
+  add_read_options(cmd, args.read);
   cmd.add_option("--method", args.method,
                  "diff (default: leave-one-out local plane differences, docs/method-notes.md) | "
                  "vb (the paper's VB B-spline fits) | a simple peer for comparison: plane "

@@ -46,9 +46,12 @@ std::string read_nonempty(const std::filesystem::path& path) {
   return bytes;
 }
 
-/// The options' errors for `format`: only a text file takes columns.
+/// The options' errors for `format`: only a text file takes columns (and a scan set, for its
+/// scans, which say it for themselves).
 void check_options(const std::filesystem::path& path, Format format, const ReadOptions& options) {
-  if (options.columns.empty() || format == Format::Text) return;
+  if (options.columns.empty() || format == Format::Text || format == Format::ScanConfiguration) {
+    return;
+  }
   detail::fail(path, fmt::format("column names ({}) are for a text file without a header; a {} "
                                  "file names its own fields",
                                  detail::quote_token(options.columns),
@@ -65,7 +68,7 @@ PointCloud read_point_cloud(const std::filesystem::path& path, const ReadOptions
   const Format format = format_of(path);
   check_options(path, format, options);
   // A scan set reads each listed scan through this function itself.
-  if (format == Format::ScanConfiguration) return read_scan_configuration(path);
+  if (format == Format::ScanConfiguration) return read_scan_configuration(path, options);
   const std::string bytes = read_nonempty(path);
   switch (format) {
     case Format::Ply:

@@ -480,10 +480,18 @@ PointCloud estimate_output(const PointCloud& input, std::span<const double> sigm
 void check_estimate_output(const PointCloud& input, const std::filesystem::path& output,
                            const StreamOutputOptions& options) {
   using From = detail::OutputField::From;
-  if (!detail::is_las_path(output)) return;
   std::vector<detail::FieldInfo> input_fields, added;
   for (const ScalarField& field : input.scalars) {
     input_fields.push_back({field.name, field.type, field.description});
+  }
+  if (!detail::is_las_path(output)) {
+    // The names write_ply refuses (an input scalar nx beside the normals), before the estimate.
+    const std::vector<detail::FieldInfo> written = detail::infos(
+        detail::estimate_output_fields(input_fields, false, options.lattice, options.quality));
+    for (std::size_t i = 0; i < written.size(); ++i) {
+      detail::check_ply_scalar_name(output, written, i, input.has_normals());
+    }
+    return;
   }
   // A LAS output is the input's fields, then the added ones (estimate_output).
   for (const detail::OutputField& field :

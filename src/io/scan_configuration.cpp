@@ -50,9 +50,10 @@ ScanPlacement parse_bmesh_line(const std::filesystem::path& conf,
 }
 
 /// One listed scan; its errors name the scan set first, since that is the file the user gave.
-PointCloud read_scan(const std::filesystem::path& conf, const std::filesystem::path& scan) {
+PointCloud read_scan(const std::filesystem::path& conf, const std::filesystem::path& scan,
+                     const ReadOptions& options) {
   try {
-    return read_point_cloud(scan);
+    return read_point_cloud(scan, options);
   } catch (const IoError& error) {
     detail::fail(conf, fmt::format("scan {}", error.what()));
   }
@@ -92,7 +93,7 @@ Eigen::Vector3d place_point(const ScanPlacement& placement, const Eigen::Vector3
   return scan_rotation(placement) * p + placement.translation;
 }
 
-PointCloud read_scan_configuration(const std::filesystem::path& conf) {
+PointCloud read_scan_configuration(const std::filesystem::path& conf, const ReadOptions& options) {
   PointCloud merged;
   std::vector<double> scan_index;
   bool all_have_normals = true;
@@ -111,7 +112,7 @@ PointCloud read_scan_configuration(const std::filesystem::path& conf) {
         detail::fail(conf, "a scan set cannot list another scan set (" +
                                placements[s].file.filename().string() + ")");
       }
-      scans[s] = read_scan(conf, placements[s].file);
+      scans[s] = read_scan(conf, placements[s].file, options);
       scans[s].scalars = {};  // not merged: only the positions, normals and scan index are
     } catch (...) {
       errors[s] = std::current_exception();

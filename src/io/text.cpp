@@ -109,16 +109,18 @@ bool is_count_line(const std::vector<std::string_view>& fields, std::size_t& cou
 /// ("x,y,z,Gps Time"), else at its blanks ("x y z intensity"); blanks around a name trimmed.
 std::vector<std::string> given_names(std::string_view columns) {
   const bool marked = columns.find_first_of(",;\t") != std::string_view::npos;
+  // A line end counts as a blank: a name read with readline() keeps its '\n'.
+  const auto blank = [](char c) { return is_blank(c) || c == '\n'; };
   std::vector<std::string> names;
   std::size_t start = 0;
   for (std::size_t at = 0; at <= columns.size(); ++at) {
     const bool end = at == columns.size() ||
                      (marked ? columns[at] == ',' || columns[at] == ';' || columns[at] == '\t'
-                             : is_blank(columns[at]));
+                             : blank(columns[at]));
     if (!end) continue;
     std::string_view name = columns.substr(start, at - start);
-    while (!name.empty() && is_blank(name.front())) name.remove_prefix(1);
-    while (!name.empty() && is_blank(name.back())) name.remove_suffix(1);
+    while (!name.empty() && blank(name.front())) name.remove_prefix(1);
+    while (!name.empty() && blank(name.back())) name.remove_suffix(1);
     if (!name.empty() || marked) names.emplace_back(name);
     start = at + 1;
   }
@@ -360,7 +362,18 @@ class TextReader {
     const bool named_xyz = std::all_of(kPosition.begin(), kPosition.end(), [&](const char* axis) {
       return std::find(names.begin(), names.end(), axis) != names.end();
     });
-    if (!named_xyz && (!(normals || colours) || names.size() != fields_.size())) return;
+    // Without x y z the first three columns are the position, so they must not be named as
+    // normals or colours themselves ("nx ny nz a b c" names no position).
+    const bool first_three_free =
+        names.size() >= 3 &&
+        std::all_of(names.begin(), names.begin() + 3, [&](const std::string& name) {
+          return axis_of(name, *normal_names) < 0 && axis_of(name, kShort) < 0 &&
+                 axis_of(name, kColour) < 0;
+        });
+    if (!named_xyz &&
+        (!(normals || colours) || !first_three_free || names.size() != fields_.size())) {
+      return;
+    }
     for (std::size_t c = 0; c < names.size(); ++c) {
       for (std::size_t d = 0; d < c; ++d) {
         if (names[d] == names[c]) {
@@ -383,8 +396,31 @@ class TextReader {
         named_scalars_.push_back({name, {}, ScalarType::float64});
       }
     }
+    check_one_column_each(fields);
     columns_ = names.size();
     columns_line_ = given_.empty() ? header_.line : lines_.line_number();
+  }
+
+  /// Refuses two columns for one coordinate, normal component or colour channel: "r" and "red"
+  /// both name the red channel, and one of them would be lost.
+  void check_one_column_each(const std::vector<std::string>& fields) const {
+    constexpr std::array<std::array<const char*, 3>, 3> kWhat = {
+        {{"x", "y", "z"},
+         {"the normal's x", "the normal's y", "the normal's z"},
+         {"red", "green", "blue"}}};
+    std::array<std::array<int, 3>, 3> column;
+    for (auto& kind : column) kind.fill(-1);
+    for (std::size_t c = 0; c < named_.size(); ++c) {
+      const NamedColumn& named = named_[c];
+      if (named.kind == NamedColumn::Kind::scalar) continue;
+      int& first = column[static_cast<std::size_t>(named.kind)][named.index];
+      if (first >= 0) {
+        fail(path_, fmt::format("{} {} twice ({} and {})", header_names_text(),
+                                kWhat[static_cast<std::size_t>(named.kind)][named.index],
+                                quote_token(fields[std::size_t(first)]), quote_token(fields[c])));
+      }
+      first = static_cast<int>(c);
+    }
   }
 
   /// Whether `field` reads as a '.'-grouped integer, "1.234" or "-12.345": 1-3 digits, then

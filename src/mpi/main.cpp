@@ -40,7 +40,7 @@ int run(int argc, char** argv) {
   // their refusal can say why).
   estimate->get_option("INPUT")->description(
       "Point cloud: binary .ply or .las, which every rank reads in ranges");
-  for (const char* refused : {"--classes", "--fits"}) {
+  for (const char* refused : {"--classes", "--fits", "--columns"}) {
     estimate->get_option(refused)->description(
         "Not supported across ranks (refused, exit 2; use vbnoise estimate)");
   }

@@ -133,7 +133,6 @@ void run(const cli::EstimateArgs& args, const EstimateOptions& options, const Ti
     for (const std::string& output : {args.output, args.json}) {
       if (!output.empty()) io::check_writable(output);
     }
-    io::check_read_options(args.input, args.read);  // --columns says what estimate says
     // Renaming over a device or FIFO would replace it, and it takes no writes at offsets.
     if (io::written_in_place(args.output)) {
       throw io::IoError(args.output +
@@ -271,6 +270,9 @@ int run_mpi_estimate(const cli::EstimateArgs& args) {
   }
   if (!args.fits_csv.empty()) {
     return usage_error("--fits is not supported across ranks (use vbnoise estimate)");
+  }
+  if (!args.read.columns.empty()) {  // it names a text file's columns; ranks read no text
+    return usage_error("--columns is not supported across ranks (use vbnoise estimate)");
   }
   try {
     run(args, options, tiles);

@@ -5,6 +5,7 @@
 
 #include <cmath>
 
+#include "io_test_util.hpp"
 #include "test_support.hpp"
 #include "vbnoise/io/point_io.hpp"
 #include "vbnoise/io/scan_configuration.hpp"
@@ -35,6 +36,29 @@ TEST(ScanConfiguration, PlacesPointsByTheConjugateRotation) {
   const ScalarField* scan = merged.find_scalar("scalar_scan");
   ASSERT_NE(scan, nullptr);
   EXPECT_EQ(scan->values, (std::vector<double>{0, 0, 1}));
+}
+
+TEST(ScanConfiguration, ColumnNamesAreGivenToEveryScan) {
+  // Two headerless "y x z intensity" scans: read by their names, the intensity not merged.
+  TempDir dir;
+  write_text(dir / "a.txt", "1 0 0 7\n0 1 0 7\n");
+  write_text(dir / "b.txt", "2 0 0 7\n");
+  write_text(dir / "scans.conf", "bmesh a.txt 0 0 0 0 0 0 1\nbmesh b.txt 0 0 5 0 0 0 1\n");
+  EXPECT_THAT(test::io_error_of([&] { read_point_cloud(dir / "scans.conf"); }),
+              HasSubstr("scans.conf: scan "));
+  const PointCloud merged = read_point_cloud(dir / "scans.conf", ReadOptions{"y x z intensity"});
+  ASSERT_EQ(merged.size(), 3u);
+  EXPECT_EQ(merged.positions[0], Eigen::Vector3d(0, 1, 0));
+  EXPECT_EQ(merged.positions[2], Eigen::Vector3d(0, 2, 5));
+  EXPECT_EQ(merged.find_scalar("intensity"), nullptr);
+  // A PLY scan names its own fields: the scan says so.
+  write_text(dir / "c.ply",
+             "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+             "property float z\nend_header\n1 2 3\n");
+  write_text(dir / "mixed.conf", "bmesh a.txt 0 0 0 0 0 0 1\nbmesh c.ply 0 0 0 0 0 0 1\n");
+  EXPECT_THAT(
+      test::io_error_of([&] { read_point_cloud(dir / "mixed.conf", ReadOptions{"x y z i"}); }),
+      HasSubstr("mixed.conf: scan " + (dir / "c.ply").string() + ": column names"));
 }
 
 TEST(ScanConfiguration, MalformedLinesNameTheFileAndLine) {

@@ -233,8 +233,10 @@ TEST(TextReader, GivenColumnsReplaceTheFilesOwn) {
   const PointCloud pts = read_named("s.pts", "2\n1 2 3 4 5\n6 7 8 9 10\n", "x y z i t");
   EXPECT_EQ(pts.size(), 2u);
   EXPECT_EQ(pts.find_scalar("t")->values, (std::vector<double>{5, 10}));
-  // An empty string reads as no columns given.
+  // An empty string reads as no columns given; a line end is a blank (names from readline()).
   EXPECT_TRUE(read_named("n.xyz", "1 2 3 0 0 1\n", "").has_normals());
+  EXPECT_NE(read_named("nl.xyz", "1 2 3 4\n", "x y z i\n").find_scalar("i"), nullptr);
+  EXPECT_NE(read_named("nl.csv", "1,2,3,4\n", "x,y,z,i\r\n").find_scalar("i"), nullptr);
 }
 
 TEST(TextReaderErrors, GivenColumnsMustNameEveryValueAndThePosition) {
@@ -247,6 +249,19 @@ TEST(TextReaderErrors, GivenColumnsMustNameEveryValueAndThePosition) {
   expect_named_error("twice.xyz", "1 2 3 4\n", "x y z X",
                      "the given columns name the column 'X' twice");
   expect_named_error("empty.csv", "1,2,3,4\n", "x,y,,z", "hold an empty name");
+  // Without x y z the first three columns are the position: not when they are named colours
+  // or normals (the colours had been read as the position, two of them made up as 0).
+  expect_named_error("seven.txt", "1 2 3 4 5 6 7\n", "i r g b nx ny nz", "name no x, y and z");
+  expect_named_error("seven.txt", "1 2 3 4 5 6 7\n", "nx ny nz a b c d", "name no x, y and z");
+  EXPECT_EQ(read_named("enh.txt", "1 2 3 4 5 6\n", "e n h r g b").positions.at(0),
+            Eigen::Vector3d(1, 2, 3));
+  // Two names of one channel or coordinate: one column would be lost.
+  expect_named_error("rr.txt", "1 2 3 4 5 6 7\n", "x y z r g b red",
+                     "the given columns name red twice ('r' and 'red')");
+  expect_named_error("nn.txt", "1 2 3 0 0 1 1\n", "x y z nx ny nz nz",
+                     "the given columns name the column 'nz' twice");
+  expect_text_error("rr.csv", "x,y,z,r,g,b,Red\n1,2,3,4,5,6,7\n",
+                    "line 1: the header names red twice ('r' and 'Red')");
   expect_named_error("bad.xyz", "1 2 3 four\n", "x y z i", "line 1: non-number 'four'");
   // Another format names its own fields: refused, not ignored.
   TempDir dir;

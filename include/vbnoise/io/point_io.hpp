@@ -36,8 +36,9 @@ struct ReadOptions {
   /// "x,y,z,r,g,b,nx,ny,nz"), for a file with none (or in place of its own: a header line of the
   /// file is still skipped, comments are not read as one). They map the columns as a header
   /// does, and must name every value of a line and x, y and z (or, with every column named, the
-  /// normals or colours). Empty: the file's header or its column count decides. Only a text file
-  /// takes it; for another format it is an error.
+  /// normals or colours, the first three columns then being x y z). Empty: the file's header or
+  /// its column count decides. Only a text file takes it (a .conf scan set passes it to its
+  /// scans); for another format it is an error.
   std::string columns;
 };
 

@@ -101,7 +101,7 @@ PointCloud estimate_output(const PointCloud& input, std::span<const double> sigm
 /// Throws, writing nothing, what writing estimate_output(input, sigma, lattice, output, ...) to
 /// a LAS `output` would throw for the input itself (the fields' names, a value that its LAS
 /// field cannot hold, a field of the input's records that the new sigma cannot replace), so
-/// that a long estimate fails at its start. Nothing for a PLY output.
+/// that a long estimate fails at its start. PLY: the names write_ply would refuse.
 void check_estimate_output(const PointCloud& input, const std::filesystem::path& output,
                            const StreamOutputOptions& options);
 

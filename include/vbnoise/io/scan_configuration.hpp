@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "vbnoise/io/point_io.hpp"
 #include "vbnoise/point_cloud.hpp"
 
 namespace vbnoise::io {
@@ -35,7 +36,9 @@ Eigen::Matrix3d scan_rotation(const ScanPlacement& placement);
 /// the 0-based index of each point's scan. Other per-scan scalars are dropped. The scans are
 /// read in parallel, on the threads of the caller's TBB task arena (all cores by default; run
 /// the call inside a tbb::task_arena to bound them); errors are those of a serial read: the
-/// first failing scan in bmesh order is reported.
-PointCloud read_scan_configuration(const std::filesystem::path& conf);
+/// first failing scan in bmesh order is reported. Each scan is read with `options` (the column
+/// names of text scans).
+PointCloud read_scan_configuration(const std::filesystem::path& conf,
+                                   const ReadOptions& options = {});
 
 }  // namespace vbnoise::io
