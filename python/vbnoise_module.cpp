@@ -56,11 +56,21 @@ py::array_t<double> to_array(const std::vector<double>& values) {
 /// An empty array when it is no array of numbers (the callers' own checks then say what).
 DoubleArray real_numbers(const py::handle& object, const char* what) {
   const py::array any = py::array::ensure(object);
+  if (!any) PyErr_Clear();  // ensure() may leave its conversion error set
   if (any && any.dtype().kind() == 'c') {
     throw py::type_error(std::string(what) + " must be real numbers, not complex");
   }
   DoubleArray array = DoubleArray::ensure(object);
-  if (!array) PyErr_Clear();  // ensure() may leave its conversion error set
+  if (!array) {
+    PyErr_Clear();
+    // An array of strings or objects that are no numbers: say so, not that its shape is wrong.
+    if (any && any.size() > 0 &&
+        (any.dtype().kind() == 'U' || any.dtype().kind() == 'S' || any.dtype().kind() == 'O')) {
+      throw py::type_error(std::string(what) +
+                           " must be an array of numbers (its values, of dtype " +
+                           py::str(any.dtype()).cast<std::string>() + ", are not all numbers)");
+    }
+  }
   return array;
 }
 
@@ -255,7 +265,9 @@ py::array fits_array(const NoiseEstimate& e) {
   auto out = rows.mutable_unchecked<1>();
   for (std::size_t i = 0; i < e.fits.size(); ++i) {
     const FitRecord& f = e.fits[i];
-    FitRow row{f.centre, f.radius, f.point_count, f.sigma, f.m, f.c_kl, {}};
+    FitRow row;
+    std::memset(&row, 0, sizeof row);  // the padding too: fits.tobytes() is then reproducible
+    row = FitRow{f.centre, f.radius, f.point_count, f.sigma, f.m, f.c_kl, {}};
     const std::string_view status = to_string(f.status);
     status.copy(row.status, std::min(status.size(), sizeof row.status - 1));
     out(static_cast<py::ssize_t>(i)) = row;
@@ -350,6 +362,11 @@ void write_arrays(const std::filesystem::path& path, const py::dict& arrays) {
   cloud.positions = copy_points(arrays["positions"], "positions");
   if (arrays.contains("normals")) cloud.normals = copy_points(arrays["normals"], "normals");
   for (const auto& [key, value] : arrays) {
+    // str() of any key would make 1 and "1" one name, and the LAS writer keeps the last.
+    if (!py::isinstance<py::str>(key)) {
+      throw py::type_error("arrays' keys must be str, not " +
+                           py::repr(py::type::of(key)).cast<std::string>());
+    }
     const std::string name = py::str(key);
     if (name == "positions" || name == "normals") continue;
     const py::array array = py::array::ensure(value);

@@ -90,6 +90,18 @@ def test_complex_numbers_are_refused(sphere, tmp_path):
     with pytest.raises(TypeError, match="positions must be real numbers"):
         vbnoise.write(tmp_path / "c.ply", {"positions": sphere.astype(complex)})
     assert not (tmp_path / "c.ply").exists()
+    # Values that are no numbers are named as such, not as a wrong shape.
+    with pytest.raises(TypeError, match="points must be an array of numbers"):
+        vbnoise.estimate(sphere.tolist()[:-1] + [[1, 2, "a"]], k=40)
+
+
+def test_fits_bytes_are_reproducible(sphere):
+    # The rows' padding had held whatever memory held: tobytes() changed between accesses.
+    result = vbnoise.estimate(sphere, k=40)
+    first = result.fits.tobytes()
+    for _ in range(3):
+        vbnoise.estimate(sphere[:500], k=20)
+    assert result.fits.tobytes() == first
 
 
 def test_methods_come_from_the_library(sphere):

@@ -128,3 +128,18 @@ def test_columns_name_a_headerless_text_file(tmp_path):
     vbnoise.write(tmp_path / "a.ply", {"positions": rows[:, :3]})
     with pytest.raises(vbnoise.IoError, match="for a text file"):
         vbnoise.read(tmp_path / "a.ply", columns="x y z")
+
+
+def test_keys_must_be_str_and_names_hold_no_nul(tmp_path):
+    points = np.arange(30.0).reshape(10, 3)
+    # str() of the key made 1 and "1" one name, of which the LAS writer kept the last.
+    with pytest.raises(TypeError, match="keys must be str"):
+        vbnoise.write(tmp_path / "k.las", {"positions": points, 1: np.zeros(10), "1": np.ones(10)})
+    with pytest.raises(vbnoise.IoError, match="holds a NUL character"):
+        vbnoise.write(tmp_path / "n.las", {"positions": points, "a\0b": np.zeros(10)})
+    assert not (tmp_path / "k.las").exists() and not (tmp_path / "n.las").exists()
+    # PLY makes it a token as it does blanks.
+    vbnoise.write(tmp_path / "n.ply", {"positions": points, "a\0b": np.zeros(10)})
+    assert list(vbnoise.read(tmp_path / "n.ply")) == ["positions", "a_b"]
+    with pytest.raises(TypeError, match=r"f must be an array of numbers \(its values, of dtype <U1"):
+        vbnoise.write(tmp_path / "s.ply", {"positions": points, "f": np.array(list("abcdefghij"))})

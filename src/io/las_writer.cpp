@@ -338,6 +338,11 @@ void plan_extra_bytes(const std::filesystem::path& path, bool normals,
       fail(path, fmt::format("cannot write: extra bytes name {} must have 1-32 characters",
                              quote_token(field.name)));
     }
+    // The descriptor's name is NUL-padded: "a\0b" would be read back as "a".
+    if (field.name.find('\0') != std::string::npos) {
+      fail(path, fmt::format("cannot write: extra bytes name {} holds a NUL character",
+                             quote_token(field.name)));
+    }
     const std::uint8_t type = data_type_of(field.type);
     plan.extras.push_back({type, plan.inputs.size()});
     plan.inputs.push_back(f);
