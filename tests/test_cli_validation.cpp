@@ -9,6 +9,7 @@
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <random>
 #include <sstream>
 
 #include "test_support.hpp"
@@ -204,6 +205,53 @@ TEST(CliValidation, PerturbPointsWithAndWithoutNormals) {
   EXPECT_FALSE(std::filesystem::exists(dir / "e.ply"));
 }
 
+TEST(CliValidation, PerturbKeepsTheTruthOfAnyScaleAndRefusesAFlatRamp) {
+  // A plane of 500 points with its normals, scaled by 1e100 and 1e-100: the truth had been
+  // written as float, inf and 0.
+  TempDir dir;
+  std::mt19937_64 random(1);
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  for (const double scale : {1e100, 1e-100, 1.0}) {
+    std::string text;
+    for (int i = 0; i < 500; ++i) {
+      text += fmt::format("{:.17g} {:.17g} 0 0 0 1\n", scale * uniform(random),
+                          scale * uniform(random));
+    }
+    const auto input = dir / "plane.xyz";
+    write_text(input, text);
+    const auto output = dir / "noisy.ply";
+    const CliResult result = run_cli({"perturb", input.string(), "-o", output.string()});
+    ASSERT_EQ(result.exit_code, 0) << result.err;
+    const PointCloud noisy = io::read_point_cloud(output);
+    const ScalarField* displacement = noisy.find_scalar("scalar_displacement");
+    EXPECT_EQ(displacement->type, scale == 1.0 ? ScalarType::float32 : ScalarType::float64);
+    double squares = 0.0;
+    for (const double v : displacement->values) squares += v * v;
+    const double sigma = noisy.find_scalar("scalar_true_sigma")->values.at(0);
+    EXPECT_NEAR(std::sqrt(squares / 500) / sigma, 0.96, 0.08) << scale;  // 1% cancelled
+    // The ramp along z, where the plane is flat, would be LO everywhere.
+    const CliResult flat = run_cli({"perturb", input.string(), "-o", (dir / "flat.ply").string(),
+                                    "--ramp", "0:4", "--axis", "z"});
+    EXPECT_EQ(flat.exit_code, 1);
+    EXPECT_THAT(flat.err, HasSubstr("plane.xyz: the points are flat along z"));
+    EXPECT_FALSE(std::filesystem::exists(dir / "flat.ply"));
+  }
+  // No inlier: no realised RMS to print.
+  const CliResult all = run_cli(
+      {"generate", "sphere", "-o", (dir / "o.ply").string(), "--points", "500", "--outliers", "1"});
+  ASSERT_EQ(all.exit_code, 0) << all.err;
+  EXPECT_THAT(all.out, HasSubstr("realised displacement RMS: n/a (every point is an outlier)"));
+  // A face element declared with a tab is a mesh, as the PLY reader reads it.
+  write_text(dir / "tab.ply",
+             "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+             "property float z\nelement\tface 1\nproperty list uchar int vertex_indices\n"
+             "end_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+  const CliResult tab =
+      run_cli({"perturb", (dir / "tab.ply").string(), "-o", (dir / "t.ply").string()});
+  EXPECT_EQ(tab.exit_code, 0) << tab.err;
+  EXPECT_THAT(tab.out, HasSubstr("vertices (area-weighted normals)"));
+}
+
 TEST(CliValidation, BadCommandLines) {
   TempDir dir;
   const auto input = icosphere_off(dir);
@@ -212,6 +260,11 @@ TEST(CliValidation, BadCommandLines) {
       {"perturb", input.string(), "-o", (dir / "x.ply").string(), "--ramp", "1:2", "--sigma", "1"},
       {"perturb", input.string(), "-o", (dir / "x.xyz").string()},
       {"perturb", input.string(), "-o", (dir / "x.ply").string(), "--sample", "0"},
+      {"perturb", input.string(), "-o", (dir / "x.ply").string(), "--sample", "1"},  // no d
+      // CLI11 had read -1 as 2^64 - 1 and clamped larger numbers to it.
+      {"generate", "-o", (dir / "x.ply").string(), "--seed", "-1"},
+      {"generate", "-o", (dir / "x.ply").string(), "--seed", "18446744073709551616"},
+      {"generate", "-o", (dir / "x.ply").string(), "--seed", "1.5"},
       {"generate", "sphere", "-o", (dir / "x.ply").string(), "--ramp", "-1:2"},
       {"render", input.string(), "-o", (dir / "x.jpg").string()},
       {"render", input.string(), "-o", (dir / "x.png").string(), "--range", "2:1"},

@@ -38,12 +38,11 @@ int run_generate(const GenerateArgs& args) {
   const double d = mean_nearest_neighbour_distance(index);  // d of the clean points
   const PointCloud cloud = add_normal_noise(clean.positions, clean.normals, args.noise, d);
   io::write_ply(args.output, cloud);
-  const double realised = realised_displacement_rms(cloud);
   fmt::print(
       "generated {} points on a {} (clean d = {:.6g}), noise {} along the normal -> {}\n"
-      "realised displacement RMS: {:.6g} (input units) = {:.4f} clean d\n",
-      args.points, args.shape, d, describe(noise_levels(args.noise)), args.output, realised,
-      realised / d);
+      "realised displacement RMS: {}\n",
+      args.points, args.shape, d, describe(noise_levels(args.noise)), args.output,
+      realised_rms_text(cloud, d));
   return kExitOk;
 }
 

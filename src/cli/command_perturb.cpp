@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -38,13 +39,22 @@ struct CleanSurface {
   std::string origin;
 };
 
-/// True when the PLY header of `path` declares a face element (read only up to end_header).
+/// True when the PLY header of `path` declares a face element, as the reader splits its lines
+/// ("element\tface 2" too). Read only up to end_header, and no more than 16 MiB of it: past that
+/// (or no file) false, and the reader then says what is wrong.
 bool ply_declares_faces(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
+  std::string head(std::size_t{1} << 24, '\0');
+  in.read(head.data(), static_cast<std::streamsize>(head.size()));
+  head.resize(static_cast<std::size_t>(in.gcount()));
+  std::istringstream lines(head);
   std::string line;
-  while (std::getline(in, line)) {
-    if (line.rfind("end_header", 0) == 0) return false;
-    if (line.rfind("element face ", 0) == 0) return true;
+  while (std::getline(lines, line)) {
+    std::istringstream words(line);
+    std::string keyword, name;
+    words >> keyword >> name;
+    if (keyword == "end_header") return false;
+    if (keyword == "element" && name == "face") return true;
   }
   return false;
 }
@@ -146,15 +156,18 @@ int run_perturb(const PerturbArgs& args) {
   io::check_read_options(args.input, args.read);  // a mesh takes no --columns
   const CleanSurface clean = read_clean_surface(args);
   const double d = clean_spacing(args.input, clean.samples);
-  const PointCloud noisy =
-      add_normal_noise(clean.samples.positions, clean.samples.normals, args.noise, d);
+  PointCloud noisy;
+  try {
+    noisy = add_normal_noise(clean.samples.positions, clean.samples.normals, args.noise, d);
+  } catch (const std::invalid_argument& error) {  // a ramp along a flat axis
+    throw io::IoError(args.input + ": " + error.what());
+  }
   io::write_ply(args.output, noisy);
-  const double realised = realised_displacement_rms(noisy);
   fmt::print(
       "perturbed {} {} {} (clean d = {:.6g}), noise {} along the normal -> {}\n"
-      "realised displacement RMS: {:.6g} (input units) = {:.4f} clean d\n",
+      "realised displacement RMS: {}\n",
       noisy.size(), clean.origin, args.input, d, describe(noise_levels(args.noise)), args.output,
-      realised, realised / d);
+      realised_rms_text(noisy, d));
   return kExitOk;
 }
 
@@ -174,7 +187,7 @@ Command add_perturb_command(CLI::App& app) {
   cmd->add_option("--sample", args->sample,
                   "Sample N points uniformly by area on the mesh's triangles (default: the "
                   "vertices)")
-      ->check(CLI::Range(1, 100000000));
+      ->check(CLI::Range(2, 100000000));  // d needs two points
   add_noise_options(*cmd, args->noise);
   return {cmd, [args] { return run_perturb(*args); }};
 }

@@ -4,10 +4,14 @@
 #include <fmt/core.h>
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <stdexcept>
 
+#include "vbnoise/box.hpp"
+#include "vbnoise/io/point_stream.hpp"
 #include "vbnoise/synthetic.hpp"
 
 namespace vbnoise::cli {
@@ -33,6 +37,15 @@ std::string check_ramp(const std::string& text) {
   std::string message = "wants LO:HI with LO, HI in [0, 1e6] (units of d), not '";
   message.append(text).append("'");
   return message;
+}
+
+/// CLI11 check of --seed: a whole number that a uint64 holds. CLI11 had read "-1" as 2^64 - 1
+/// and clamped 2^64 and beyond to it, silently.
+std::string check_seed(const std::string& text) {
+  std::uint64_t seed = 0;
+  const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), seed);
+  if (!text.empty() && error == std::errc() && end == text.data() + text.size()) return {};
+  return "wants a whole number from 0 to 18446744073709551615, not '" + text + "'";
 }
 
 /// CLI11 check of --sigma (NaN and infinity included).
@@ -65,7 +78,8 @@ void add_noise_options(CLI::App& command, NoiseOptions& options) {
       .add_option("--cancel", options.cancel,
                   "Fraction of the largest displacements set to zero (default 0.01)")
       ->check(finite_range(0.0, 1.0));
-  command.add_option("--seed", options.seed, "Random seed (default 1)");
+  command.add_option("--seed", options.seed, "Random seed (default 1)")
+      ->check(CLI::Validator(check_seed, "UINT64"));
   command.add_flag("--normals", options.normals, "Also write the clean surface normals");
   command
       .add_option("--outliers", options.outliers,
@@ -96,6 +110,12 @@ std::vector<double> nominal_sigma(std::span<const Eigen::Vector3d> positions,
     axis_max = std::max(axis_max, p[levels.axis]);
   }
   const double extent = axis_max - axis_min;
+  if (levels.ramp && !(extent > 0.0)) {
+    // Every point would get LO: the ramp the summary announces would not be there.
+    throw std::invalid_argument(fmt::format(
+        "the points are flat along {}: a ramp along it needs their extent (another --axis)",
+        "xyz"[levels.axis]));
+  }
   std::vector<double> sigma;
   sigma.reserve(positions.size());
   for (const Eigen::Vector3d& p : positions) {
@@ -114,8 +134,13 @@ PointCloud add_normal_noise(std::span<const Eigen::Vector3d> positions,
   const NormalNoise noise = displace_along_normals(cloud.positions, normals, true_sigma,
                                                    options.cancel, options.seed + 1);
   if (options.normals) cloud.normals.assign(normals.begin(), normals.end());
-  cloud.scalars.push_back({"scalar_true_sigma", true_sigma});
-  cloud.scalars.push_back({"scalar_displacement", noise.displacement});
+  // As estimate's scalar_sigma: double beyond the spans whose noise a float cannot hold (a cloud
+  // scaled by 1e100 had read inf, one by 1e-100 zero).
+  const Box box = bounding_box(cloud.positions);
+  const ScalarType type =
+      io::sigma_needs_double(box.lo, box.hi) ? ScalarType::float64 : ScalarType::float32;
+  cloud.scalars.push_back({"scalar_true_sigma", true_sigma, type});
+  cloud.scalars.push_back({"scalar_displacement", noise.displacement, type});
   if (options.outliers > 0.0) {
     const std::vector<double> outlier =
         replace_with_outliers(cloud.positions, options.outliers, options.seed + 2);
@@ -139,7 +164,13 @@ double realised_displacement_rms(const PointCloud& noisy) {
     squares += offset * offset;
     ++count;
   }
-  return count > 0 ? std::sqrt(squares / count) : 0.0;
+  return count > 0 ? std::sqrt(squares / count) : std::numeric_limits<double>::quiet_NaN();
+}
+
+std::string realised_rms_text(const PointCloud& noisy, double d) {
+  const double realised = realised_displacement_rms(noisy);
+  if (std::isnan(realised)) return "n/a (every point is an outlier)";
+  return fmt::format("{:.6g} (input units) = {:.4f} clean d", realised, realised / d);
 }
 
 }  // namespace vbnoise::cli

@@ -43,15 +43,17 @@ NoiseLevels noise_levels(const NoiseOptions& options);
 std::string describe(const NoiseLevels& levels);
 
 /// The nominal sigma of every point, input units: d * (lo + (hi - lo) t), where t in [0, 1] is
-/// the point's position along the axis over the bounding box of `positions` (t = 0 when the
-/// box is flat along the axis). `d` is the mean nearest-neighbour distance, input units.
+/// the point's position along the axis over the bounding box of `positions`. `d` is the mean
+/// nearest-neighbour distance, input units. A ramp along an axis the box is flat along:
+/// std::invalid_argument.
 std::vector<double> nominal_sigma(std::span<const Eigen::Vector3d> positions,
                                   const NoiseLevels& levels, double d);
 
 /// The noisy cloud of clean `positions` with unit `normals` (input units): every point moved
 /// along its normal by N(0, sigma^2) with the nominal sigma of `levels` and `d`, the largest
 /// `options.cancel` of the displacements cancelled; seeded with `options.seed` + 1. Scalars:
-/// scalar_true_sigma and scalar_displacement (input units); normals when `options.normals`.
+/// scalar_true_sigma and scalar_displacement (input units; float, double where the bounds
+/// need it for sigma, io::sigma_needs_double); normals when `options.normals`.
 /// With `options.outliers` > 0, that fraction of the points is then replaced by points uniform
 /// in the bounding box (seed + 2): their true sigma and displacement are NaN, so that
 /// `compare` scores the inliers only, and the field scalar_outlier marks them with 1.
@@ -60,7 +62,11 @@ PointCloud add_normal_noise(std::span<const Eigen::Vector3d> positions,
                             double d);
 
 /// The root mean square of the finite values of the scalar_displacement field of `noisy`,
-/// input units.
+/// input units; NaN when none is finite (every point an outlier).
 double realised_displacement_rms(const PointCloud& noisy);
+
+/// "0.0312 (input units) = 0.9570 clean d", or "n/a (every point is an outlier)": the summary's
+/// figure of realised_displacement_rms, for clean spacing `d`.
+std::string realised_rms_text(const PointCloud& noisy, double d);
 
 }  // namespace vbnoise::cli
