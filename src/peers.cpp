@@ -150,14 +150,15 @@ std::vector<double> peer_noise_sigma(const PointIndex& index, int k, NoiseMethod
   // Batches between the progress reports: each point is computed alone, so the batching
   // changes no value. A point's work grows with k: 32,768 points at k = 100 (a few tenths of a
   // second on 2 cores), fewer for a larger k, so that a cancel is heeded as soon for any k (at
-  // k = 400 a fixed batch of 32,768 took 1.8 s).
+  // k = 400 a fixed batch of 32,768 took 1.8 s; at k = 20,000 a floor of 256 points took 11 s).
   const std::size_t batch =
-      std::max<std::size_t>(256, (std::size_t{1} << 15) * 101 / (static_cast<std::size_t>(k) + 1));
+      std::max<std::size_t>(1, (std::size_t{1} << 15) * 101 / (static_cast<std::size_t>(k) + 1));
+  const std::size_t grain = std::clamp<std::size_t>(batch / 16, 1, 256);  // every thread a share
   cancelled = false;
   for (std::size_t begin = 0; begin < points.size() && !cancelled; begin += batch) {
     const std::size_t end = std::min(points.size(), begin + batch);
     arena.execute([&] {
-      tbb::parallel_for(tbb::blocked_range<std::size_t>(begin, end, 256),
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(begin, end, grain),
                         [&](const tbb::blocked_range<std::size_t>& range) {
                           std::vector<std::uint32_t> neighbours;
                           std::vector<double> distances;
