@@ -97,13 +97,24 @@ std::vector<double> as_vector(const py::object& object, std::size_t size, const 
   return {array.data(), array.data() + size};
 }
 
-/// An int option given as a Python int of any size: out of int's range is a ValueError, as any
-/// out-of-range value is (pybind11's int cast made it a TypeError listing the signature).
-int int_option(long long value, const char* name) {
-  if (value < std::numeric_limits<int>::min() || value > std::numeric_limits<int>::max()) {
-    throw py::value_error(std::string(name) + " is out of range, not " + std::to_string(value));
+/// An int option given as a Python int of any size, or any integer (numpy's, by __index__): out
+/// of int's range is a ValueError, as any out-of-range value is (pybind11's int cast made it a
+/// TypeError listing the signature); a bool or a non-integer is a TypeError naming the option.
+int int_option(const py::handle& value, const char* name) {
+  if (PyBool_Check(value.ptr()) || !PyIndex_Check(value.ptr())) {
+    throw py::type_error(std::string(name) + " must be an int, not " +
+                         py::repr(py::type::of(value)).cast<std::string>());
   }
-  return static_cast<int>(value);
+  const py::int_ integer = py::reinterpret_steal<py::int_>(PyNumber_Index(value.ptr()));
+  if (!integer) throw py::error_already_set();
+  int overflow = 0;
+  const long long wide = PyLong_AsLongLongAndOverflow(integer.ptr(), &overflow);
+  if (overflow != 0 || wide < std::numeric_limits<int>::min() ||
+      wide > std::numeric_limits<int>::max()) {
+    throw py::value_error(std::string(name) + " is out of range, not " +
+                          py::repr(integer).cast<std::string>());
+  }
+  return static_cast<int>(wide);
 }
 
 /// The options, parsed by the library exactly as the CLI parses them.
@@ -194,12 +205,13 @@ std::vector<int> class_codes(const py::object& classes) {
 }
 
 PyEstimate estimate(const py::object& points, const py::object& normals,
-                    const std::optional<std::string>& method, long long k, long long threads,
-                    const py::object& progress, const std::optional<std::string>& normal_source,
+                    const std::optional<std::string>& method, const py::object& k,
+                    const py::object& threads, const py::object& progress,
+                    const std::optional<std::string>& normal_source,
                     const std::optional<std::string>& selection, const py::object& classes,
                     const py::object& classification, const py::object& point_source_id,
-                    long long diff_neighbours, long long diff_degree, double diff_weight_radius,
-                    double diff_merge_radius, double diff_sheet_split,
+                    const py::object& diff_neighbours, const py::object& diff_degree,
+                    double diff_weight_radius, double diff_merge_radius, double diff_sheet_split,
                     const py::object& tile_size) {
   // Held for the whole call: the spans view their data.
   const DoubleArray point_array = real_numbers(points, "points");

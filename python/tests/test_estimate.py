@@ -129,6 +129,17 @@ def test_bad_input_raises_value_error_with_the_cli_message(sphere):
     for name in ("k", "threads", "diff_neighbours", "diff_degree"):
         with pytest.raises(ValueError, match=f"{name} is out of range, not 2147483648"):
             vbnoise.estimate(sphere, **{name: 2**31})
+        # Beyond 2^63 too, which pybind11's cast had made a TypeError with the whole signature.
+        with pytest.raises(ValueError, match=f"{name} is out of range, not {2**70}"):
+            vbnoise.estimate(sphere, **{name: 2**70})
+        with pytest.raises(ValueError, match=f"{name} is out of range, not {-2**63 - 1}"):
+            vbnoise.estimate(sphere, **{name: -2**63 - 1})
+        for bad in (True, 2.0, "3"):
+            with pytest.raises(TypeError, match=f"{name} must be an int, not"):
+                vbnoise.estimate(sphere, **{name: bad})
+    # numpy's integers are ints.
+    assert np.array_equal(vbnoise.estimate(sphere, k=np.int64(40)).sigma,
+                          vbnoise.estimate(sphere, k=40).sigma, equal_nan=True)
     with pytest.raises(ValueError, match=r"'point_source_id' must be a 1-D array of numbers, one "
                                          r"per point \(3000\), not <class 'numpy.ndarray'> of "
                                          r"shape \(2999,\)"):
