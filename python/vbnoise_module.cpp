@@ -60,7 +60,8 @@ DoubleArray real_numbers(const py::handle& object, const char* what) {
   if (any && any.dtype().kind() == 'c') {
     throw py::type_error(std::string(what) + " must be real numbers, not complex");
   }
-  DoubleArray array = DoubleArray::ensure(object);
+  // A list is converted once: `any` is then the array.
+  DoubleArray array = DoubleArray::ensure(any ? py::handle(any) : object);
   if (!array) {
     PyErr_Clear();
     // An array of strings or objects that are no numbers: say so, not that its shape is wrong.
@@ -274,15 +275,21 @@ PyEstimate estimate(const py::object& points, const py::object& normals,
 
 py::array fits_array(const NoiseEstimate& e) {
   py::array_t<FitRow> rows(static_cast<py::ssize_t>(e.fits.size()));
+  // Zeroed first and filled in place: the rows' padding would otherwise carry whatever the
+  // buffer held into tobytes() and np.save.
+  std::memset(rows.mutable_data(), 0, static_cast<std::size_t>(rows.nbytes()));
   auto out = rows.mutable_unchecked<1>();
   for (std::size_t i = 0; i < e.fits.size(); ++i) {
     const FitRecord& f = e.fits[i];
-    FitRow row;
-    std::memset(&row, 0, sizeof row);  // the padding too: fits.tobytes() is then reproducible
-    row = FitRow{f.centre, f.radius, f.point_count, f.sigma, f.m, f.c_kl, {}};
+    FitRow& row = out(static_cast<py::ssize_t>(i));
+    row.centre = f.centre;
+    row.radius = f.radius;
+    row.point_count = f.point_count;
+    row.sigma = f.sigma;
+    row.m = f.m;
+    row.c_kl = f.c_kl;
     const std::string_view status = to_string(f.status);
     status.copy(row.status, std::min(status.size(), sizeof row.status - 1));
-    out(static_cast<py::ssize_t>(i)) = row;
   }
   return rows;
 }
@@ -332,7 +339,9 @@ ScalarType scalar_type_of(const py::dtype& dtype, const std::string& name) {
     return static_cast<ScalarType>(step + (kind == 'u' ? 1 : 0));
   }
   if (kind == 'i' || kind == 'u') return ScalarType::float64;  // 64-bit: as a double
-  throw py::value_error("array '" + name + "' has an unsupported dtype");
+  // Strings, objects, dates: whatever their values, no number type to write them as.
+  throw py::type_error("array '" + name + "' must be of numbers, not of dtype " +
+                       py::str(py::handle(dtype)).cast<std::string>());
 }
 
 py::array points_array(const std::vector<Eigen::Vector3d>& points) {
@@ -383,8 +392,8 @@ void write_arrays(const std::filesystem::path& path, const py::dict& arrays) {
     if (name == "positions" || name == "normals") continue;
     const py::array array = py::array::ensure(value);
     if (!array) throw py::value_error("array '" + name + "' is not an array");
-    cloud.scalars.push_back(
-        {name, as_vector(array, cloud.size(), name.c_str()), scalar_type_of(array.dtype(), name)});
+    const ScalarType type = scalar_type_of(array.dtype(), name);  // before any conversion
+    cloud.scalars.push_back({name, as_vector(array, cloud.size(), name.c_str()), type});
   }
   py::gil_scoped_release release;
   io::write_point_cloud(path, cloud);

@@ -153,7 +153,9 @@ std::vector<double> peer_noise_sigma(const PointIndex& index, int k, NoiseMethod
   // k = 400 a fixed batch of 32,768 took 1.8 s; at k = 20,000 a floor of 256 points took 11 s).
   const std::size_t batch =
       std::max<std::size_t>(1, (std::size_t{1} << 15) * 101 / (static_cast<std::size_t>(k) + 1));
-  const std::size_t grain = std::clamp<std::size_t>(batch / 16, 1, 256);  // every thread a share
+  // Four chunks a thread at least, so that every thread has a share of a small batch.
+  const std::size_t grain = std::clamp<std::size_t>(
+      batch / (4 * static_cast<std::size_t>(arena.max_concurrency())), 1, 256);
   cancelled = false;
   for (std::size_t begin = 0; begin < points.size() && !cancelled; begin += batch) {
     const std::size_t end = std::min(points.size(), begin + batch);

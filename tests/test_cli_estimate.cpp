@@ -198,14 +198,14 @@ TEST(CliEstimate, ColumnsNameAHeaderlessTextInput) {
   ASSERT_NE(written.find_scalar("intensity"), nullptr);
   EXPECT_EQ(written.find_scalar("intensity")->values, std::vector<double>(1500, 7.0));
   EXPECT_NE(written.find_scalar("scalar_sigma"), nullptr);
-  // Names that the PLY output refuses (nx beside the normals) fail before the estimate.
-  std::string nine;
+  // Names that the PLY output refuses (a scalar nx beside the normals) fail before the estimate.
+  std::string five;
   for (const Eigen::Vector3d& p : sphere_samples(1500, 1.0, 3).positions) {
-    nine += fmt::format("{:.17g} {:.17g} {:.17g} 0 0 1 0 0 1\n", p.x(), p.y(), p.z());
+    five += fmt::format("{:.17g} {:.17g} {:.17g} 0 0 1 0\n", p.x(), p.y(), p.z());
   }
-  write_text(dir / "n.xyz", nine);
+  write_text(dir / "n.xyz", five);
   result = run_cli({"estimate", (dir / "n.xyz").string(), "-o", output.string(), "--columns",
-                    "x y z nx ny nz normalx normaly normalz"});
+                    "x y z normal_x normal_y normal_z nx"});
   EXPECT_EQ(result.exit_code, 1);
   EXPECT_THAT(result.err, HasSubstr("scalar field name nx is reserved"));
   EXPECT_THAT(result.out, Not(HasSubstr("fits")));  // no summary: nothing was estimated

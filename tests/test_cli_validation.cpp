@@ -201,7 +201,7 @@ TEST(CliValidation, PerturbPointsWithAndWithoutNormals) {
   result = run_cli({"perturb", icosphere_off(dir).string(), "-o", (dir / "e.ply").string(),
                     "--columns", "x y z"});
   EXPECT_EQ(result.exit_code, 1);
-  EXPECT_THAT(result.err, HasSubstr("a .off file names its own fields"));
+  EXPECT_THAT(result.err, HasSubstr("a .off file takes none"));
   EXPECT_FALSE(std::filesystem::exists(dir / "e.ply"));
 }
 

@@ -210,9 +210,14 @@ TEST(MpiEstimate, PlyInLasOutEqualsTheSingleProcess) {
 TEST(MpiEstimate, VbWithLatticeAndQualityEqualsTheSingleProcess) {
   SKIP_WITHOUT_MPI();
   TempDir dir;
-  io::write_ply(dir / "in.ply", scene(6000, 7));
+  PointCloud cloud = scene(6000, 7);
+  cloud.comments = {"obj_info a scanner, serial 42", "comment\tkept"};  // written by every rank
+  io::write_ply(dir / "in.ply", cloud);
   expect_identical(dir, (dir / "in.ply").string(), ".ply",
                    {"--tile-size", "0.7", "--method", "vb", "--quality"}, {1, 3});
+  EXPECT_EQ(io::read_point_cloud(dir / "out3.ply").comments,
+            (std::vector<std::string>{"comment written by vbnoise", "obj_info a scanner, serial 42",
+                                      "comment\tkept"}));
 }
 
 TEST(MpiEstimate, OneTileIsTheUntiledRun) {

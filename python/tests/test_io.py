@@ -141,5 +141,7 @@ def test_keys_must_be_str_and_names_hold_no_nul(tmp_path):
     # PLY makes it a token as it does blanks.
     vbnoise.write(tmp_path / "n.ply", {"positions": points, "a\0b": np.zeros(10)})
     assert list(vbnoise.read(tmp_path / "n.ply")) == ["positions", "a_b"]
-    with pytest.raises(TypeError, match=r"f must be an array of numbers \(its values, of dtype <U1"):
-        vbnoise.write(tmp_path / "s.ply", {"positions": points, "f": np.array(list("abcdefghij"))})
+    # Strings are refused by their dtype, whatever they hold.
+    for strings in (np.array(list("abcdefghij")), np.array(["1"] * 10)):
+        with pytest.raises(TypeError, match=r"array 'f' must be of numbers, not of dtype <U1"):
+            vbnoise.write(tmp_path / "s.ply", {"positions": points, "f": strings})

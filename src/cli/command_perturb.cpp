@@ -40,13 +40,16 @@ struct CleanSurface {
 };
 
 /// True when the PLY header of `path` declares a face element, as the reader splits its lines
-/// ("element\tface 2" too). Read only up to end_header, and no more than 16 MiB of it: past that
-/// (or no file) false, and the reader then says what is wrong.
+/// ("element\tface 2" too). Read in blocks up to end_header, and no more than 64 MiB of it, the
+/// stream reader's limit: past that (or no file) false, and the reader then says what is wrong.
 bool ply_declares_faces(const std::string& path) {
+  constexpr std::size_t kLimit = std::size_t{1} << 26;
   std::ifstream in(path, std::ios::binary);
-  std::string head(std::size_t{1} << 24, '\0');
-  in.read(head.data(), static_cast<std::streamsize>(head.size()));
-  head.resize(static_cast<std::size_t>(in.gcount()));
+  std::string head, block(std::size_t{1} << 16, '\0');
+  while (head.size() < kLimit && head.find("end_header") == std::string::npos && in) {
+    in.read(block.data(), static_cast<std::streamsize>(block.size()));
+    head.append(block.data(), static_cast<std::size_t>(in.gcount()));
+  }
   std::istringstream lines(head);
   std::string line;
   while (std::getline(lines, line)) {

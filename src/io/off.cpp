@@ -54,7 +54,8 @@ class OffReader {
     if (keyword.has_colours) colours_.reserve(reserve);
     for (std::size_t v = 0; v < vertex_count_; ++v) {
       if (!next_tokens()) {
-        fail(path_, fmt::format("truncated: expected {} vertices, found {}", vertex_count_, v));
+        fail(path_, fmt::format("truncated: expected {} vertices, found {}{}", vertex_count_, v,
+                                too_many_vertices_hint(v, 0)));
       }
       read_vertex(v, keyword, cloud);
     }
@@ -71,7 +72,7 @@ class OffReader {
     for (std::size_t f = 0; f < face_count_; ++f) {
       if (!next_tokens()) {
         fail(path_, fmt::format("truncated: expected {} faces, found {}{}", face_count_, f,
-                                too_many_vertices_hint()));
+                                too_many_vertices_hint(vertex_count_, face_count_ - f)));
       }
       read_face(f, keep ? &triangles : nullptr);
     }
@@ -192,9 +193,11 @@ class OffReader {
   }
 
   /// Where the counts declare too many vertices, the last vertex lines are the first faces:
-  /// errors then say so. Empty unless the vertex lines end in a run of face-like lines.
-  std::string too_many_vertices_hint() const {
-    if (!face_run_) return "";
+  /// errors then say so. Empty unless the `read` vertex lines read so far end in a run of
+  /// face-like lines that does not start at the first vertex (integer vertices can look like
+  /// faces) and could hold the `missing` faces.
+  std::string too_many_vertices_hint(std::size_t read, std::size_t missing) const {
+    if (!face_run_ || face_run_->vertex == 0 || read - face_run_->vertex < missing) return "";
     return fmt::format(
         " (from vertex {} on line {}, the vertices read as faces: do the counts "
         "declare too many vertices?)",
@@ -210,7 +213,7 @@ class OffReader {
     const std::size_t needed = keyword.has_normals ? 6 : 3;
     if (tokens_.size() < needed) {
       fail_line(fmt::format("expected {} values at vertex {}, found {}{}", needed, v,
-                            tokens_.size(), too_many_vertices_hint()));
+                            tokens_.size(), too_many_vertices_hint(v + 1, 0)));
     }
     cloud.positions.emplace_back(number(0), number(1), number(2));
     if (keyword.has_normals) cloud.normals.emplace_back(number(3), number(4), number(5));
@@ -225,7 +228,7 @@ class OffReader {
     if (count != channels_ || channels_ == 0) {
       fail_line(fmt::format("expected {} colour values at vertex {} ({}COFF), found {}{}",
                             channels_ == 0 ? "3 or 4" : std::to_string(channels_), v,
-                            has_texture ? "ST" : "", count, too_many_vertices_hint()));
+                            has_texture ? "ST" : "", count, too_many_vertices_hint(v + 1, 0)));
     }
     std::array<double, 4> colour{0, 0, 0, 0};
     for (std::size_t c = 0; c < count; ++c) {

@@ -139,9 +139,13 @@ void check_ply_comments(const std::filesystem::path& path,
       }
       return false;
     }();
-    if (!keyword || line.find_first_of("\n\r") != std::string::npos) {
+    if (!keyword) {
       fail(path, fmt::format("cannot write: the header line {} is no comment or obj_info line",
                              quote_token(line)));
+    }
+    if (line.find_first_of("\n\r") != std::string::npos) {
+      fail(path,
+           fmt::format("cannot write: the comment line {} holds a line end", quote_token(line)));
     }
   }
 }

@@ -53,7 +53,7 @@ void check_options(const std::filesystem::path& path, Format format, const ReadO
     return;
   }
   detail::fail(path, fmt::format("column names ({}) are for a text file without a header; a {} "
-                                 "file names its own fields",
+                                 "file takes none",
                                  detail::quote_token(options.columns),
                                  detail::to_lower(path.extension().string())));
 }

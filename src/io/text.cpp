@@ -353,10 +353,16 @@ class TextReader {
       for (const std::string& name : names) found += axis_of(name, set) >= 0 ? 1 : 0;
       return found;
     };
-    const auto* normal_names = &kNormals[0];
+    const std::array<const char*, 3>* whole = nullptr;  // the set of the normals' names
     for (const auto& set : kNormals) {
-      if (count(set) == 3) normal_names = &set;
+      if (count(set) != 3) continue;
+      if (whole != nullptr) {  // two whole sets: one would be scalars named nx ...
+        fail(path_, fmt::format("{} the normals twice ({} and {})", header_names_text(),
+                                (*whole)[0], set[0]));
+      }
+      whole = &set;
     }
+    const auto* normal_names = whole != nullptr ? whole : &kNormals[0];
     const bool normals = count(*normal_names) == 3;
     const bool colours = count(kShort) == 3 || count(kColour) == 3;
     const bool named_xyz = std::all_of(kPosition.begin(), kPosition.end(), [&](const char* axis) {

@@ -159,6 +159,15 @@ TEST(OffReaderErrors, CountsThatDisagreeWithTheData) {
   expect_read_error(
       write_off(dir, "manyn.off", "NOFF\n4 1 0\n0 0 0 0 0 1\n1 0 0 0 0 1\n0 1 0 0 0 1\n3 0 1 2\n"),
       "line 6: expected 6 values at vertex 3, found 4 (from vertex 3 on line 6");
+  // Far too many: every face read as a vertex, and the vertices run out.
+  expect_read_error(write_off(dir, "far.off", "OFF\n12 2 0\n" + body),
+                    "truncated: expected 12 vertices, found 6 (from vertex 4 on line 7, the "
+                    "vertices read as faces");
+  // Integer COFF vertices that look like faces, and faces that are really missing: no hint.
+  const auto integers = write_off(dir, "integers.off",
+                                  "COFF\n3 2 0\n3 1 2 0 0 9\n3 0 1 0 9 0\n3 2 1 9 0 0\n3 0 1 2\n");
+  EXPECT_THAT(io_error_of([&] { io::read_point_cloud(integers); }),
+              ::testing::Not(::testing::HasSubstr("too many vertices")));
   const std::string no_face = "OFF\n4 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n";
   const auto plain = write_off(dir, "plain.off", no_face);
   const std::string message = io_error_of([&] { io::read_point_cloud(plain); });

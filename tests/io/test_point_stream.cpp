@@ -525,6 +525,9 @@ void expect_streamed_output_as_in_memory(const std::filesystem::path& input,
     return;
   }
   ASSERT_FALSE(expected.empty());
+  if (extension == ".ply" && input.filename().string().starts_with("ply_")) {
+    EXPECT_NE(expected.find("\nobj_info a scanner, serial 42\n"), std::string::npos);
+  }
   for (const std::size_t chunk : {1, 3, 1000}) {
     SCOPED_TRACE("chunk " + std::to_string(chunk));
     const auto out = folder / ("streamed" + extension);

@@ -260,6 +260,8 @@ TEST(TextReaderErrors, GivenColumnsMustNameEveryValueAndThePosition) {
                      "the given columns name red twice ('r' and 'red')");
   expect_named_error("nn.txt", "1 2 3 0 0 1 1\n", "x y z nx ny nz nz",
                      "the given columns name the column 'nz' twice");
+  expect_named_error("n2.txt", "1 2 3 0 0 1 0 0 1\n", "x y z nx ny nz normal_x normal_y normal_z",
+                     "the given columns name the normals twice (nx and normal_x)");
   expect_text_error("rr.csv", "x,y,z,r,g,b,Red\n1,2,3,4,5,6,7\n",
                     "line 1: the header names red twice ('r' and 'Red')");
   expect_named_error("bad.xyz", "1 2 3 four\n", "x y z i", "line 1: non-number 'four'");

@@ -207,8 +207,10 @@ TEST(WritePly, KeepsTheInputsCommentsAfterItsOwn) {
   for (const std::string bad : {"comment a\nend_header", "note", "commentary", "comment a\rb"}) {
     PointCloud made = cloud;
     made.comments = {bad};
-    EXPECT_THAT(io_error_of([&] { write_ply(dir / "bad.ply", made); }),
-                ::testing::HasSubstr("is no comment or obj_info line"))
+    const bool keyword = bad.starts_with("comment ");
+    EXPECT_THAT(
+        io_error_of([&] { write_ply(dir / "bad.ply", made); }),
+        ::testing::HasSubstr(keyword ? "holds a line end" : "is no comment or obj_info line"))
         << bad;
     EXPECT_FALSE(std::filesystem::exists(dir / "bad.ply")) << bad;
   }

@@ -108,7 +108,8 @@ TriangleMesh read_mesh(const std::filesystem::path& path);
 /// file is written to a temporary in the same folder and renamed, so a failure never leaves a
 /// partial output. Refused (IoError, nothing written): normals or a scalar field whose size differs
 /// from the point count, a non-finite coordinate, a scalar name that is empty, has blanks, repeats
-/// or is one of x y z nx ny nz.
+/// or is one of x y z nx ny nz, a comment line that is no "comment" or "obj_info" line or holds a
+/// line end. (write_las has no place for comments: a LAS output drops them.)
 void write_ply(const std::filesystem::path& path, const PointCloud& cloud);
 
 /// Writes LAS 1.4 (uncompressed), atomically like write_ply. A cloud read from LAS (`cloud.las`
