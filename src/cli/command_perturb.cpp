@@ -6,9 +6,7 @@
 #include <cctype>
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <memory>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -38,34 +36,6 @@ struct CleanSurface {
   SurfaceSamples samples;
   std::string origin;
 };
-
-/// True when the PLY header of `path` declares a face element, as the reader splits its lines
-/// ("element\tface 2" too). Read in blocks up to end_header, and no more than 64 MiB of it, the
-/// stream reader's limit: past that (or no file) false, and the reader then says what is wrong.
-bool ply_declares_faces(const std::string& path) {
-  constexpr std::size_t kLimit = std::size_t{1} << 26;
-  std::ifstream in(path, std::ios::binary);
-  std::string head, block(std::size_t{1} << 16, '\0');
-  while (head.size() < kLimit && head.find("end_header") == std::string::npos && in) {
-    in.read(block.data(), static_cast<std::streamsize>(block.size()));
-    head.append(block.data(), static_cast<std::size_t>(in.gcount()));
-  }
-  std::istringstream lines(head);
-  std::string line;
-  while (std::getline(lines, line)) {
-    std::istringstream words(line);
-    std::string keyword, name;
-    words >> keyword >> name;
-    if (keyword == "end_header") return false;
-    if (keyword == "element" && name == "face") return true;
-  }
-  return false;
-}
-
-bool is_mesh_file(const std::string& path) {
-  const std::string extension = lower_extension(path);
-  return extension == ".off" || (extension == ".ply" && ply_declares_faces(path));
-}
 
 /// The vertices with their area-weighted normals; every vertex must have one.
 SurfaceSamples vertices_with_normals(const std::string& path, const TriangleMesh& mesh) {
@@ -112,7 +82,7 @@ SurfaceSamples sampled_triangles(const std::string& path, const TriangleMesh& me
 }
 
 CleanSurface read_clean_surface(const PerturbArgs& args) {
-  if (is_mesh_file(args.input)) {
+  if (io::declares_faces(args.input)) {
     const TriangleMesh mesh = io::read_mesh(args.input);
     // Before the normals: a 1e200 mesh's triangles would read as of no area.
     check_coordinates(args.input, mesh.vertices.positions);

@@ -5,7 +5,10 @@
 #include <fmt/format.h>
 #include <array>
 
+#include <fstream>
+
 #include "formats.hpp"
+#include "ply_format.hpp"
 #include "vbnoise/io/scan_configuration.hpp"
 
 namespace vbnoise::io {
@@ -85,6 +88,26 @@ PointCloud read_point_cloud(const std::filesystem::path& path, const ReadOptions
       break;  // handled above
   }
   detail::fail(path, "unreachable format");
+}
+
+bool declares_faces(const std::filesystem::path& path) {
+  const std::string extension = detail::to_lower(path.extension().string());
+  if (extension == ".off") return true;
+  if (extension != ".ply") return false;
+  // The header only, in blocks, up to the stream reader's 64 MiB: a file with no line end (or
+  // /dev/zero) is not read whole.
+  constexpr std::size_t kLimit = std::size_t{1} << 26;
+  std::ifstream in(path, std::ios::binary);
+  std::string head, block(std::size_t{1} << 16, '\0');
+  while (head.size() < kLimit && head.find("end_header") == std::string::npos && in) {
+    in.read(block.data(), static_cast<std::streamsize>(block.size()));
+    head.append(block.data(), static_cast<std::size_t>(in.gcount()));
+  }
+  try {
+    return detail::find_ply_element(detail::parse_ply_header(path, head), "face") >= 0;
+  } catch (const IoError&) {
+    return false;
+  }
 }
 
 TriangleMesh read_mesh(const std::filesystem::path& path) {

@@ -18,6 +18,25 @@ namespace {
 using io::read_mesh;
 using io::read_point_cloud;
 
+TEST(PointIo, DeclaresFacesReadsTheHeaderAsThePlyReaderDoes) {
+  TempDir dir;
+  const std::string head =
+      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty "
+      "float y\nproperty float z\n";
+  const std::string body = "end_header\n0 0 0\n1 0 0\n0 1 0\n";
+  write_text(dir / "tab.ply", head + "element\tface 1\nproperty list uchar int vertex_indices\n" +
+                                  body + "3 0 1 2\n");
+  write_text(dir / "points.ply", head + body);
+  write_text(dir / "broken.ply", head + "element face\n" + body);
+  write_text(dir / "mesh.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+  EXPECT_TRUE(io::declares_faces(dir / "tab.ply"));  // a tab had hidden the face element
+  EXPECT_FALSE(io::declares_faces(dir / "points.ply"));
+  EXPECT_FALSE(io::declares_faces(dir / "broken.ply"));  // the reader refuses the header
+  EXPECT_TRUE(io::declares_faces(dir / "mesh.off"));
+  EXPECT_FALSE(io::declares_faces(dir / "missing.ply"));
+  EXPECT_FALSE(io::declares_faces(dir / "x.xyz"));
+}
+
 TEST(PointIo, MissingFile) {
   TempDir dir;
   expect_read_error(dir / "absent.ply", "no such file");

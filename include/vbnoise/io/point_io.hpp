@@ -97,6 +97,11 @@ PointCloud read_point_cloud(const std::filesystem::path& path, const ReadOptions
 /// before a stream or a long computation, what the read would refuse.
 void check_read_options(const std::filesystem::path& path, const ReadOptions& options);
 
+/// Whether read_mesh has faces to read in `path`: an .off file, or a .ply whose header declares a
+/// face element (as the PLY reader splits its lines). Only the header is read, up to 64 MiB; a
+/// header the PLY reader refuses, or none, is false (the reader then says what is wrong).
+bool declares_faces(const std::filesystem::path& path);
+
 /// Reads a triangle mesh from .ply (vertex element, and a face element with a vertex_indices or
 /// vertex_index list) or .off. Polygons become triangle fans (0, i, i+1); an index out of range,
 /// a face of fewer than three corners or a PLY without a face element is an error.
