@@ -1,5 +1,5 @@
 // OFF reader (ASCII, Geomview's [ST][C][N]OFF): the keyword, the counts "vertices faces [edges]"
-// (on the keyword line or the next), one vertex per line "x y z [nx ny nz] [colour] [s t]", then
+// (on the keyword line or the next ones), one vertex per line "x y z [nx ny nz] [colour] [s t]", then
 // one face per line "n i0 ... i(n-1) [colour]". '#' starts a comment; a UTF-8 byte order mark
 // first is skipped. Polygons become triangle fans.
 // - N: the normals. C: the vertex colour, 3 or 4 values (the first vertex sets how many), kept as
@@ -48,7 +48,7 @@ class OffReader {
     split_glued_counts();
     const OffKeyword keyword = parse_keyword(tokens_[0]);
     tokens_.erase(tokens_.begin());
-    if (tokens_.empty() && !next_tokens()) fail(path_, "missing the counts line");
+    gather_counts();
     parse_counts();
     PointCloud cloud;
     const std::size_t reserve = std::min<std::size_t>(vertex_count_, lines_.remaining() / 6 + 1);
@@ -113,6 +113,20 @@ class OffReader {
     tokens_.insert(tokens_.begin() + 1, word.substr(end + 3));
   }
 
+  /// Leaves the counts in tokens_. They may continue on the next lines until the vertex and
+  /// face counts are both there ("OFF3" then "1 0", as Geomview's token reader takes them); the
+  /// edge count only on the face count's line, since a vertex line follows.
+  void gather_counts() {
+    if (!tokens_.empty() && tokens_[0] == "BINARY") fail(path_, "binary OFF is not supported");
+    std::vector<std::string_view> counts(tokens_.begin(), tokens_.end());
+    while (counts.size() < 2) {
+      if (!next_tokens())
+        fail(path_, counts.empty() ? "missing the counts line" : "missing the face count");
+      counts.insert(counts.end(), tokens_.begin(), tokens_.end());
+    }
+    tokens_ = std::move(counts);
+  }
+
   OffKeyword parse_keyword(std::string_view word) const {
     if (!word.ends_with("OFF")) fail(path_, "not an OFF file (missing the OFF keyword)");
     std::string_view prefix = word.substr(0, word.size() - 3);
@@ -153,7 +167,6 @@ class OffReader {
   }
 
   void parse_counts() {
-    if (tokens_[0] == "BINARY") fail(path_, "binary OFF is not supported");
     if (tokens_.size() < 2 || tokens_.size() > 3) {
       fail_line("expected the counts 'vertices faces [edges]'");
     }

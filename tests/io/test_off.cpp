@@ -65,6 +65,22 @@ TEST(OffReader, ReadsModelNetCountsGluedToTheKeyword) {
   expect_read_error(write_off(dir, "word.off", "OFFx 1 0\n0 0 0\n"), "missing the OFF keyword");
 }
 
+TEST(OffReader, CountsMayContinueOnTheNextLines) {
+  // The glued vertex count, the face count on the next line; or one count a line. They had been
+  // refused ("expected the counts").
+  TempDir dir;
+  for (const char* head : {"OFF3\n1 0\n", "OFF\n3\n1\n", "OFF 3\n# faces\n1\n"}) {
+    const TriangleMesh mesh = read_mesh(
+        write_off(dir, "split.off", std::string(head) + "0 0 0\n2 0 0\n0 2 0\n3 2 1 0\n"));
+    EXPECT_EQ(mesh.vertices.positions[1], Eigen::Vector3d(2, 0, 0)) << head;
+    EXPECT_THAT(mesh.triangles, ElementsAre(Triangle{2, 1, 0})) << head;
+  }
+  // A vertex line cannot complete the counts: four values are no counts line.
+  expect_read_error(write_off(dir, "short.off", "OFF 3\n0 0 0\n2 0 0\n0 2 0\n"),
+                    "expected the counts");
+  expect_read_error(write_off(dir, "none.off", "OFF 3\n"), "missing the face count");
+}
+
 TEST(OffReader, ReadsNoffNormalsAndCoffColours) {
   TempDir dir;
   const PointCloud normals =
