@@ -1,5 +1,5 @@
 // The Python module `vbnoise`: a thin layer over the library. estimate() calls
-// vbnoise::estimate_noise (or estimate_noise_selected for `classes`), read() and write() the
+// vbnoise::estimate_noise_tiled (estimate_noise_selected for `classes`), read() and write() the
 // io readers and writers; method and option names are parsed by the library, so whatever it
 // accepts is accepted here, and the defaults are EstimateOptions{}'s.
 #include <pybind11/eval.h>
@@ -476,8 +476,9 @@ selection: vb's lattice choice, 'first-increase' (the default) or 'exhaustive'.
 classes, classification: estimate only the points whose classification (per point, integers
   0-255) is in classes (a sequence such as [2, 6], or the text '2,6'); the others get NaN.
 point_source_id: per point, integers 0-65535, for the summary's sigma_by_point_source.
-diff_neighbours (3-1000), diff_degree (1 plane, 2 quadric), diff_weight_radius (units of r),
-  diff_merge_radius (units of r, >= 1), diff_sheet_split (0-0.999, 0: never split): diff's
+diff_neighbours (3-1000, 6 or more for degree 2), diff_degree (1 plane, 2 quadric),
+  diff_weight_radius (units of r, 0.5-1e6), diff_merge_radius (units of r, 1-1e6),
+  diff_sheet_split (0-0.999, 0: never split): diff's
   options, the CLI's --diff-neighbours, --diff-degree, --diff-weight-radius,
   --diff-merge-radius and --diff-sheet-split. Defaults as in the signature.
 tile_size: the CLI's --tile-size: 'auto' or None (the default: tiles of about 2e6 points),

@@ -23,9 +23,11 @@ enum class NormalSource {
 };
 bool parse_normal_source(std::string_view text, NormalSource& source);
 
-/// Called from the calling thread with a stage name ("schedule", "fits") and the fraction of
-/// that stage done, in [0, 1]. Return false to cancel: estimate_noise then returns early with
-/// `cancelled` set and no per-point output.
+/// Called from the calling thread with a stage name and the fraction of that stage done, in
+/// [0, 1]: "schedule" then "fits" for an untiled run ("fits" alone for the peers), "tiles" over a
+/// run of several tiles (estimate_noise_tiled), "binning" then "tiles" out of core
+/// (estimate_out_of_core). Return false to cancel: the run then returns early with `cancelled`
+/// set and no per-point output.
 using ProgressCallback = std::function<bool(std::string_view stage, double fraction)>;
 
 /// The ranges check_estimate_options accepts (the CLI's and Python's as well).
@@ -44,7 +46,8 @@ inline constexpr double kMinExtent = 1e-150;
 inline constexpr double kMaxCoordinate = 1e300;
 
 /// Options of estimate_noise. The defaults are the paper's, except the method (diff, see
-/// docs/method-notes.md; NoiseMethod::vb is the paper's).
+/// docs/method-notes.md; NoiseMethod::vb is the paper's) and sheet_gap (the paper takes the whole
+/// prism, sheet_gap = infinity; README, "Which points a fit sees").
 struct EstimateOptions {
   NoiseMethod method = NoiseMethod::diff;          // diff, vb, or a simple peer (plane, jet2,
                                                    // jet4)
@@ -59,12 +62,15 @@ struct EstimateOptions {
   ProgressCallback progress;                       // optional progress and cancel
 };
 
-/// Wall time of each stage, in seconds. A run of several tiles (estimate_noise_tiled, out of
-/// core) interleaves the stages tile by tile and reports all of them as fits.
+/// Wall time of each stage, in seconds; 0 for a stage not timed on its own. vb times all five.
+/// diff and the peers run as one tile, which times the recentring (index), then spacing,
+/// schedule and fits together (fits), then the merge. A run of several tiles
+/// (estimate_noise_tiled, out of core) interleaves the stages tile by tile and reports all of
+/// them as fits.
 struct StageTimes {
-  double index = 0.0;     // recentring and k-d tree
-  double spacing = 0.0;   // d: mean distance to the nearest point at another position
-  double schedule = 0.0;  // choosing centres and their neighbourhoods (sequential)
+  double index = 0.0;     // recentring, and for vb the k-d tree
+  double spacing = 0.0;   // d: mean distance to the nearest point at another position (vb)
+  double schedule = 0.0;  // choosing centres and their neighbourhoods (vb; sequential)
   double fits = 0.0;      // the local fits (parallel), or the peer's whole computation
   double merge = 0.0;     // Eq. 27-29 in schedule order
 };

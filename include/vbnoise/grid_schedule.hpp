@@ -19,8 +19,9 @@ struct GridScheduleOptions {
   double cell = 0.0;        // side of the top cells (> 0), same units as the points
   double leaf_reach = 0.9;  // a cell is a leaf when all its points are members of its centre's
                             // fit within leaf_reach r of the centre (so each gets a bell weight
-                            // of at least bell(leaf_reach r, r) = 0.002 from it, and more from
-                            // the neighbouring cells' fits)
+                            // of at least bell(leaf_reach r, merge_radius r) from it: 0.59 at
+                            // diff's 2.83, 0.002 at 1; and more from the neighbouring cells'
+                            // fits)
   int max_depth = 12;       // subdivisions of a top cell at most
 };
 

@@ -17,16 +17,6 @@ struct LocalFrame {
   Eigen::Vector3d normal() const { return axes.row(2).transpose(); }
 };
 
-/// The frame at `centre` from its neighbours `points[neighbours]`.
-///
-/// Normal: `given_normal` when non-null, finite and non-zero (normalised here), else the
-/// direction of least
-/// variance of the neighbours (PCA of their covariance about their mean).
-/// In-plane axes: x is the direction of largest variance of the neighbours projected onto the
-/// tangent plane, y = normal x x. Deriving them from the data makes the estimate follow a
-/// rotation of the whole cloud; the remaining sign choices (of x, and of the normal) are
-/// symmetries of the square [-r, r]^2 and of the height-field prior, so they change nothing
-/// beyond round-off.
 /// True when local_frame takes `normal` as given: finite, not zero, and of a length that a
 /// double holds (else it takes PCA's).
 bool usable_normal(const Eigen::Vector3d& normal);
@@ -41,6 +31,15 @@ Eigen::Vector3d pca_normal(std::span<const Eigen::Vector3d> points,
                            std::span<const std::uint32_t> neighbours,
                            const Eigen::Vector3d& centre);
 
+/// The frame at `centre` from its neighbours `points[neighbours]`.
+///
+/// Normal: `given_normal` when non-null and usable_normal (normalised here), else the direction
+/// of least variance of the neighbours (PCA of their covariance about their mean).
+/// In-plane axes: x is the direction of largest variance of the neighbours projected onto the
+/// tangent plane, y = normal x x. Deriving them from the data makes the estimate follow a
+/// rotation of the whole cloud; the remaining sign choices (of x, and of the normal) are
+/// symmetries of the square [-r, r]^2 and of the height-field prior, so they change nothing
+/// beyond round-off.
 LocalFrame local_frame(std::span<const Eigen::Vector3d> points,
                        std::span<const std::uint32_t> neighbours, const Eigen::Vector3d& centre,
                        const Eigen::Vector3d* given_normal);

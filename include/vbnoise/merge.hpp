@@ -16,8 +16,8 @@ struct FitRecord {
   double radius = 0.0;       // r, input units
   int point_count = 0;       // points in the fit
   double sigma = 0.0;        // sigma_surf, input units (NaN unless status is ok)
-  int m = 0;                 // selected lattice side (0 unless status is ok)
-  double c_kl = 0.0;         // C_KL of the selected lattice
+  int m = 0;                 // selected lattice side (vb; 0 unless status is ok, 0 for diff)
+  double c_kl = 0.0;         // C_KL of the selected lattice (vb; 0 for diff)
   FitStatus status = FitStatus::ok;
 };
 

@@ -15,7 +15,8 @@ namespace vbnoise {
 /// Options of estimate_out_of_core.
 struct OutOfCoreOptions {
   std::filesystem::path temp_dir;    // a fresh folder is made in it for the tile files, and
-                                     // removed at the end, failure or not
+                                     // removed at the end, failure or not (empty: the current
+                                     // directory; the CLI gives the output's folder)
   std::size_t chunk = 1 << 16;       // points per read of the input and per write of the output
   io::StreamOutputOptions output{};  // quality flag (lattice follows the method)
 };
