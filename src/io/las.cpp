@@ -3,9 +3,9 @@
 // version, header size, offset to point data, format, record length, legacy and 1.4 64-bit point
 // counts, scale and offset) and, per point, X Y Z (int32 * scale + offset) plus every field of the
 // format as a ScalarField (intensity, return_number, number_of_returns, classification first,
-// then flags, scan angle, user data, point source ID, GPS time, RGB, NIR; las_format.cpp) and
-// every extra byte named by an Extra Bytes VLR, but nx, ny, nz, which become the normals (as the
-// LAS writer names them). Wave packets stay raw. The file's header, VLRs,
+// then flags, scan angle, user data, point source ID, GPS time, RGB, NIR, the wave packet
+// fields; las_format.cpp) and every extra byte named by an Extra Bytes VLR, but nx, ny, nz, which
+// become the normals (as the LAS writer names them). The file's header, VLRs,
 // records and EVLRs are kept verbatim in PointCloud::las for the LAS writer. LAZ (compressed)
 // files are refused with a clear message.
 #include <fmt/format.h>

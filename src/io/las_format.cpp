@@ -52,6 +52,19 @@ void add_rgb(std::vector<FieldSpec>& fields, std::size_t at) {
   fields.push_back({"blue", at + 4, kUShort});
 }
 
+/// The wave packet fields of formats 4, 5, 9 and 10 (R15 Table 12): per point, where its
+/// waveform lies (the descriptor, the offset into the waveform data, the size) and where on it
+/// the return is. Read as attributes like any other; a LAS output keeps them in the raw records.
+void add_wave_packet(std::vector<FieldSpec>& fields, std::size_t at) {
+  fields.push_back({"wave_packet_index", at, kUChar});
+  fields.push_back({"waveform_data_offset", at + 1, kULongLong});         // bytes
+  fields.push_back({"waveform_packet_size", at + 9, kULong});             // bytes
+  fields.push_back({"return_point_waveform_location", at + 13, kFloat});  // picoseconds
+  fields.push_back({"waveform_xt", at + 17, kFloat});
+  fields.push_back({"waveform_yt", at + 21, kFloat});
+  fields.push_back({"waveform_zt", at + 25, kFloat});
+}
+
 template <typename T>
 double load_as_double(std::string_view record, std::size_t at) {
   return static_cast<double>(load_le<T>(record, at));
@@ -64,13 +77,17 @@ std::vector<FieldSpec> core_fields(int format) {
     std::vector<FieldSpec> fields = core_14();
     if (format == 7 || format == 8 || format == 10) add_rgb(fields, 30);
     if (format == 8 || format == 10) fields.push_back({"nir", 36, kUShort});
-    return fields;  // wave packets (9, 10) stay in the raw records only
+    if (format == 9) add_wave_packet(fields, 30);
+    if (format == 10) add_wave_packet(fields, 38);
+    return fields;
   }
   std::vector<FieldSpec> fields = legacy_core();
   const bool gps = format == 1 || format == 3 || format == 4 || format == 5;
   if (gps) fields.push_back({"gps_time", 20, kDouble});
   if (format == 2) add_rgb(fields, 20);
   if (format == 3 || format == 5) add_rgb(fields, 28);
+  if (format == 4) add_wave_packet(fields, 28);
+  if (format == 5) add_wave_packet(fields, 34);
   return fields;
 }
 

@@ -273,6 +273,51 @@ T get(const std::string& bytes, std::size_t at) {
   return value;
 }
 
+TEST(LasReader, WavePacketFieldsAreAttributes) {
+  // Formats 4, 5, 9 and 10: each point's waveform descriptor, offset, size, return location and
+  // x(t) y(t) z(t). They had been kept only in a LAS output's raw records, and a PLY output or
+  // read() had dropped them.
+  for (const auto [minor, format, at] :
+       {std::array<int, 3>{3, 4, 28}, {3, 5, 34}, {4, 9, 30}, {4, 10, 38}}) {
+    SCOPED_TRACE(format);
+    LasFile file;
+    file.minor = minor;
+    file.format = format;
+    file.points = sample_points(false);
+    std::string bytes = las_bytes(file);
+    const std::size_t records = header_size(minor);
+    const std::size_t length = kMinRecord[format];
+    for (std::size_t i = 0; i < 3; ++i) {
+      const std::size_t record = records + i * length + at;
+      put<std::uint8_t>(bytes, record, static_cast<std::uint8_t>(1 + i));
+      put<std::uint64_t>(bytes, record + 1, (std::uint64_t{1} << 40) + 60 * i);
+      put<std::uint32_t>(bytes, record + 9, 240);
+      put<float>(bytes, record + 13, 1250.5f);
+      put<float>(bytes, record + 17, 0.25f);
+      put<float>(bytes, record + 21, -0.5f);
+      put<float>(bytes, record + 25, -1e-4f * static_cast<float>(i));
+    }
+    TempDir dir;
+    write_text(dir / "wave.las", bytes);
+    const PointCloud cloud = read_point_cloud(dir / "wave.las");
+    const auto value = [&](const char* name, std::size_t i) {
+      const ScalarField* field = cloud.find_scalar(name);
+      EXPECT_NE(field, nullptr) << name;
+      return field == nullptr ? std::nan("") : field->values[i];
+    };
+    EXPECT_EQ(value("wave_packet_index", 2), 3);
+    EXPECT_EQ(value("waveform_data_offset", 2), std::ldexp(1.0, 40) + 120);
+    EXPECT_EQ(value("waveform_packet_size", 1), 240);
+    EXPECT_EQ(value("return_point_waveform_location", 0), 1250.5);
+    EXPECT_EQ(value("waveform_xt", 1), 0.25);
+    EXPECT_EQ(value("waveform_yt", 1), -0.5);
+    EXPECT_EQ(value("waveform_zt", 2), -2e-4f);
+    EXPECT_EQ(cloud.find_scalar("waveform_packet_size")->type, ScalarType::uint32);
+    EXPECT_EQ(cloud.find_scalar("waveform_xt")->type, ScalarType::float32);
+    EXPECT_EQ(cloud.find_scalar("waveform_data_offset")->type, ScalarType::float64);
+  }
+}
+
 TEST(LasReaderErrors, AVlrThatRunsIntoThePointsIsDamage) {
   // The records were read from inside the VLRs, and the cut VLR (a CRS) dropped, silently.
   LasFile file = valid_file();
