@@ -1,6 +1,6 @@
 // OFF reader (ASCII, Geomview's [ST][C][N]OFF): the keyword, the counts "vertices faces [edges]"
-// (on the keyword line or the next ones), one vertex per line "x y z [nx ny nz] [colour] [s t]", then
-// one face per line "n i0 ... i(n-1) [colour]". '#' starts a comment; a UTF-8 byte order mark
+// (on the keyword line or the next ones), one vertex per line "x y z [nx ny nz] [colour] [s t]",
+// then one face per line "n i0 ... i(n-1) [colour]". '#' starts a comment; a UTF-8 byte order mark
 // first is skipped. Polygons become triangle fans.
 // - N: the normals. C: the vertex colour, 3 or 4 values (the first vertex sets how many), kept as
 //   uchar red, green, blue [alpha]: as floats in [0, 1] (Geomview) when every value of the file
