@@ -410,7 +410,11 @@ py::dict read_arrays(const std::filesystem::path& path, const std::string& colum
   }
   py::dict arrays;
   arrays["positions"] = points_array(cloud.positions);
-  if (cloud.has_normals()) arrays["normals"] = points_array(cloud.normals);
+  if (cloud.has_normals()) {
+    // In their type, as every attribute: write() keeps a float64 array's normals double.
+    const py::object normals = points_array(cloud.normals);
+    arrays["normals"] = cloud.double_normals ? normals : normals.attr("astype")("float32");
+  }
   for (const ScalarField& field : cloud.scalars) {
     if (field.name == "positions" || field.name == "normals") {
       // Its array would replace the coordinates' (or the normals') under the same key.
@@ -433,7 +437,12 @@ void write_arrays(const std::filesystem::path& path, const py::dict& arrays) {
   if (!arrays.contains("positions")) throw py::value_error("arrays has no 'positions'");
   PointCloud cloud;
   cloud.positions = copy_points(arrays["positions"], "positions");
-  if (arrays.contains("normals")) cloud.normals = copy_points(arrays["normals"], "normals");
+  if (arrays.contains("normals")) {
+    const py::array normals = py::array::ensure(arrays["normals"]);
+    if (!normals) PyErr_Clear();  // copy_points says what is wrong
+    cloud.double_normals = normals && normals.dtype().is(py::dtype::of<double>());
+    cloud.normals = copy_points(arrays["normals"], "normals");
+  }
   for (const auto& [key, value] : arrays) {
     // str() of any key would make 1 and "1" one name, and the LAS writer keeps the last.
     if (!py::isinstance<py::str>(key)) {
@@ -653,10 +662,12 @@ PYBIND11_MODULE(vbnoise, m) {
         py::arg("diff_sheet_split") = defaults.diff.sheet_split, py::arg("tile_size") = "auto");
   m.def("read", &read_arrays, py::arg("path"), py::kw_only(), py::arg("columns") = "",
         "Reads a point file (any format the CLI reads) into a dict of numpy arrays: positions "
-        "(n, 3), normals (n, 3) when present, and every other attribute by name in its type (a "
+        "(n, 3), normals (n, 3) when present (float64 where the file stored them as doubles, else "
+        "float32), and every other attribute by name in its type (a "
         "name that is not UTF-8 decoded as os.fsdecode does, which write() gives back to a LAS). "
         "columns: a text file's column names, as a header line would give them, as the CLI's "
         "--columns (\"x y z intensity\"); empty: the file's header or column count decides.");
   m.def("write", &write_arrays, py::arg("path"), py::arg("arrays"),
-        "Writes a dict like read()'s as .ply or .las (by the extension), atomically.");
+        "Writes a dict like read()'s as .ply or .las (by the extension), atomically: each array "
+        "in its dtype's type, normals double when their array is float64, else float.");
 }

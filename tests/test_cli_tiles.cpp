@@ -154,6 +154,32 @@ TEST(CliTiles, LasInputOutOfCoreEqualsUntiled) {
   EXPECT_EQ(difference(tiled, whole), "");
 }
 
+TEST(CliTiles, DoubleNormalsStayDoubleInMemoryAndOutOfCore) {
+  // Open3D's PLY stores double normals: a PLY output keeps them double, and a LAS output gives
+  // them double extra bytes, the same bytes either way.
+  TempDir dir;
+  PointCloud cloud = io::read_point_cloud(generated_torus(dir, true));
+  for (Eigen::Vector3d& n : cloud.normals) n = (n + Eigen::Vector3d(1e-9, 0, 0)).normalized();
+  cloud.double_normals = true;
+  const auto input = dir / "double_normals.ply";
+  io::write_point_cloud(input, cloud);
+  for (const std::string extension : {".ply", ".las"}) {
+    const auto whole = dir / ("whole" + extension), tiled = dir / ("tiled" + extension);
+    ASSERT_EQ(run_cli({"estimate", input.string(), "-o", whole.string(), "--tile-size", "none",
+                       "--quiet", "--method", "plane"})
+                  .exit_code,
+              0);
+    const CliResult result = run_cli({"estimate", input.string(), "-o", tiled.string(),
+                                      "--tile-size", "0.3", "--method", "plane"});
+    ASSERT_EQ(result.exit_code, 0) << result.err;
+    EXPECT_THAT(result.out, HasSubstr("(out of core)"));
+    EXPECT_EQ(difference(tiled, whole), "") << extension;
+    const PointCloud back = io::read_point_cloud(whole);
+    EXPECT_TRUE(back.double_normals) << extension;
+    EXPECT_EQ(back.normals, cloud.normals) << extension;  // bit for bit
+  }
+}
+
 TEST(CliTiles, OutOfCoreSummaryIsTheInMemoryOnes) {
   // The out-of-core summary comes from passes over the tile files, with exact sums and exact
   // medians, not from sigma held in memory: its per-point figures are the in-memory run's.

@@ -261,6 +261,9 @@ PointCloud read_las_point_cloud(const std::filesystem::path& path, std::string_v
   PointCloud cloud;
   cloud.positions.reserve(count);
   if (!normals.empty()) cloud.normals.reserve(count);
+  for (const FieldSpec& spec : normals) {
+    cloud.double_normals |= scalar_type_of(spec) == ScalarType::float64;
+  }
   for (const FieldSpec& spec : specs) {
     cloud.scalars.push_back({spec.name, {}, scalar_type_of(spec)});
     cloud.scalars.back().values.reserve(count);

@@ -246,12 +246,13 @@ struct LasPlan {
   std::uint64_t source_records_end = 0;     // where `trailer` started in the input
 };
 
-/// The plan of write_las for `count` points with `normals` and `scalars` (in the cloud's order):
-/// from `source` (its records kept) or, when null, from the fields (`bounds` set the scale).
-/// Throws the writer's "cannot write: ..." errors (extra bytes names, record or VLR sizes).
+/// The plan of write_las for `count` points with `normals` (as doubles with `double_normals`,
+/// else floats) and `scalars` (in the cloud's order): from `source` (its records kept) or, when
+/// null, from the fields (`bounds` set the scale). Throws the writer's "cannot write: ..."
+/// errors (extra bytes names, record or VLR sizes).
 LasPlan make_las_plan(const std::filesystem::path& path, const LasSource* source,
-                      std::uint64_t count, bool normals, const std::vector<FieldInfo>& scalars,
-                      const PositionBounds& bounds);
+                      std::uint64_t count, bool normals, bool double_normals,
+                      const std::vector<FieldInfo>& scalars, const PositionBounds& bounds);
 
 /// Throws the writer's "cannot write: ..." error when a value of point `point` (one per
 /// plan.inputs) does not fit the format's field it fills once rounded (NaN, a return number of

@@ -300,11 +300,11 @@ bool named_again(const std::vector<FieldInfo>& fields, std::size_t f) {
   return false;
 }
 
-/// Appends to every record the scalars, then the normals (float nx, ny, nz: LAS has no normal
-/// field), whose names are not in `field_names`, and describes them; of several scalars of one
-/// name only the last. A new value of a field of the source's records fills it instead
-/// (replaced_field).
-void plan_extra_bytes(const std::filesystem::path& path, bool normals,
+/// Appends to every record the scalars, then the normals (nx, ny, nz, float or with
+/// `double_normals` double: LAS has no normal field), whose names are not in `field_names`, and
+/// describes them; of several scalars of one name only the last. A new value of a field of the
+/// source's records fills it instead (replaced_field).
+void plan_extra_bytes(const std::filesystem::path& path, bool normals, bool double_normals,
                       const std::vector<FieldInfo>& scalars,
                       const std::set<std::string>& field_names,
                       const std::vector<FieldSpec>& source_extras, LasPlan& plan,
@@ -319,7 +319,8 @@ void plan_extra_bytes(const std::filesystem::path& path, bool normals,
                                "bytes",
                                name));
       }
-      fields.push_back({name, ScalarType::float32, std::string("normal ") + "xyz"[axis]});
+      const ScalarType type = double_normals ? ScalarType::float64 : ScalarType::float32;
+      fields.push_back({name, type, std::string("normal ") + "xyz"[axis]});
     }
   }
   std::size_t added = 0;
@@ -472,8 +473,8 @@ void PositionBounds::add(const PositionBounds& later) {
 }
 
 LasPlan make_las_plan(const std::filesystem::path& path, const LasSource* source,
-                      std::uint64_t count, bool normals, const std::vector<FieldInfo>& scalars,
-                      const PositionBounds& bounds) {
+                      std::uint64_t count, bool normals, bool double_normals,
+                      const std::vector<FieldInfo>& scalars, const PositionBounds& bounds) {
   LasPlan plan;
   std::vector<std::string> descriptors;
   std::set<std::string> field_names;
@@ -483,7 +484,8 @@ LasPlan make_las_plan(const std::filesystem::path& path, const LasSource* source
   } else {
     plan_from_fields(scalars, bounds, plan, field_names);
   }
-  plan_extra_bytes(path, normals, scalars, field_names, source_extras, plan, descriptors);
+  plan_extra_bytes(path, normals, double_normals, scalars, field_names, source_extras, plan,
+                   descriptors);
   plan.vlrs += extra_bytes_vlr(path, descriptors);
   ++plan.vlr_count;
   if (kHeaderSize14 + plan.vlrs.size() > std::numeric_limits<std::uint32_t>::max()) {
@@ -661,7 +663,7 @@ LasWrite plan_las_write(const std::filesystem::path& path, const PointCloud& clo
   }
   scalars.insert(scalars.end(), added.begin(), added.end());
   write.plan = make_las_plan(path, write.from_source ? cloud.las.get() : nullptr, cloud.size(),
-                             cloud.has_normals(), scalars, write.bounds);
+                             cloud.has_normals(), cloud.double_normals, scalars, write.bounds);
   std::vector<double> values;
   for (std::size_t i = 0; i < cloud.size(); ++i) {
     write.values_of(cloud, i, values);

@@ -554,6 +554,11 @@ class PcdReader {
   void reserve(PointCloud& cloud, std::size_t count) const {
     cloud.positions.reserve(count);
     if (has_normals_) cloud.normals.reserve(count);
+    for (const PcdField& field : fields_) {
+      const bool normal =
+          field.role == Role::NormalX || field.role == Role::NormalY || field.role == Role::NormalZ;
+      cloud.double_normals |= normal && type_of(field.kind) == ScalarType::float64;
+    }
     for (ScalarField& scalar : cloud.scalars) scalar.values.reserve(count);
   }
 

@@ -673,6 +673,9 @@ PointCloud assemble_cloud(const std::filesystem::path& path, PlyContent& content
     const std::vector<double>& nzs = content.vertex_columns[fields.normal[2]];
     cloud.normals.resize(nxs.size());
     for (std::size_t i = 0; i < nxs.size(); ++i) cloud.normals[i] = {nxs[i], nys[i], nzs[i]};
+    for (const int p : fields.normal) {
+      cloud.double_normals |= vertex.properties[p].type == PlyType::Float64;
+    }
   }
   for (const int p : fields.scalars) {
     // PlyType and ScalarType list the eight types in the same order.

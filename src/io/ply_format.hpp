@@ -112,6 +112,7 @@ PlyVertexFields ply_vertex_fields(const PlyElement& vertex);
 /// float when `normals`, then every scalar in its type.
 struct PlyRecordLayout {
   bool normals = false;               // nx ny nz follow x y z
+  bool double_normals = false;        // as double, else float
   std::vector<FieldInfo> scalars;     // then these, in order (descriptions unused)
   std::vector<std::string> comments;  // the input's comment and obj_info lines, after ours
 };

@@ -1,7 +1,8 @@
 // PLY writer: binary_little_endian only, one `vertex` element with x, y, z as double, nx, ny, nz
-// as float when the cloud has normals, then every scalar field in its ScalarType (float unless
-// a reader said otherwise: a PLY's uchar colours stay uchar). The bytes go to a
-// temporary file beside the target that is renamed over it, so readers never see half a file.
+// when the cloud has normals (float, or double when the file read stored them so), then every
+// scalar field in its ScalarType (float unless a reader said otherwise: a PLY's uchar colours stay
+// uchar). The bytes go to a temporary file beside the target that is renamed over it, so readers
+// never see half a file.
 #include <fmt/format.h>
 #include <algorithm>
 #include <array>
@@ -87,6 +88,7 @@ char* put_scalar(char* out, ScalarType type, double value) {
 PlyRecordLayout record_layout(const PointCloud& cloud) {
   PlyRecordLayout layout;
   layout.normals = cloud.has_normals();
+  layout.double_normals = cloud.double_normals;
   for (const ScalarField& field : cloud.scalars) layout.scalars.push_back({field.name, field.type});
   layout.comments = cloud.comments;
   return layout;
@@ -172,7 +174,10 @@ std::string ply_header(const PlyRecordLayout& layout, std::uint64_t count) {
   }
   header += fmt::format("element vertex {}\n", count);
   header += "property double x\nproperty double y\nproperty double z\n";
-  if (layout.normals) header += "property float nx\nproperty float ny\nproperty float nz\n";
+  if (layout.normals) {
+    const char* type = layout.double_normals ? "double" : "float";
+    header += fmt::format("property {0} nx\nproperty {0} ny\nproperty {0} nz\n", type);
+  }
   for (const FieldInfo& field : layout.scalars) {
     header +=
         fmt::format("property {} {}\n", ply_type_name(field.type), ply_property_name(field.name));
@@ -181,7 +186,8 @@ std::string ply_header(const PlyRecordLayout& layout, std::uint64_t count) {
 }
 
 std::size_t ply_record_size(const PlyRecordLayout& layout) {
-  std::size_t record = 3 * sizeof(double) + (layout.normals ? 3 * sizeof(float) : 0);
+  const std::size_t normal = layout.double_normals ? sizeof(double) : sizeof(float);
+  std::size_t record = 3 * sizeof(double) + (layout.normals ? 3 * normal : 0);
   for (const FieldInfo& field : layout.scalars) record += type_size(field.type);
   return record;
 }
@@ -191,7 +197,8 @@ char* encode_ply_record(char* out, const PlyRecordLayout& layout, const Eigen::V
   for (int axis = 0; axis < 3; ++axis) out = put_little_endian(out, position[axis]);
   if (layout.normals) {
     for (int axis = 0; axis < 3; ++axis) {
-      out = put_little_endian(out, static_cast<float>(normal[axis]));
+      out = layout.double_normals ? put_little_endian(out, normal[axis])
+                                  : put_little_endian(out, static_cast<float>(normal[axis]));
     }
   }
   for (std::size_t f = 0; f < layout.scalars.size(); ++f) {

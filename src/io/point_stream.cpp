@@ -43,6 +43,7 @@ struct StreamSource {
   std::size_t record_size = 0;     // bytes per record
   std::vector<FieldInfo> scalars;  // as read_point_cloud names and types them
   bool normals = false;            // PLY nx, ny, nz; LAS extra bytes nx, ny, nz
+  bool double_normals = false;     // one of them is stored as a double (PointCloud's)
   // PLY
   std::vector<std::string> comments;      // the comment and obj_info lines, as read_point_cloud
   bool swap = false;                      // the file's byte order is not the machine's
@@ -227,7 +228,10 @@ void open_ply(StreamSource& source) {
   for (int axis = 0; axis < 3; ++axis) source.position[axis] = value_at(fields.position[axis]);
   source.normals = fields.normal[0] >= 0;
   if (source.normals) {
-    for (int axis = 0; axis < 3; ++axis) source.normal[axis] = value_at(fields.normal[axis]);
+    for (int axis = 0; axis < 3; ++axis) {
+      source.normal[axis] = value_at(fields.normal[axis]);
+      source.double_normals |= source.normal[axis].type == PlyType::Float64;
+    }
   }
   source.comments = header.comments;
   for (const int p : fields.scalars) {
@@ -263,6 +267,9 @@ void open_las(StreamSource& source) {
   source.specs = las::record_fields(prefix, source.header);
   source.normal_specs = las::take_normal_fields(source.specs);
   source.normals = !source.normal_specs.empty();
+  for (const las::FieldSpec& spec : source.normal_specs) {
+    source.double_normals |= las::scalar_type_of(spec) == ScalarType::float64;
+  }
   for (const las::FieldSpec& spec : source.specs) {
     source.scalars.push_back({spec.name, las::scalar_type_of(spec)});
   }
@@ -468,6 +475,7 @@ PointCloud estimate_output(const PointCloud& input, std::span<const double> sigm
   PointCloud out;
   out.positions = input.positions;
   out.normals = input.normals;
+  out.double_normals = input.double_normals;
   if (las) out.las = input.las;
   if (!las) out.comments = input.comments;
   const Box box = bounding_box(input.positions);
@@ -604,8 +612,9 @@ void plan_las_output(detail::StreamEncoder& encoder, const detail::las::Position
     las_source = detail::las::make_source(source.prefix, source.header, {}, {},
                                           source.file_size - records_end);
   }
-  encoder.plan = detail::las::make_las_plan(encoder.output, las_source.get(), source.count,
-                                            source.normals, detail::infos(encoder.fields), bounds);
+  encoder.plan =
+      detail::las::make_las_plan(encoder.output, las_source.get(), source.count, source.normals,
+                                 source.double_normals, detail::infos(encoder.fields), bounds);
 }
 
 void check_range(const PointStream& input, std::uint64_t begin, std::uint64_t end,
@@ -685,6 +694,7 @@ StreamOutputLayout stream_output_layout(const PointStream& input,
   if (!encoder->las) {
     detail::PlyRecordLayout& ply = encoder->ply;
     ply.normals = source.normals;
+    ply.double_normals = source.double_normals;
     ply.scalars = detail::infos(encoder->fields);
     ply.comments = source.comments;
     for (std::size_t i = 0; i < ply.scalars.size(); ++i) {

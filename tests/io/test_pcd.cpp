@@ -431,6 +431,19 @@ TEST_P(PcdEncodings, NanNormalsAndScalarsPassThrough) {
   EXPECT_TRUE(std::isnan(cloud.scalars[0].values[0]));
 }
 
+TEST_P(PcdEncodings, DoubleNormalsAreMarkedDouble) {
+  // The writers keep F 8 normals double; F 4 ones float.
+  for (const int size : {8, 4}) {
+    PcdFile file;
+    file.data = GetParam();
+    file.fields = {{"x"}, {"y"}, {"z"}, {"normal_x", 'F', size}, {"normal_y"}, {"normal_z"}};
+    file.rows = {{1, 2, 3, 0.1, 0.2, 0.9746794344808963}};
+    const PointCloud cloud = read_bytes(pcd_bytes(file));
+    ASSERT_TRUE(cloud.has_normals());
+    EXPECT_EQ(cloud.double_normals, size == 8) << GetParam();
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Encodings, PcdEncodings, ::testing::ValuesIn(kEncodings),
                          [](const auto& info) { return info.param; });
 

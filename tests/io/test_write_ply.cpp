@@ -79,6 +79,30 @@ TEST(WritePly, WritesTheDocumentedLayout) {
   EXPECT_EQ(x0, 0.1);
 }
 
+TEST(WritePly, DoubleNormalsStayDouble) {
+  // Open3D writes double nx ny nz; they had been written back as float, 7 digits of 16.
+  TempDir dir;
+  const auto input = dir / "open3d.ply";
+  write_text(input,
+             "ply\nformat ascii 1.0\nelement vertex 2\nproperty double x\nproperty double y\n"
+             "property double z\nproperty double nx\nproperty double ny\nproperty double nz\n"
+             "end_header\n0 0 0 0.1 0.2 0.9746794344808963\n1 0 0 0 0.6 0.8\n");
+  const PointCloud cloud = read_point_cloud(input);
+  EXPECT_TRUE(cloud.double_normals);
+  write_ply(dir / "out.ply", cloud);
+  EXPECT_NE(read_bytes(dir / "out.ply").find("property double nx\nproperty double ny\n"),
+            std::string::npos);
+  const PointCloud back = read_point_cloud(dir / "out.ply");
+  EXPECT_EQ(back.normals, cloud.normals);  // bit for bit
+  EXPECT_TRUE(back.double_normals);
+  // One double coordinate is enough; float and integer normals stay float.
+  write_text(input,
+             "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+             "property float z\nproperty float nx\nproperty short ny\nproperty float nz\n"
+             "end_header\n0 0 0 0 1 0\n");
+  EXPECT_FALSE(read_point_cloud(input).double_normals);
+}
+
 TEST(WritePly, PointsOnlyHaveNoNormalOrScalarProperties) {
   TempDir dir;
   const auto path = dir / "plain.ply";
