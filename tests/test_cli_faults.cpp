@@ -14,6 +14,7 @@
 #include <fmt/core.h>
 #include <algorithm>
 #include <chrono>
+#include <fstream>
 #include <memory>
 #include <thread>
 
@@ -310,6 +311,37 @@ TEST(CliFaults, SigtermWhileBinningTilesOutOfCoreStopsWithin1s) {
   // A small --tile-size puts each point into the halos of many tiles: binning took minutes on
   // this input (its progress bar estimated about 100 s) and heeded no signal until its end.
   expect_stops_on(SIGTERM, 143, "binning", {"--tile-size", "0.05"});
+}
+
+TEST(CliFaults, ASignalDuringTheWritesCommitsNothing) {
+  // --json is a FIFO, so the run waits in its write, after the estimate, until the test reads
+  // it: the SIGINT comes while -o is staged and the JSON unwritten. It had been recorded and
+  // never looked at again: every output was committed and the run exited 0.
+  TempDir dir;
+  const auto input = sphere(dir, "in.ply", 3000);
+  const auto output = dir / "out.ply", json = dir / "summary.fifo";
+  write_text(output, "PREVIOUS");
+  ASSERT_EQ(mkfifo(json.c_str(), 0600), 0);
+  Background run({"estimate", input.string(), "-o", output.string(), "--json", json.string(),
+                  "--tile-size", "none"},
+                 dir.path(), "run");
+  const auto staged = [&] { return entries(dir.path()).size() > 5; };  // -o's temporary
+  const auto give_up = Clock::now() + std::chrono::seconds(120);
+  while (!staged() && Clock::now() < give_up) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ASSERT_TRUE(staged()) << "-o was never staged: " << run.err();
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  kill(run.pid(), SIGINT);
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  std::ifstream reader(json);  // lets the write go on
+  const std::string summary((std::istreambuf_iterator<char>(reader)),
+                            std::istreambuf_iterator<char>());
+  EXPECT_EQ(run.wait(), 130) << run.err();
+  EXPECT_THAT(run.err(), HasSubstr("nothing written"));
+  EXPECT_TRUE(read_file(output) == "PREVIOUS") << "-o was replaced";
+  EXPECT_EQ(entries(dir.path()),
+            (std::vector<std::string>{"in.ply", "out.ply", "run.err", "run.out", "summary.fifo"}));
 }
 
 TEST(CliFaults, ASecondSignalOfEitherKindStopsAtOnce) {

@@ -104,6 +104,7 @@ int run_out_of_core(const EstimateArgs& args, const EstimateOptions& options,
       io::write_file_atomically(path, {summary_json(run.estimate, run.summary, context), "\n"});
     });
   }
+  throw_if_interrupted();  // a signal during the writes: nothing is committed
   outputs.commit();
   if (!args.quiet) fmt::print("{}", summary_text(run.estimate, run.summary, context));
   return kExitOk;
@@ -212,6 +213,7 @@ int run_estimate(const EstimateArgs& args) {
       io::write_file_atomically(path, {summary_json(estimate, context), "\n"});
     });
   }
+  throw_if_interrupted();  // a signal during the writes: nothing is committed
   outputs.commit();
   if (!args.quiet) fmt::print("{}", summary_text(estimate, context));
   return kExitOk;

@@ -1,7 +1,8 @@
 // SIGINT and SIGTERM during a long command: the handler only records the signal; the command
 // notices it at its next progress report (estimate_noise's callback returns false), removes
 // nothing it has not finished, and exits 128 + the signal number (130, 143). Outputs are written
-// by rename, so a signal arriving during a write lets the write finish or fail whole. A second
+// by rename: a signal arriving during a write lets the write end, and then nothing is renamed
+// into place (estimate checks once more before it commits its outputs). A second
 // signal removes the temporaries beside the outputs and an out-of-core run's tile folder
 // (io::remove_temporaries_now) and gets the default action (immediate termination).
 #pragma once
