@@ -410,11 +410,9 @@ py::dict read_arrays(const std::filesystem::path& path, const std::string& colum
   }
   py::dict arrays;
   arrays["positions"] = points_array(cloud.positions);
-  if (cloud.has_normals()) {
-    // In their type, as every attribute: write() keeps a float64 array's normals double.
-    const py::object normals = points_array(cloud.normals);
-    arrays["normals"] = cloud.double_normals ? normals : normals.attr("astype")("float32");
-  }
+  // float64 whatever the file's type: a text file's decimal normals, held as doubles, are what
+  // the CLI estimates with.
+  if (cloud.has_normals()) arrays["normals"] = points_array(cloud.normals);
   for (const ScalarField& field : cloud.scalars) {
     if (field.name == "positions" || field.name == "normals") {
       // Its array would replace the coordinates' (or the normals') under the same key.
@@ -662,8 +660,8 @@ PYBIND11_MODULE(vbnoise, m) {
         py::arg("diff_sheet_split") = defaults.diff.sheet_split, py::arg("tile_size") = "auto");
   m.def("read", &read_arrays, py::arg("path"), py::kw_only(), py::arg("columns") = "",
         "Reads a point file (any format the CLI reads) into a dict of numpy arrays: positions "
-        "(n, 3), normals (n, 3) when present (float64 where the file stored them as doubles, else "
-        "float32), and every other attribute by name in its type (a "
+        "(n, 3), normals (n, 3) when present (both float64), and every other attribute by name "
+        "in its type (a "
         "name that is not UTF-8 decoded as os.fsdecode does, which write() gives back to a LAS). "
         "columns: a text file's column names, as a header line would give them, as the CLI's "
         "--columns (\"x y z intensity\"); empty: the file's header or column count decides.");

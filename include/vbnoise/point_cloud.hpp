@@ -50,9 +50,10 @@ struct LasSource {
 struct PointCloud {
   std::vector<Eigen::Vector3d> positions;  // x, y, z
   std::vector<Eigen::Vector3d> normals;    // empty, or one (nx, ny, nz) per point
-  bool double_normals = false;             // the file read stored a normal coordinate as a
-                                           // double (Open3D's PLY): the writers keep them
-                                           // double; else float
+  bool double_normals = false;             // the file read held a normal coordinate in more
+                                           // than a float (a double or 64-bit field, as
+                                           // Open3D's PLY; decimals): the writers write them
+                                           // as double; else float
   std::vector<ScalarField> scalars;        // other scalar vertex properties, in file order
   std::shared_ptr<const LasSource> las;    // the LAS input's bytes, or null (not read from LAS)
   std::vector<std::string> comments;       // a PLY input's `comment` and `obj_info` header lines,

@@ -39,15 +39,15 @@ def test_las_round_trip(tmp_path):
     assert np.allclose(back["positions"], arrays["positions"], atol=1e-6)
     for name in ("classification", "gps_time", "sigma"):
         assert np.array_equal(back[name], arrays[name]), name
-    # Written as the extra bytes nx, ny, nz in the array's type, read back as the normals (as
-    # from PLY): a float64 array's exactly, a float32 array's as float32.
+    # Written as the extra bytes nx, ny, nz, read back as the normals (as from PLY): a float64
+    # array's as doubles, exactly, any other as floats.
     assert "nx" not in back
     tilted = rng.normal(size=(50, 3))
     tilted /= np.linalg.norm(tilted, axis=1)[:, None]
     for normals in (tilted, tilted.astype(np.float32)):
         vbnoise.write(tmp_path / "n.las", {**arrays, "normals": normals})
         back = vbnoise.read(tmp_path / "n.las")
-        assert back["normals"].dtype == normals.dtype
+        assert back["normals"].dtype == np.float64
         assert np.array_equal(back["normals"], normals)
         vbnoise.write(tmp_path / "n.ply", back)
         assert np.array_equal(vbnoise.read(tmp_path / "n.ply")["normals"], normals)

@@ -63,6 +63,7 @@ class OffReader {
     }
     check_positions(path_, cloud, "vertex");
     add_colours(cloud);
+    cloud.double_normals = keyword.has_normals;  // decimal, kept as parsed (as text's)
     return cloud;
   }
 

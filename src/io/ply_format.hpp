@@ -108,8 +108,8 @@ PlyVertexFields ply_vertex_fields(const PlyElement& vertex);
 
 // ---- writing (ply_writer.cpp)
 
-/// The vertex record write_ply writes (binary little-endian): x, y, z as double, nx, ny, nz as
-/// float when `normals`, then every scalar in its type.
+/// The vertex record write_ply writes (binary little-endian): x, y, z as double, nx, ny, nz when
+/// `normals` (double or float), then every scalar in its type.
 struct PlyRecordLayout {
   bool normals = false;               // nx ny nz follow x y z
   bool double_normals = false;        // as double, else float

@@ -140,6 +140,9 @@ PointCloud read_scan_configuration(const std::filesystem::path& conf, const Read
     }
   });
   if (!all_have_normals) merged.normals.clear();
+  for (const PointCloud& scan : scans) {
+    merged.double_normals |= all_have_normals && scan.double_normals;
+  }
   merged.scalars.push_back({"scalar_scan", std::move(scan_index)});
   return merged;
 }

@@ -190,6 +190,8 @@ class TextReader {
     end_scan("the end of the file");
     colours_from_normals();
     move_columns();
+    // Decimal normals are kept as parsed, as the named scalars are: a float would drop digits.
+    cloud_.double_normals = cloud_.has_normals();
     return std::move(cloud_);
   }
 

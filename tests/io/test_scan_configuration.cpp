@@ -38,6 +38,21 @@ TEST(ScanConfiguration, PlacesPointsByTheConjugateRotation) {
   EXPECT_EQ(scan->values, (std::vector<double>{0, 0, 1}));
 }
 
+TEST(ScanConfiguration, NormalsHeldAsDoublesStayDouble) {
+  // Scans with double normals (decimals here) give a scan set whose writers keep them double;
+  // PLY scans of float normals a float one. The merge had dropped the mark.
+  TempDir dir;
+  write_text(dir / "a.xyzn", "0 0 0 0 0 1\n1 0 0 0 0.6 0.8\n");
+  write_text(dir / "b.ply",
+             "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+             "property float z\nproperty float nx\nproperty float ny\nproperty float nz\n"
+             "end_header\n1 2 3 0 1 0\n");
+  write_text(dir / "double.conf", "bmesh a.xyzn 0 0 0 0 0 0 1\nbmesh a.xyzn 1 0 0 0 0 0 1\n");
+  write_text(dir / "float.conf", "bmesh b.ply 0 0 0 0 0 0 1\n");
+  EXPECT_TRUE(read_point_cloud(dir / "double.conf").double_normals);
+  EXPECT_FALSE(read_point_cloud(dir / "float.conf").double_normals);
+}
+
 TEST(ScanConfiguration, ColumnNamesAreGivenToEveryScan) {
   // Two headerless "y x z intensity" scans: read by their names, the intensity not merged.
   TempDir dir;

@@ -49,6 +49,7 @@ TEST(TextReader, ReadsNormals) {
   EXPECT_EQ(cloud.positions[1], Eigen::Vector3d(4, 5, 6));
   EXPECT_EQ(cloud.normals[0], Eigen::Vector3d(0, 0, 1));
   EXPECT_EQ(cloud.normals[1], Eigen::Vector3d(0.6, -0.8, 0));
+  EXPECT_TRUE(cloud.double_normals);  // decimals, kept as parsed: the writers keep them double
 }
 
 TEST(TextReader, AcceptsCommasTabsCommentsAndCrlf) {

@@ -119,14 +119,15 @@ std::filesystem::path external_waveforms(const std::filesystem::path& las);
 /// a face of fewer than three corners or a PLY without a face element is an error.
 TriangleMesh read_mesh(const std::filesystem::path& path);
 
-/// Writes binary little-endian PLY in point order: x, y, z as double, nx, ny, nz as float when
-/// present, then every scalar field in its ScalarType (char ... double); the header holds
-/// "comment written by vbnoise", then cloud.comments (a PLY input's, which a reader keeps). The
-/// file is written to a temporary in the same folder and renamed, so a failure never leaves a
-/// partial output. Refused (IoError, nothing written): normals or a scalar field whose size differs
-/// from the point count, a non-finite coordinate, a scalar name that is empty, has blanks, repeats
-/// or is one of x y z nx ny nz, a comment line that is no "comment" or "obj_info" line or holds a
-/// line end. (write_las has no place for comments: a LAS output drops them.)
+/// Writes binary little-endian PLY in point order: x, y, z as double, nx, ny, nz when present
+/// (double with cloud.double_normals, else float), then every scalar field in its ScalarType (char
+/// ... double); the header holds "comment written by vbnoise", then cloud.comments (a PLY input's,
+/// which a reader keeps). The file is written to a temporary in the same folder and renamed, so a
+/// failure never leaves a partial output. Refused (IoError, nothing written): normals or a scalar
+/// field whose size differs from the point count, a non-finite coordinate, a scalar name that is
+/// empty, has blanks, repeats or is one of x y z nx ny nz, a comment line that is no "comment" or
+/// "obj_info" line or holds a line end. (write_las has no place for comments: a LAS output drops
+/// them.)
 void write_ply(const std::filesystem::path& path, const PointCloud& cloud);
 
 /// Writes LAS 1.4 (uncompressed), atomically like write_ply. A cloud read from LAS (`cloud.las`
@@ -138,10 +139,10 @@ void write_ply(const std::filesystem::path& path, const PointCloud& cloud);
 /// extra-bytes dimension of its ScalarType, named after the field, with its description. Any
 /// other cloud becomes point format 6 (7 with red/green/blue, 8 with nir too): scalars named as
 /// LAS fields (intensity, return_number, classification, gps_time, ...) fill them, the others
-/// become extra bytes, and so do normals (float nx, ny, nz); coordinates are stored at a
-/// power-of-ten scale, offset at the box centre. Refused: no points, a non-finite coordinate, a
-/// scalar of the wrong size, an extra bytes name longer than 32 characters, records over 65535
-/// bytes.
+/// become extra bytes, and so do normals (nx, ny, nz, float or with cloud.double_normals double);
+/// coordinates are stored at a power-of-ten scale, offset at the box centre. Refused: no points, a
+/// non-finite coordinate, a scalar of the wrong size, an extra bytes name longer than 32
+/// characters, records over 65535 bytes.
 void write_las(const std::filesystem::path& path, const PointCloud& cloud);
 
 /// Throws the IoError that write_las(path, cloud) would throw for the cloud itself (its shape, the
