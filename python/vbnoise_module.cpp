@@ -290,11 +290,15 @@ PyEstimate estimate(const py::object& points, const py::object& normals,
         static_cast<std::size_t>(std::count(keep.begin(), keep.end(), true));
   }  // classification alone selects nothing: classes=None, as the CLI without --classes
   const TileOptions tiles = tile_options(tile_size);
-  // As the CLI: tiled by --tile-size, except with --classes.
+  // As the CLI: tiled by --tile-size, the selected points only with --classes.
   TilingReport tiling;
   result.estimate = run_released(options, progress, [&] {
-    return keep.empty() ? estimate_noise_tiled(positions, given, options, tiles, &tiling)
-                        : estimate_noise_selected(positions, given, keep, options);
+    const SubsetEstimate tiled = [&](std::span<const Eigen::Vector3d> points,
+                                     std::span<const Eigen::Vector3d> normals) {
+      return estimate_noise_tiled(points, normals, options, tiles, &tiling);
+    };
+    return keep.empty() ? tiled(positions, given)
+                        : estimate_noise_selected(positions, given, keep, options, tiled);
   });
   result.context.tiles = in_memory_tiles(tiling, tiles);
   return result;

@@ -56,8 +56,8 @@ std::vector<double> scatter(const std::vector<double>& values, const std::vector
 
 NoiseEstimate estimate_noise_selected(std::span<const Eigen::Vector3d> positions,
                                       std::span<const Eigen::Vector3d> normals,
-                                      const std::vector<bool>& keep,
-                                      const EstimateOptions& options) {
+                                      const std::vector<bool>& keep, const EstimateOptions& options,
+                                      const SubsetEstimate& estimate) {
   if (keep.size() != positions.size()) {
     throw std::invalid_argument("selection size differs from the point count");
   }
@@ -84,7 +84,8 @@ NoiseEstimate estimate_noise_selected(std::span<const Eigen::Vector3d> positions
                     "least k + 1 = {} are needed",
                     sub_positions.size(), positions.size(), std::int64_t{options.k} + 1));
   }
-  NoiseEstimate e = estimate_noise(sub_positions, sub_normals, options);
+  NoiseEstimate e = estimate ? estimate(sub_positions, sub_normals)
+                             : estimate_noise(sub_positions, sub_normals, options);
   if (e.cancelled) return e;
   e.sigma = scatter(e.sigma, keep);
   e.lattice = scatter(e.lattice, keep);

@@ -209,6 +209,31 @@ TEST(CliTiles, OutOfCoreSummaryIsTheInMemoryOnes) {
   EXPECT_EQ(tiled["fit_status"]["ok"], tiled["fits"]);
 }
 
+TEST(CliTiles, ClassesTileTheSelectedPoints) {
+  // --classes had run the selected points untiled whatever --tile-size said (JSON "tiles":
+  // null), so a large LAS never tiled and vb ignored the tile size. Tiled in memory now, with
+  // diff's result the untiled one.
+  TempDir dir;
+  PointCloud cloud = io::read_point_cloud(generated_torus(dir, false));
+  ScalarField classes{"classification", {}, ScalarType::uint8};
+  for (std::size_t i = 0; i < cloud.size(); ++i) classes.values.push_back(i % 4 == 0 ? 6 : 2);
+  cloud.scalars = {classes};
+  const auto las = dir / "classes.las";
+  io::write_las(las, cloud);
+  for (const char* tiles : {"none", "0.3"}) {
+    const CliResult result = run_cli(
+        {"estimate", las.string(), "-o", (dir / fmt::format("{}.las", tiles)).string(), "--classes",
+         "2", "--tile-size", tiles, "--json", (dir / fmt::format("{}.json", tiles)).string()});
+    ASSERT_EQ(result.exit_code, 0) << result.err;
+    EXPECT_EQ(result.out.find("(in memory)") != std::string::npos, tiles[0] != 'n') << result.out;
+  }
+  const auto tiled = nlohmann::json::parse(read_file(dir / "0.3.json"));
+  ASSERT_TRUE(tiled["tiles"].is_object()) << tiled["tiles"];
+  EXPECT_GT(tiled["tiles"]["count"].get<int>(), 1);
+  EXPECT_TRUE(nlohmann::json::parse(read_file(dir / "none.json"))["tiles"].is_null());
+  EXPECT_EQ(difference(dir / "0.3.las", dir / "none.las"), "");
+}
+
 TEST(CliTiles, TextInputIsTiledInMemoryWithTheSameResult) {
   TempDir dir;
   const auto ply = generated_torus(dir, false);

@@ -168,9 +168,14 @@ int run_estimate(const EstimateArgs& args) {
   NoiseEstimate estimate;
   TilingReport tiling;
   try {
+    // --classes tiles the selected points, as the whole cloud is tiled without it.
+    const SubsetEstimate tiled = [&](std::span<const Eigen::Vector3d> positions,
+                                     std::span<const Eigen::Vector3d> normals) {
+      return estimate_noise_tiled(positions, normals, options, tiles, &tiling);
+    };
     estimate = keep.empty()
-                   ? estimate_noise_tiled(cloud.positions, cloud.normals, options, tiles, &tiling)
-                   : estimate_noise_selected(cloud.positions, cloud.normals, keep, options);
+                   ? tiled(cloud.positions, cloud.normals)
+                   : estimate_noise_selected(cloud.positions, cloud.normals, keep, options, tiled);
   } catch (const std::invalid_argument& error) {
     bar.finish();
     throw io::IoError(args.input + ": " + error.what());
