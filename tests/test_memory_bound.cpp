@@ -188,6 +188,52 @@ TEST(MemoryBound, AnEndlessInputWithoutTheMagicIsRefusedAtOnce) {
   }
 }
 
+// Declared sizes the reader checks only loosely hold no memory beyond the file: an ascii PCD of
+// 2,003 fields and 100,000 blank lines had reserved 100,000 values for each field (1.6 GB, out
+// of memory from 200 KB); a compressed PCD of 0xFF bytes, 88 times smaller than it says it
+// expands to (the most that LZF can), had been given its whole output, zeroed, before the
+// decoder failed at the first byte (44 MB resident from 0.5 MB).
+TEST(MemoryBound, LooseBoundsHoldNoMemoryBeyondTheFile) {
+  TempDir dir;
+  std::string fields = "x y z", sizes = "4 4 4", types = "F F F", counts = "1 1 1";
+  for (int f = 0; f < 2000; ++f) {
+    fields += " f" + std::to_string(f);
+    sizes += " 4";
+    types += " F";
+    counts += " 1";
+  }
+  const auto wide = dir / "wide.pcd";
+  write_text(wide, "VERSION 0.7\nFIELDS " + fields + "\nSIZE " + sizes + "\nTYPE " + types +
+                       "\nCOUNT " + counts +
+                       "\nWIDTH 100000\nHEIGHT 1\nPOINTS 100000\nDATA ascii\n" +
+                       std::string(200000, '\n'));
+  Outcome outcome = run_limited(wide, dir);
+  EXPECT_EQ(outcome.exit_code, 1) << outcome.err;
+  EXPECT_THAT(outcome.err, HasSubstr(wide.string() + ": truncated ascii body"));
+  if (!kAddressSanitizer) {
+    EXPECT_LT(outcome.max_rss_kib, kMaxRssKib);
+  }
+
+  const std::uint32_t points = 3666667, expanded = points * 12, packed = expanded / 88 + 1;
+  std::string compressed =
+      "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n"
+      "WIDTH " +
+      std::to_string(points) + "\nHEIGHT 1\nPOINTS " + std::to_string(points) +
+      "\nDATA binary_compressed\n";
+  append(compressed, packed);
+  append(compressed, expanded);
+  compressed += std::string(packed, '\xFF');
+  const auto garbage = dir / "garbage.pcd";
+  write_text(garbage, compressed);
+  // Its output buffer is reserved (44 MB of address space), so only resident memory is bounded.
+  outcome = run_limited(garbage, dir, "out.ply", {}, false);
+  EXPECT_EQ(outcome.exit_code, 1) << outcome.err;
+  EXPECT_THAT(outcome.err, HasSubstr(garbage.string() + ": bad LZF stream"));
+  if (!kAddressSanitizer) {
+    EXPECT_LT(outcome.max_rss_kib, kMaxRssKib);
+  }
+}
+
 // Out of core, a LAS input's EVLRs and waveforms (often larger than its points) are copied to
 // the output part by part: they were read whole, twice (240 MB of RSS for a 100 MB waveform EVLR,
 // against 42 MB now, as without it).

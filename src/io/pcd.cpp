@@ -46,6 +46,9 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
+#include <memory>
+#include <span>
+#include <unordered_set>
 #include <vector>
 
 #include <lzf.h>
@@ -103,7 +106,7 @@ constexpr std::size_t kMaxLzfRatio = 88;
 /// wrong with the stream, or "" when it decoded. liblzf checks every read against the input's
 /// end and every write against the output's (CHECK_INPUT, Debian's default build); the sizes
 /// around it are checked by the caller.
-std::string lzf_decode(std::string_view in, std::vector<char>& out) {
+std::string lzf_decode(std::string_view in, std::span<char> out) {
   errno = 0;
   const unsigned decoded = lzf_decompress(in.data(), static_cast<unsigned>(in.size()), out.data(),
                                           static_cast<unsigned>(out.size()));
@@ -439,13 +442,12 @@ class PcdReader {
                                                                "normal_x", "normal_y", "normal_z"};
     std::array<int, 6> found = {-1, -1, -1, -1, -1, -1};
     bool colour_taken = false;
+    std::unordered_set<std::string_view> seen;  // not a scan of the earlier names: quadratic
     for (std::size_t i = 0; i < fields_.size(); ++i) {
       PcdField& field = fields_[i];
       if (field.name == "_") continue;  // padding, may repeat
-      for (std::size_t j = 0; j < i; ++j) {
-        if (fields_[j].name == field.name) {
-          fail_line(raw_.fields.line, fmt::format("repeated field {}", quote_token(field.name)));
-        }
+      if (!seen.insert(field.name).second) {
+        fail_line(raw_.fields.line, fmt::format("repeated field {}", quote_token(field.name)));
       }
       if (field.name == "rgb" || field.name == "rgba") {
         // The first of rgb and rgba only: both would give red, green and blue twice.
@@ -600,14 +602,17 @@ class PcdReader {
   void read_ascii(PointCloud& cloud) const {
     LineCursor lines(bytes_, body_start_, body_lines_before_);
     // Each point is at least a line of one value, 2 bytes (the last may lack its '\n'): a
-    // POINTS the body cannot hold is refused before allocating.
+    // POINTS the body cannot hold is refused before allocating. The lines themselves say what
+    // is wrong with a body that holds fewer values.
     const std::size_t room = (lines.remaining() + 1) / 2;
     if (points_ > room) {
       fail(path_, fmt::format("truncated ascii body: POINTS is {}, the {} bytes after the header "
                               "hold at most {} points",
                               points_, lines.remaining(), room));
     }
-    reserve(cloud, points_);
+    // Room for the points that the body's values can hold, 2 bytes each, at most: a reserve of
+    // POINTS values for each of 2,000 fields had been 4,000 times the body.
+    reserve(cloud, std::min(points_, room / std::max<std::size_t>(values_per_line_, 1)));
     std::vector<std::string_view> tokens;
     std::string_view line;
     std::size_t point = 0;
@@ -701,8 +706,11 @@ class PcdReader {
       fail(path_, fmt::format("bad LZF stream: {} compressed bytes cannot expand to {}", compressed,
                               uncompressed));
     }
-    std::vector<char> data(uncompressed);
-    const std::string problem = lzf_decode(body.substr(8, compressed), data);
+    // Not zeroed: a corrupt stream fails early, having touched only the pages it wrote (88
+    // times the file, zero-filled, had been resident before the decoder looked at a byte).
+    const std::unique_ptr<char[]> data(new char[uncompressed]);
+    const std::string problem =
+        lzf_decode(body.substr(8, compressed), std::span<char>(data.get(), uncompressed));
     if (!problem.empty()) fail(path_, "bad LZF stream: " + problem);
     std::size_t column = 0;
     for (PcdField& field : fields_) {
@@ -711,7 +719,7 @@ class PcdReader {
       column += points_ * field.size * field.count;  // bounded by `expected`
     }
     read_records(cloud, [&](std::size_t point, const PcdField& field) {
-      return data.data() + field.column + point * field.size;  // kept fields have COUNT 1
+      return data.get() + field.column + point * field.size;  // kept fields have COUNT 1
     });
   }
 

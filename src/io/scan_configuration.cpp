@@ -113,7 +113,10 @@ PointCloud read_scan_configuration(const std::filesystem::path& conf, const Read
                                placements[s].file.filename().string() + ")");
       }
       scans[s] = read_scan(conf, placements[s].file, options);
-      scans[s].scalars = {};  // not merged: only the positions, normals and scan index are
+      // Not merged: only the positions, normals and scan index are (comments neither: 20 scans
+      // of a million comment lines each had been held to the end of the merge).
+      scans[s].scalars = {};
+      scans[s].comments = {};
     } catch (...) {
       errors[s] = std::current_exception();
       scans[s] = {};
