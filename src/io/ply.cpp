@@ -16,6 +16,7 @@
 #include <cstring>
 #include <limits>
 #include <optional>
+#include <unordered_set>
 #include <vector>
 
 #include "ply_format.hpp"
@@ -145,9 +146,11 @@ class HeaderParser {
     if (error != std::errc() || end != tokens[2].data() + tokens[2].size()) {
       fail_line(fmt::format("bad element count {}", quote_token(tokens[2])));
     }
-    for (const PlyElement& other : header_.elements) {
-      if (other.name == element.name) fail_line(fmt::format("duplicate element {}", element.name));
+    // Sets, not scans of the earlier names: 200,000 elements had taken minutes.
+    if (!element_names_.insert(element.name).second) {
+      fail_line(fmt::format("duplicate element {}", element.name));
     }
+    property_names_.clear();
     header_.elements.push_back(std::move(element));
   }
 
@@ -173,7 +176,7 @@ class HeaderParser {
       fail_line("expected 'property TYPE NAME' or 'property list COUNT_TYPE ITEM_TYPE NAME'");
     }
     PlyElement& element = header_.elements.back();
-    if (element.find(property.name) >= 0) {
+    if (!property_names_.insert(property.name).second) {
       fail_line(fmt::format("duplicate property {} in element {}", property.name, element.name));
     }
     element.properties.push_back(std::move(property));
@@ -182,6 +185,8 @@ class HeaderParser {
   const std::filesystem::path& path_;
   LineCursor lines_;
   PlyHeader header_;
+  std::unordered_set<std::string> element_names_;   // of header_.elements
+  std::unordered_set<std::string> property_names_;  // of the last element's properties
 };
 
 }  // namespace

@@ -122,10 +122,10 @@ struct PlyRecordLayout {
 void check_ply_comments(const std::filesystem::path& path,
                         const std::vector<std::string>& comments);
 
-/// Throws "cannot write: ..." when the name of scalar `i` is empty, has blanks, is one of
+/// Throws "cannot write: ..." for the first scalar whose name is empty, has blanks, is one of
 /// x y z (and nx ny nz when `normals` are written) or repeats an earlier scalar's.
-void check_ply_scalar_name(const std::filesystem::path& path, const std::vector<FieldInfo>& scalars,
-                           std::size_t i, bool normals);
+void check_ply_scalar_names(const std::filesystem::path& path,
+                            const std::vector<FieldInfo>& scalars, bool normals);
 
 /// The header of a file of `count` records of `layout`.
 std::string ply_header(const PlyRecordLayout& layout, std::uint64_t count);

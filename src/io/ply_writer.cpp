@@ -15,6 +15,7 @@
 #include <limits>
 #include <random>
 #include <system_error>
+#include <unordered_set>
 
 #include "ply_format.hpp"
 
@@ -101,8 +102,8 @@ void validate(const std::filesystem::path& path, const PointCloud& cloud,
     fail(path, fmt::format("cannot write: {} normals for {} points", cloud.normals.size(), count));
   }
   check_ply_comments(path, layout.comments);
+  check_ply_scalar_names(path, layout.scalars, layout.normals);
   for (std::size_t i = 0; i < cloud.scalars.size(); ++i) {
-    check_ply_scalar_name(path, layout.scalars, i, layout.normals);
     const ScalarField& field = cloud.scalars[i];
     if (field.values.size() != count) {
       fail(path, fmt::format("cannot write: scalar field {} has {} values for {} points",
@@ -152,15 +153,17 @@ void check_ply_comments(const std::filesystem::path& path,
   }
 }
 
-void check_ply_scalar_name(const std::filesystem::path& path, const std::vector<FieldInfo>& scalars,
-                           std::size_t i, bool normals) {
-  const std::string name = ply_property_name(scalars[i].name);
-  if (name.empty()) fail(path, "cannot write: a scalar field has no name");
-  if (is_reserved_name(name, normals)) {
-    fail(path, fmt::format("cannot write: scalar field name {} is reserved", name));
-  }
-  for (std::size_t j = 0; j < i; ++j) {
-    if (ply_property_name(scalars[j].name) == name) {
+void check_ply_scalar_names(const std::filesystem::path& path,
+                            const std::vector<FieldInfo>& scalars, bool normals) {
+  // A set, not a scan of the earlier names: 50,000 properties had taken 40 s.
+  std::unordered_set<std::string> seen;
+  for (const FieldInfo& scalar : scalars) {
+    std::string name = ply_property_name(scalar.name);
+    if (name.empty()) fail(path, "cannot write: a scalar field has no name");
+    if (is_reserved_name(name, normals)) {
+      fail(path, fmt::format("cannot write: scalar field name {} is reserved", name));
+    }
+    if (!seen.insert(name).second) {
       fail(path, fmt::format("cannot write: duplicate scalar field {}", name));
     }
   }

@@ -505,9 +505,7 @@ void check_estimate_output(const PointCloud& input, const std::filesystem::path&
     // The names write_ply refuses (an input scalar nx beside the normals), before the estimate.
     const std::vector<detail::FieldInfo> written = detail::infos(
         detail::estimate_output_fields(input_fields, false, options.lattice, options.quality));
-    for (std::size_t i = 0; i < written.size(); ++i) {
-      detail::check_ply_scalar_name(output, written, i, input.has_normals());
-    }
+    detail::check_ply_scalar_names(output, written, input.has_normals());
     return;
   }
   // A LAS output is the input's fields, then the added ones (estimate_output).
@@ -697,9 +695,7 @@ StreamOutputLayout stream_output_layout(const PointStream& input,
     ply.double_normals = source.double_normals;
     ply.scalars = detail::infos(encoder->fields);
     ply.comments = source.comments;
-    for (std::size_t i = 0; i < ply.scalars.size(); ++i) {
-      detail::check_ply_scalar_name(output, ply.scalars, i, ply.normals);
-    }
+    detail::check_ply_scalar_names(output, ply.scalars, ply.normals);
     layout.header = detail::ply_header(ply, source.count);
     layout.record_size = detail::ply_record_size(ply);
     layout.encoder = encoder;

@@ -36,6 +36,7 @@
 #include <array>
 #include <charconv>
 #include <cmath>
+#include <unordered_set>
 #include <vector>
 
 #include "formats.hpp"
@@ -388,12 +389,11 @@ class TextReader {
         (!(normals || colours) || !first_three_free || names.size() != fields_.size())) {
       return;
     }
+    std::unordered_set<std::string_view> seen;  // not a scan of the earlier names: quadratic
     for (std::size_t c = 0; c < names.size(); ++c) {
-      for (std::size_t d = 0; d < c; ++d) {
-        if (names[d] == names[c]) {
-          fail(path_,
-               fmt::format("{} the column {} twice", header_names_text(), quote_token(fields[c])));
-        }
+      if (!seen.insert(names[c]).second) {
+        fail(path_,
+             fmt::format("{} the column {} twice", header_names_text(), quote_token(fields[c])));
       }
     }
     for (std::size_t c = 0; c < names.size(); ++c) {
