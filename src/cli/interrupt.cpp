@@ -1,6 +1,7 @@
 #include "interrupt.hpp"
 
 #include <signal.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <csignal>
@@ -14,11 +15,14 @@ namespace {
 // Written by a handler on any thread, read by the progress callbacks on others.
 std::atomic<int> g_signal{0};
 static_assert(std::atomic<int>::is_always_lock_free, "a signal handler writes it");
+// Set by stop_at_once before it removes the temporaries: the process is ending by the signal.
+std::atomic<int> g_stopping{0};
 
 /// A second signal: the temporaries beside the outputs are removed, then the signal's default
 /// action ends the process (raise() delivers it once this handler returns).
 extern "C" void stop_at_once(int signal) {
   if (io::defer_signal_during_commit(signal)) return;  // raised again after the renames
+  g_stopping = signal;
   io::remove_temporaries_now();
   std::signal(signal, SIG_DFL);
   std::raise(signal);
@@ -74,6 +78,11 @@ int received_signal() {
 
 void throw_if_interrupted() {
   if (g_signal != 0) throw Interrupted(g_signal);
+}
+
+void wait_if_stopping() {
+  if (g_stopping == 0) return;
+  for (;;) pause();  // the handler's raise() ends the process
 }
 
 }  // namespace vbnoise::cli

@@ -36,4 +36,9 @@ int received_signal();
 /// Throws Interrupted when a signal has been received.
 void throw_if_interrupted();
 
+/// Waits, never returning, when a stop handler is ending the process on another thread: it
+/// removes the temporaries beside the outputs, which can fail the write this thread is doing,
+/// and the process must end by the signal (143), not report that failure and exit 1.
+void wait_if_stopping();
+
 }  // namespace vbnoise::cli

@@ -22,9 +22,11 @@ int run_reporting_errors(const vbnoise::cli::Command& command) {
     fmt::print(stderr, "vbnoise {}: {}\n", command.app->get_name(), interrupted.what());
     return interrupted.exit_code();
   } catch (const std::bad_alloc&) {
+    vbnoise::cli::wait_if_stopping();
     fmt::print(stderr, "vbnoise {}: error: out of memory\n", command.app->get_name());
     return vbnoise::cli::kExitBadInput;
   } catch (const std::exception& error) {
+    vbnoise::cli::wait_if_stopping();  // a write failed by a signal's removal of its temporary
     fmt::print(stderr, "vbnoise {}: error: {}\n", command.app->get_name(), error.what());
     return vbnoise::cli::kExitBadInput;
   }
